@@ -1,0 +1,165 @@
+// Navigation layer: point-mass agents, formation control, swarming and
+// obstacle avoidance (paper Section III, Eqs. 1-7, read as in
+// docs/model.md). Every law is a plain function of (parameters, state).
+#pragma once
+
+#include <array>
+#include <span>
+#include <vector>
+
+#include "formation/centre_law.hpp"
+#include "formation/obstacle.hpp"
+#include "formation/types.hpp"
+
+namespace formation {
+
+// ---------------------------------------------------------------------------
+// Parameters (constant over a run)
+// ---------------------------------------------------------------------------
+
+/// Point-mass agent of Eq. 1 (also the virtual centre of Eq. 4).
+struct AgentParams {
+  double mass_kg = 1.0;            ///< M [kg]
+  double damping_Nspm = 1.0;       ///< B [N s/m]
+  double extra_damping_Nspm = 9.0; ///< k_d [N s/m], damping added by the controller
+  double charge_C = 1.0;           ///< q [C], identical for every agent
+  double max_speed_mps = 0.0;      ///< optional agent speed limit [m/s]; 0 = none (paper)
+};
+
+/// Formation control of Eqs. 2-3.
+struct FormationParams {
+  double alpha_m = 1.0;  ///< radius of the formation circle [m]
+  double k_sk = 33.3;    ///< attraction gain [N/m^3]
+  double k_r = 111.1;    ///< repulsion gain [N m^2/C^2]
+};
+
+/// Paper's scaling of the gains with alpha (model notes 1: use the numbers,
+/// k_sk = 33.3 alpha, k_r = 111.1 alpha^2).
+inline double ScaledAttractionGain(double alpha_m) { return 33.3 * alpha_m; }
+inline double ScaledRepulsionGain(double alpha_m) { return 111.1 * alpha_m * alpha_m; }
+
+/// What an agent freezes when it first enters an obstacle's influence zone.
+enum class EntryForce : std::uint8_t {
+  kFormation = 0,  ///< f^FC at entry (paper Eq. 5)
+  kDamping = 1,    ///< (B + k_d) p' at entry (model notes 5 variant)
+};
+
+/// Obstacle avoidance of Eqs. 5-7.
+struct AvoidanceParams {
+  double k_oa = 1.0;             ///< rotating-field gain k_OA [m^3] (not given by the paper)
+  double tau_per_m = 0.05;       ///< tau: blending rate after leaving the zone, Eqs. 5 and 7 [1/m]
+  double k_p = 3.3;              ///< k_p: centre correction gain, Eq. 7 [N/m]
+  double min_distance_m = 0.02;  ///< r_k is clamped from below to keep the field finite [m]
+  EntryForce entry_force = EntryForce::kFormation;
+};
+
+/// Everything the navigation layer of one robot needs; identical on every robot.
+struct NavigationModel {
+  AgentParams agent;
+  FormationParams formation;
+  AvoidanceParams avoidance;
+  CentreLaw centre_law;
+  std::vector<Obstacle> obstacles;  ///< at most kMaxObstacles
+  double sample_time_s = 0.01;      ///< exchange period between agents [s]
+  int substeps = 5;                 ///< RK4 substeps per sample time
+};
+
+// ---------------------------------------------------------------------------
+// State
+// ---------------------------------------------------------------------------
+
+/// Phase of one agent with respect to one obstacle (model notes 2).
+enum class ZonePhase : std::uint8_t {
+  kNeverInside = 0,  ///< f = f^FC
+  kInside = 1,       ///< rotating field around the frozen entry force
+  kLeft = 2,         ///< blend from the frozen entry force back to f^FC
+};
+
+struct ObstacleContact {
+  ZonePhase phase = ZonePhase::kNeverInside;
+  Vec2 entry_force_N = Vec2::Zero();  ///< force frozen at first entry [N]
+  double sigma = 1.0;                 ///< rotation sense: +1 counter-clockwise, -1 clockwise
+};
+
+/// On-board navigation state of one agent.
+struct AgentState {
+  Vec2 p_m = Vec2::Zero();     ///< position [m]
+  Vec2 v_mps = Vec2::Zero();   ///< velocity [m/s]
+  std::array<ObstacleContact, kMaxObstacles> contacts{};  ///< one per obstacle
+};
+
+/// What one agent publishes to its peers after every exchange.
+struct PeerState {
+  int robot_id = 0;
+  Vec2 p_m = Vec2::Zero();
+  Vec2 v_mps = Vec2::Zero();
+};
+
+// ---------------------------------------------------------------------------
+// Laws
+// ---------------------------------------------------------------------------
+
+/// Eq. 3: electrostatic repulsion on an agent at p_m from every peer in
+/// `team` except `self_id`. Sums run in the order of `team` (ascending id),
+/// so every process obtains the same bits.
+Vec2 RepulsionForce(const FormationParams& formation, double charge_C, int self_id, const Vec2& p_m,
+                    std::span<const PeerState> team);
+
+/// Eq. 2: attraction to the circle of radius alpha about the centre c_m.
+Vec2 AttractionForce(const FormationParams& formation, const Vec2& p_m, const Vec2& c_m);
+
+/// Eq. 2-3: f^FC = f^E + attraction.
+Vec2 FormationForce(const FormationParams& formation, double charge_C, int self_id, const Vec2& p_m,
+                    const Vec2& c_m, std::span<const PeerState> team);
+
+/// Eq. 5: obstacle-avoidance force given f^FC and the agent's contact with
+/// one obstacle. `r_m` is the clamped distance to the boundary, `normal` the
+/// outward normal there.
+Vec2 AvoidanceForce(const AvoidanceParams& avoidance, const Obstacle& obstacle,
+                    const ObstacleContact& contact, double r_m, const Vec2& normal,
+                    const Vec2& formation_force_N);
+
+/// Geometric centre x_m and closest approach r_m of the team (Eq. 6), with
+/// the influence width of the obstacle that attains r_m.
+struct TeamObstacleSummary {
+  Vec2 mean_position_m = Vec2::Zero();
+  double min_distance_m = 0.0;  ///< +inf without obstacles
+  double influence_m = 0.0;     ///< r_a of the nearest obstacle
+};
+TeamObstacleSummary SummariseTeam(const NavigationModel& model, std::span<const PeerState> team);
+
+/// Eq. 7: force on the virtual centre, i.e. the planner's desired force plus
+/// the correction that keeps the centre near the team while it goes around an
+/// obstacle.
+Vec2 CentreForce(const NavigationModel& model, const CentreState& centre,
+                 const TeamObstacleSummary& summary);
+
+/// Point-mass acceleration of Eq. 1: (f - (B + k_d) v) / M.
+inline Vec2 PointMassAcceleration(const AgentParams& agent, const Vec2& force_N, const Vec2& v_mps) {
+  return (force_N - (agent.damping_Nspm + agent.extra_damping_Nspm) * v_mps) / agent.mass_kg;
+}
+
+// ---------------------------------------------------------------------------
+// Step
+// ---------------------------------------------------------------------------
+
+/// Advances one agent and its own copy of the virtual centre over one sample
+/// time with `model.substeps` RK4 substeps.
+///
+/// Information flow (decentralised): `team` holds the states every active
+/// agent (self included) published at the start of the step, sorted by
+/// ascending robot id; they are held constant over the step. The centre
+/// evolves from `team` alone, so every robot's copy is bit-identical. The
+/// obstacle phases are updated at substep boundaries from the agent's own
+/// position.
+void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
+                    AgentState& agent, CentreState& centre);
+
+/// Initial navigation state of an agent at rest at p_m.
+AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps = Vec2::Zero());
+
+/// Equilibrium radius r* of a regular N-gon under the force balance of
+/// model notes 1: k_sk r (r^2 - alpha^2) = k_r q^2 / (4 r^2) sum csc(pi j/N).
+double EquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents);
+
+}  // namespace formation

@@ -1,0 +1,58 @@
+// A scenario: the constant definition of one run (robots, formation,
+// mission, obstacles, faults, timing). Loaded and validated once, loudly, by
+// formation_io; the core only reads it.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "formation/navigation.hpp"
+
+namespace formation {
+
+/// Which layers a run exercises.
+enum class ScenarioKind : std::uint8_t {
+  kNavigation = 0,  ///< point-mass agents only (paper Section III, Figs. 2-4)
+  kTracking = 1,    ///< one robot tracking a reference (Section IV, Fig. 5)
+  kIntegrated = 2,  ///< all three layers (Section V, Figs. 7-9)
+};
+
+struct RobotSpec {
+  int id = 0;                       ///< unique robot id (>= 0)
+  Vec2 position_m = Vec2::Zero();   ///< initial position [m]
+  double heading_rad = 0.0;         ///< initial heading (integrated/tracking runs) [rad]
+};
+
+enum class FaultKind : std::uint8_t {
+  kLeave = 0,  ///< the robot malfunctions and leaves the formation
+};
+
+struct FaultSpec {
+  int robot_id = 0;
+  double time_s = 0.0;  ///< simulated time at which the fault happens [s]
+  FaultKind kind = FaultKind::kLeave;
+};
+
+struct OutputSpec {
+  int every_n_steps = 1;  ///< write one trajectory row per robot every n samples
+  bool plots = true;      ///< make PNG plots after the run
+};
+
+struct Scenario {
+  std::string name;         ///< short name, used for the default output directory
+  std::string description;  ///< free text: what it reproduces and what was chosen
+  ScenarioKind kind = ScenarioKind::kNavigation;
+  double duration_s = 10.0;       ///< simulated time [s]
+  NavigationModel navigation;     ///< includes sample_time_s and substeps
+  CentreState centre_initial;     ///< initial state of the virtual centre
+  std::vector<RobotSpec> robots;  ///< sorted by ascending id after loading
+  std::vector<FaultSpec> faults;
+  OutputSpec output;
+
+  /// Number of samples of the run.
+  long long StepCount() const {
+    return static_cast<long long>(duration_s / navigation.sample_time_s + 0.5);
+  }
+};
+
+}  // namespace formation

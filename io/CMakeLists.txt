@@ -1,0 +1,6 @@
+# Scenario files (YAML) and run directories (CSV, JSON): the I/O boundary
+# shared by the simulator and every node.
+file(GLOB FORMATION_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(formation_io STATIC ${FORMATION_IO_SOURCES})
+target_include_directories(formation_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(formation_io PUBLIC formation_core PRIVATE yaml-cpp nlohmann_json::nlohmann_json)

@@ -1,0 +1,58 @@
+// Writes a run, sample by sample, into a run directory: trajectory.csv,
+// events.csv, metrics.json, scenario.yaml and status.json. Shared by the
+// single-process simulator and the world node, so both write the same bytes
+// for the same run.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "formation/metrics.hpp"
+#include "formation/scenario.hpp"
+#include "formation_io/run_directory.hpp"
+
+namespace formation::io {
+
+class RunRecorder {
+ public:
+  /// Opens the run directory and copies the scenario file into it.
+  RunRecorder(const Scenario& scenario, const std::string& scenario_path,
+              const std::filesystem::path& out_dir);
+
+  /// Records sample `step`: one trajectory row per active robot (ascending
+  /// id) when the step is due for output, and the metrics of the navigation
+  /// team about the first active robot's centre copy.
+  void AddSample(long long step, std::span<const TrajectoryRow> rows,
+                 std::span<const PeerState> team);
+
+  /// Records an event (robot left, zone entered or left, mode switch, ...).
+  void AddEvent(double time_s, int robot_id, const std::string& event, const std::string& detail);
+
+  /// Extra key/values merged into metrics.json (e.g. the tracking metrics, DDS counters).
+  void AddMetrics(const std::string& key, const std::string& json_text);
+
+  /// Writes metrics.json and commits the directory. Plots (if requested)
+  /// are made before the commit by `plotter`, a command given the partial
+  /// directory as its last argument; a failing plotter is reported, not fatal.
+  void Finish(const std::string& plotter);
+
+  /// Marks the run failed (status.json says why) and moves it to its final name.
+  void Fail(const std::string& reason);
+
+  const RunDirectory& directory() const { return dir_; }
+
+ private:
+  const Scenario& scenario_;
+  RunDirectory dir_;
+  CsvFile trajectory_;
+  CsvFile events_;
+  RunMetrics metrics_;
+  std::vector<std::pair<std::string, std::string>> extra_metrics_;
+  std::vector<PeerState> last_team_;
+  Vec2 last_centre_m_ = Vec2::Zero();
+  double last_time_s_ = 0.0;
+  long long samples_ = 0;
+};
+
+}  // namespace formation::io

@@ -1,0 +1,369 @@
+#include "formation_io/scenario_file.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <utility>
+
+namespace formation::io {
+namespace {
+
+/// A YAML mapping whose keys are consumed one by one; whatever is left
+/// over at the end is an unknown key and an error.
+class Fields {
+ public:
+  Fields(const YAML::Node& node, std::string path, const std::string& source)
+      : node_(node), path_(std::move(path)), source_(source) {
+    if (!node_.IsMap()) Fail(node_, path_.empty() ? "(top level)" : path_, "expected a mapping");
+  }
+
+  [[noreturn]] void Fail(const YAML::Node& at, const std::string& key,
+                         const std::string& problem) const {
+    const YAML::Mark mark = at.Mark();
+    std::ostringstream out;
+    out << source_;
+    if (mark.line >= 0) out << ":" << mark.line + 1 << ":" << mark.column + 1;
+    out << ": " << key << ": " << problem;
+    throw ScenarioError(out.str());
+  }
+
+  std::string Key(const std::string& name) const {
+    return path_.empty() ? name : path_ + "." + name;
+  }
+
+  bool Has(const std::string& name) const { return static_cast<bool>(node_[name]); }
+
+  YAML::Node Take(const std::string& name) {
+    used_.insert(name);
+    return node_[name];
+  }
+
+  double Double(const std::string& name, double fallback, double min, double max,
+                bool min_open = false) {
+    const YAML::Node v = Take(name);
+    if (!v) return fallback;
+    return CheckDouble(v, Key(name), min, max, min_open);
+  }
+
+  double CheckDouble(const YAML::Node& v, const std::string& key, double min, double max,
+                     bool min_open = false) const {
+    double x = 0.0;
+    if (!v.IsScalar() || !YAML::convert<double>::decode(v, x)) Fail(v, key, "expected a number");
+    if (!std::isfinite(x)) Fail(v, key, "must be finite, got " + v.Scalar());
+    if (x < min || x > max || (min_open && x == min)) {
+      std::ostringstream range;
+      range << "out of range: " << v.Scalar() << " (allowed " << (min_open ? "(" : "[") << min
+            << ", " << max << "])";
+      Fail(v, key, range.str());
+    }
+    return x;
+  }
+
+  int Int(const std::string& name, int fallback, int min, int max) {
+    const YAML::Node v = Take(name);
+    if (!v) return fallback;
+    return CheckInt(v, Key(name), min, max);
+  }
+
+  int CheckInt(const YAML::Node& v, const std::string& key, int min, int max) const {
+    long long x = 0;
+    if (!v.IsScalar() || !YAML::convert<long long>::decode(v, x)) {
+      Fail(v, key, "expected an integer");
+    }
+    if (x < min || x > max) {
+      Fail(v, key, "out of range: " + v.Scalar() + " (allowed [" + std::to_string(min) + ", " +
+                       std::to_string(max) + "])");
+    }
+    return static_cast<int>(x);
+  }
+
+  bool Bool(const std::string& name, bool fallback) {
+    const YAML::Node v = Take(name);
+    if (!v) return fallback;
+    bool x = false;
+    if (!v.IsScalar() || !YAML::convert<bool>::decode(v, x)) Fail(v, Key(name), "expected true or false");
+    return x;
+  }
+
+  std::string String(const std::string& name, const std::string& fallback) {
+    const YAML::Node v = Take(name);
+    if (!v) return fallback;
+    if (!v.IsScalar()) Fail(v, Key(name), "expected a string");
+    return v.Scalar();
+  }
+
+  template <typename Enum>
+  Enum Choice(const std::string& name, Enum fallback,
+              std::initializer_list<std::pair<const char*, Enum>> choices) {
+    const YAML::Node v = Take(name);
+    if (!v) return fallback;
+    std::string allowed;
+    for (const auto& [text, value] : choices) {
+      if (v.IsScalar() && v.Scalar() == text) return value;
+      allowed += allowed.empty() ? text : std::string(", ") + text;
+    }
+    Fail(v, Key(name), "expected one of " + allowed + (v.IsScalar() ? ", got " + v.Scalar() : ""));
+  }
+
+  Vec2 Vector(const std::string& name, const Vec2& fallback, double bound = 1e6) {
+    const YAML::Node v = Take(name);
+    if (!v) return fallback;
+    return CheckVector(v, Key(name), bound);
+  }
+
+  Vec2 CheckVector(const YAML::Node& v, const std::string& key, double bound = 1e6) const {
+    if (!v.IsSequence() || v.size() != 2) Fail(v, key, "expected [x, y]");
+    return Vec2(CheckDouble(v[0], key + "[0]", -bound, bound),
+                CheckDouble(v[1], key + "[1]", -bound, bound));
+  }
+
+  YAML::Node Sequence(const std::string& name) {
+    const YAML::Node v = Take(name);
+    if (v && !v.IsSequence()) Fail(v, Key(name), "expected a list");
+    return v;
+  }
+
+  Fields Sub(const std::string& name) {
+    const YAML::Node v = Take(name);
+    return Fields(v ? v : YAML::Node(YAML::NodeType::Map), Key(name), source_);
+  }
+
+  /// Rejects every key that was not consumed.
+  void Finish() const {
+    for (const auto& kv : node_) {
+      const std::string name = kv.first.as<std::string>();
+      if (!used_.count(name)) Fail(kv.first, Key(name), "unknown key");
+    }
+  }
+
+  const YAML::Node& node() const { return node_; }
+  const std::string& source() const { return source_; }
+
+ private:
+  YAML::Node node_;
+  std::string path_;
+  const std::string& source_;
+  std::set<std::string> used_;
+};
+
+constexpr double kBig = 1e6;
+
+void ParseAgent(Fields f, AgentParams& a) {
+  a.mass_kg = f.Double("mass_kg", a.mass_kg, 0.0, kBig, true);
+  a.damping_Nspm = f.Double("damping_Nspm", a.damping_Nspm, 0.0, kBig);
+  a.extra_damping_Nspm = f.Double("extra_damping_Nspm", a.extra_damping_Nspm, 0.0, kBig);
+  a.charge_C = f.Double("charge_C", a.charge_C, 0.0, kBig, true);
+  a.max_speed_mps = f.Double("max_speed_mps", a.max_speed_mps, 0.0, kBig);
+  f.Finish();
+}
+
+double Gain(Fields& f, const std::string& name, double scaled) {
+  const YAML::Node v = f.node()[name];
+  if (v && v.IsScalar() && v.Scalar() == "auto") {
+    f.Take(name);
+    return scaled;
+  }
+  return f.Double(name, scaled, 0.0, kBig);
+}
+
+void ParseFormation(Fields f, FormationParams& p) {
+  p.alpha_m = f.Double("alpha_m", p.alpha_m, 0.0, kBig, true);
+  // Default "auto": the paper's scaling with alpha (model notes 1).
+  p.k_sk = Gain(f, "k_sk", ScaledAttractionGain(p.alpha_m));
+  p.k_r = Gain(f, "k_r", ScaledRepulsionGain(p.alpha_m));
+  if (p.k_sk <= 0.0) f.Fail(f.node()["k_sk"], f.Key("k_sk"), "must be > 0");
+  f.Finish();
+}
+
+void ParseAvoidance(Fields f, AvoidanceParams& a) {
+  a.k_oa = f.Double("k_oa", a.k_oa, 0.0, kBig);
+  a.tau_per_m = f.Double("tau_per_m", a.tau_per_m, 0.0, kBig);
+  a.k_p = f.Double("k_p", a.k_p, 0.0, kBig);
+  a.min_distance_m = f.Double("min_distance_m", a.min_distance_m, 0.0, kBig, true);
+  a.entry_force = f.Choice<EntryForce>(
+      "entry_force", a.entry_force,
+      {{"formation", EntryForce::kFormation}, {"damping", EntryForce::kDamping}});
+  f.Finish();
+}
+
+void ParseLaw(Fields f, CentreLaw& law) {
+  law.kind = f.Choice<CentreLawKind>("kind", CentreLawKind::kNone,
+                                     {{"none", CentreLawKind::kNone},
+                                      {"constant", CentreLawKind::kConstant},
+                                      {"sinusoidal", CentreLawKind::kSinusoidal},
+                                      {"waypoints", CentreLawKind::kWaypoints}});
+  law.force_N = f.Vector("force_N", law.force_N);
+  law.amplitude_N = f.Double("amplitude_N", law.amplitude_N, -kBig, kBig);
+  law.length_m = f.Double("length_m", law.length_m, 0.0, kBig, true);
+  law.waypoint_gain_Npm = f.Double("gain_Npm", law.waypoint_gain_Npm, 0.0, kBig, true);
+  law.max_force_N = f.Double("max_force_N", law.max_force_N, 0.0, kBig, true);
+  law.waypoint_tolerance_m = f.Double("tolerance_m", law.waypoint_tolerance_m, 0.0, kBig, true);
+  if (const YAML::Node wps = f.Sequence("waypoints_m")) {
+    for (size_t i = 0; i < wps.size(); ++i) {
+      law.waypoints_m.push_back(f.CheckVector(wps[i], f.Key("waypoints_m") + "[" + std::to_string(i) + "]"));
+    }
+    if (law.waypoints_m.size() > 256) f.Fail(wps, f.Key("waypoints_m"), "at most 256 waypoints");
+  }
+  if (law.kind == CentreLawKind::kWaypoints && law.waypoints_m.empty()) {
+    f.Fail(f.node(), f.Key("waypoints_m"), "the waypoints law needs at least one waypoint");
+  }
+  f.Finish();
+}
+
+void ParseCentre(Fields f, Scenario& s) {
+  s.centre_initial.p_m = f.Vector("position_m", s.centre_initial.p_m);
+  s.centre_initial.v_mps = f.Vector("velocity_mps", s.centre_initial.v_mps);
+  ParseLaw(f.Sub("law"), s.navigation.centre_law);
+  f.Finish();
+}
+
+void ParseObstacles(Fields& top, Scenario& s) {
+  const YAML::Node list = top.Sequence("obstacles");
+  if (!list) return;
+  if (list.size() > static_cast<size_t>(kMaxObstacles)) {
+    top.Fail(list, "obstacles", "at most " + std::to_string(kMaxObstacles) + " obstacles");
+  }
+  std::set<int> ids;
+  for (size_t i = 0; i < list.size(); ++i) {
+    Fields f(list[i], "obstacles[" + std::to_string(i) + "]", top.source());
+    Obstacle o;
+    o.id = f.Int("id", static_cast<int>(i), 0, 1 << 30);
+    if (!ids.insert(o.id).second) f.Fail(f.node()["id"], f.Key("id"), "duplicate obstacle id " + std::to_string(o.id));
+    o.shape = f.Choice<ObstacleShape>("shape", ObstacleShape::kRectangle,
+                                      {{"rectangle", ObstacleShape::kRectangle},
+                                       {"circle", ObstacleShape::kCircle}});
+    if (!f.Has("centre_m")) f.Fail(f.node(), f.Key("centre_m"), "missing (the obstacle's centre)");
+    o.centre_m = f.Vector("centre_m", o.centre_m);
+    if (o.shape == ObstacleShape::kRectangle) {
+      o.half_extent_m = f.Vector("half_extent_m", o.half_extent_m);
+      if (o.half_extent_m.minCoeff() <= 0.0) {
+        f.Fail(f.node()["half_extent_m"], f.Key("half_extent_m"), "half sides must be > 0");
+      }
+    } else {
+      o.radius_m = f.Double("radius_m", o.radius_m, 0.0, kBig, true);
+    }
+    o.influence_m = f.Double("influence_m", o.influence_m, 0.0, kBig, true);
+    f.Finish();
+    s.navigation.obstacles.push_back(o);
+  }
+}
+
+void ParseRobots(Fields& top, Scenario& s) {
+  const YAML::Node list = top.Sequence("robots");
+  if (!list || list.size() == 0) top.Fail(top.node(), "robots", "missing: a scenario needs robots");
+  if (list.size() > static_cast<size_t>(kMaxRobots)) {
+    top.Fail(list, "robots", "at most " + std::to_string(kMaxRobots) + " robots");
+  }
+  std::set<int> ids;
+  for (size_t i = 0; i < list.size(); ++i) {
+    Fields f(list[i], "robots[" + std::to_string(i) + "]", top.source());
+    RobotSpec r;
+    r.id = f.Int("id", static_cast<int>(i) + 1, 0, kMaxRobots * 1000);
+    if (!ids.insert(r.id).second) f.Fail(f.node()["id"] ? f.node()["id"] : f.node(), f.Key("id"), "duplicate robot id " + std::to_string(r.id));
+    if (!f.Has("position_m")) f.Fail(f.node(), f.Key("position_m"), "missing (initial position)");
+    r.position_m = f.Vector("position_m", r.position_m);
+    r.heading_rad = f.Double("heading_rad", r.heading_rad, -10.0, 10.0);
+    for (const Obstacle& o : s.navigation.obstacles) {
+      if (IsInside(o, r.position_m)) {
+        f.Fail(f.node()["position_m"], f.Key("position_m"),
+               "robot " + std::to_string(r.id) + " starts inside obstacle " + std::to_string(o.id));
+      }
+    }
+    f.Finish();
+    s.robots.push_back(r);
+  }
+  const size_t min_robots = s.kind == ScenarioKind::kTracking ? 1 : 2;
+  if (s.robots.size() < min_robots) {
+    top.Fail(list, "robots", "too few robots: " + std::to_string(s.robots.size()) + " (a " +
+                                 KindName(s.kind) + " scenario needs at least " +
+                                 std::to_string(min_robots) + ")");
+  }
+  std::sort(s.robots.begin(), s.robots.end(),
+            [](const RobotSpec& a, const RobotSpec& b) { return a.id < b.id; });
+}
+
+void ParseFaults(Fields& top, Scenario& s) {
+  const YAML::Node list = top.Sequence("faults");
+  if (!list) return;
+  for (size_t i = 0; i < list.size(); ++i) {
+    Fields f(list[i], "faults[" + std::to_string(i) + "]", top.source());
+    FaultSpec fault;
+    if (!f.Has("robot_id")) f.Fail(f.node(), f.Key("robot_id"), "missing");
+    fault.robot_id = f.Int("robot_id", 0, 0, kMaxRobots * 1000);
+    const bool known = std::any_of(s.robots.begin(), s.robots.end(),
+                                   [&](const RobotSpec& r) { return r.id == fault.robot_id; });
+    if (!known) f.Fail(f.node()["robot_id"], f.Key("robot_id"), "no robot with id " + std::to_string(fault.robot_id));
+    fault.time_s = f.Double("time_s", 0.0, 0.0, s.duration_s);
+    fault.kind = f.Choice<FaultKind>("kind", FaultKind::kLeave, {{"leave", FaultKind::kLeave}});
+    f.Finish();
+    s.faults.push_back(fault);
+  }
+}
+
+}  // namespace
+
+const char* KindName(ScenarioKind kind) {
+  switch (kind) {
+    case ScenarioKind::kNavigation: return "navigation";
+    case ScenarioKind::kTracking: return "tracking";
+    case ScenarioKind::kIntegrated: return "integrated";
+  }
+  return "?";
+}
+
+Scenario ParseScenario(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    std::ostringstream out;
+    out << source << ":" << e.mark.line + 1 << ":" << e.mark.column + 1 << ": " << e.msg;
+    throw ScenarioError(out.str());
+  }
+  if (!root || root.IsNull()) throw ScenarioError(source + ": empty scenario file");
+
+  Scenario s;
+  Fields top(root, "", source);
+  s.name = top.String("name", std::filesystem::path(source).stem().string());
+  s.description = top.String("description", "");
+  s.kind = top.Choice<ScenarioKind>("kind", ScenarioKind::kNavigation,
+                                    {{"navigation", ScenarioKind::kNavigation},
+                                     {"tracking", ScenarioKind::kTracking},
+                                     {"integrated", ScenarioKind::kIntegrated}});
+  s.duration_s = top.Double("duration_s", s.duration_s, 0.0, 1e5, true);
+  s.navigation.sample_time_s = top.Double("sample_time_s", s.navigation.sample_time_s, 0.0, 1.0, true);
+  s.navigation.substeps = top.Int("substeps", s.navigation.substeps, 1, 1000);
+  if (s.duration_s / s.navigation.sample_time_s > 1e8) {
+    top.Fail(root["duration_s"], "duration_s", "more than 1e8 samples");
+  }
+  ParseAgent(top.Sub("agent"), s.navigation.agent);
+  ParseFormation(top.Sub("formation"), s.navigation.formation);
+  ParseAvoidance(top.Sub("avoidance"), s.navigation.avoidance);
+  ParseCentre(top.Sub("centre"), s);
+  ParseObstacles(top, s);
+  ParseRobots(top, s);
+  ParseFaults(top, s);
+  {
+    Fields out = top.Sub("output");
+    s.output.every_n_steps = out.Int("every_n_steps", s.output.every_n_steps, 1, 1 << 30);
+    s.output.plots = out.Bool("plots", s.output.plots);
+    out.Finish();
+  }
+  top.Finish();
+  return s;
+}
+
+Scenario LoadScenario(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ScenarioError(path + ": cannot open scenario file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseScenario(text.str(), path);
+}
+
+}  // namespace formation::io

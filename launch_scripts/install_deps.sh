@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs the Debian packages this project builds, runs and tests with.
+# Idempotent: packages already present are left alone; apt-get runs only when
+# something is missing. Must run as root (or with sudo available) on Debian 12.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config      # compiler and build system
+  libeigen3-dev                          # core math
+  libyaml-cpp-dev                        # scenario files
+  libcli11-dev                           # command lines
+  libspdlog-dev libfmt-dev               # logging
+  nlohmann-json3-dev                     # metrics / JSON lines
+  libgtest-dev                           # unit tests
+  cyclonedds-dev cyclonedds-tools        # DDS C API, idlc, ddsperf
+  python3 python3-matplotlib python3-numpy  # plots
+  iproute2 openssl procps                # namespaces, certificates, process tools
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install_deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "install_deps: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install_deps: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  SUDO=sudo
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "install_deps: done"

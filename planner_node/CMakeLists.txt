@@ -1,0 +1,1 @@
+# placeholder: filled in by the multi-process work (issue 4)

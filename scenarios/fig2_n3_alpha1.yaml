@@ -1,0 +1,19 @@
+name: fig2_n3_alpha1
+description: >
+  Paper Fig. 2 (left): three agents, alpha = 1 m, fixed centre at the origin,
+  3 s. The paper does not give the initial positions for Fig. 2; we use the
+  alpha = 1 swarming start of Section III.C (its first three agents). Expected: an equilateral triangle of radius
+  r* = 1.341 m (force balance, not alpha) within about 1.3 s.
+kind: navigation
+duration_s: 3.0
+sample_time_s: 0.01
+substeps: 5
+formation:
+  alpha_m: 1.0      # k_sk and k_r default to the paper's scaling: 33.3, 111.1
+centre:
+  position_m: [0.0, 0.0]
+  law: {kind: none}
+robots:
+  - {id: 1, position_m: [0.0, 2.0]}
+  - {id: 2, position_m: [1.0, 2.0]}
+  - {id: 3, position_m: [2.0, 0.0]}

@@ -1,0 +1,124 @@
+// Scenario files: every paper scenario loads; every kind of bad input is
+// rejected with a message naming the file, the line and the key.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "formation_io/scenario_file.hpp"
+#include "test_support.hpp"
+
+namespace formation::io {
+namespace {
+
+const char* kValid = R"(name: t
+duration_s: 2.0
+formation: {alpha_m: 1.0}
+centre:
+  position_m: [0, 0]
+obstacles:
+  - {id: 1, shape: circle, centre_m: [5, 5], radius_m: 1.0, influence_m: 1.0}
+robots:
+  - {id: 1, position_m: [0, 2]}
+  - {id: 2, position_m: [1, 2]}
+)";
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseScenario(text, "bad.yaml");
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+/// Replaces the first occurrence of `from` in the valid scenario.
+std::string Edit(const std::string& from, const std::string& to) {
+  std::string s = kValid;
+  const size_t at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return s.replace(at, from.size(), to);
+}
+
+TEST(ScenarioFile, ValidTextLoadsWithDefaults) {
+  const Scenario s = ParseScenario(kValid, "ok.yaml");
+  EXPECT_EQ(s.robots.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.navigation.formation.k_sk, ScaledAttractionGain(1.0));
+  EXPECT_DOUBLE_EQ(s.navigation.formation.k_r, ScaledRepulsionGain(1.0));
+  EXPECT_DOUBLE_EQ(s.navigation.agent.extra_damping_Nspm, 9.0);
+  EXPECT_EQ(s.StepCount(), 200);
+}
+
+TEST(ScenarioFile, EveryShippedScenarioLoads) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(test::SourcePath("scenarios"))) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().string());
+    EXPECT_NO_THROW(LoadScenario(entry.path().string()));
+    ++count;
+  }
+  EXPECT_GE(count, 6);
+}
+
+struct BadCase {
+  const char* name;
+  std::string text;
+  std::vector<std::string> expected;  ///< substrings of the message
+};
+
+class BadScenario : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadScenario, IsRejectedWithFileLineAndKey) {
+  const BadCase& c = GetParam();
+  const std::string message = ErrorOf(c.text);
+  ASSERT_FALSE(message.empty()) << "accepted: " << c.text;
+  EXPECT_EQ(message.rfind("bad.yaml:", 0), 0u) << message;
+  for (const std::string& part : c.expected) {
+    EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadScenario,
+    ::testing::Values(
+        BadCase{"unknown_key", Edit("duration_s: 2.0", "duration_s: 2.0\nduraton_s: 3"),
+                {":3:1:", "duraton_s", "unknown key"}},
+        BadCase{"nested_unknown_key", Edit("{alpha_m: 1.0}", "{alpha_m: 1.0, ksk: 3}"),
+                {":3:", "formation.ksk", "unknown key"}},
+        BadCase{"wrong_type", Edit("duration_s: 2.0", "duration_s: long"),
+                {":2:", "duration_s", "expected a number"}},
+        BadCase{"out_of_range", Edit("{alpha_m: 1.0}", "{alpha_m: -1.0}"),
+                {":3:", "formation.alpha_m", "out of range"}},
+        BadCase{"not_finite", Edit("{alpha_m: 1.0}", "{alpha_m: .nan}"),
+                {":3:", "formation.alpha_m", "finite"}},
+        BadCase{"infinite_position", Edit("[0, 2]", "[.inf, 2]"),
+                {":9:", "robots[0].position_m[0]", "finite"}},
+        BadCase{"too_few_robots", Edit("  - {id: 2, position_m: [1, 2]}\n", ""),
+                {"robots", "too few robots"}},
+        BadCase{"duplicate_ids", Edit("{id: 2,", "{id: 1,"),
+                {":10:", "robots[1].id", "duplicate robot id 1"}},
+        BadCase{"inside_obstacle", Edit("[1, 2]", "[5.2, 4.9]"),
+                {":10:", "robots[1].position_m", "inside obstacle 1"}},
+        BadCase{"bad_enum", Edit("shape: circle", "shape: hexagon"),
+                {":7:", "obstacles[0].shape", "rectangle, circle"}},
+        BadCase{"vector_shape", Edit("[0, 0]", "[0, 0, 1]"),
+                {":5:", "centre.position_m", "expected [x, y]"}},
+        BadCase{"fault_unknown_robot", std::string(kValid) + "faults:\n  - {robot_id: 7, time_s: 1}\n",
+                {":12:", "faults[0].robot_id", "no robot with id 7"}},
+        BadCase{"fault_after_end", std::string(kValid) + "faults:\n  - {robot_id: 1, time_s: 9}\n",
+                {":12:", "faults[0].time_s", "out of range"}},
+        BadCase{"syntax", Edit("robots:", "robots: [unclosed"), {"bad.yaml:"}},
+        BadCase{"zero_sample_time", Edit("duration_s: 2.0", "duration_s: 2.0\nsample_time_s: 0"),
+                {":3:", "sample_time_s", "out of range"}}),
+    [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
+
+TEST(ScenarioFile, MissingFileIsAClearError) {
+  try {
+    LoadScenario("/nonexistent/x.yaml");
+    FAIL() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/x.yaml: cannot open"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace formation::io
