@@ -30,45 +30,31 @@ std::string DefaultPlotter() {
   return "";
 }
 
-formation::io::TrajectoryRow NavigationRow(double t_s, const formation::TeamMember& m,
-                                           size_t n_obstacles) {
-  formation::io::TrajectoryRow row;
-  row.time_s = t_s;
-  row.robot_id = m.robot_id;
-  row.nav_p_m = m.agent.p_m;
-  row.nav_v_mps = m.agent.v_mps;
-  row.centre_p_m = m.centre.p_m;
-  for (size_t j = 0; j < n_obstacles; ++j) {
-    row.zone_phase = std::max(row.zone_phase, static_cast<int>(m.agent.contacts[j].phase));
+/// Prints a coarse progress line on a terminal.
+class Progress {
+ public:
+  Progress(const std::string& name, long long total, bool enabled)
+      : name_(name), total_(total), enabled_(enabled && total > 0) {}
+  void Update(long long done) {
+    if (!enabled_ || done < next_) return;
+    std::cerr << "\r" << name_ << ": " << (100 * done / total_) << " %" << std::flush;
+    next_ += std::max(total_ / 10, 1LL);
   }
-  return row;
-}
-
-const char* EventName(formation::TeamEvent::Kind kind) {
-  switch (kind) {
-    case formation::TeamEvent::Kind::kRobotLeft: return "robot_left";
-    case formation::TeamEvent::Kind::kZoneEntered: return "zone_entered";
-    case formation::TeamEvent::Kind::kZoneLeft: return "zone_left";
+  ~Progress() {
+    if (enabled_) std::cerr << "\r" << name_ << ": 100 %\n";
   }
-  return "?";
-}
 
-int Run(const SimOptions& options) {
+ private:
+  std::string name_;
+  long long total_, next_ = 0;
+  bool enabled_;
+};
+
+/// Navigation-only run (paper Section III): point-mass agents.
+void RunNavigation(const formation::Scenario& scenario, formation::io::RunRecorder& recorder,
+                   Progress& progress) {
   using namespace formation;
-  const Scenario scenario = io::LoadScenario(options.scenario_path);
-  if (scenario.kind != ScenarioKind::kNavigation) {
-    throw io::ScenarioError(options.scenario_path + ": kind '" + io::KindName(scenario.kind) +
-                            "' is not supported by this build of formation_sim yet");
-  }
-  const std::string out = options.out_dir.empty() ? "runs/" + scenario.name : options.out_dir;
-  io::RunRecorder recorder(scenario, options.scenario_path, out);
-
-  const auto wall_start = std::chrono::steady_clock::now();
-  const bool show_progress = !options.quiet && isatty(STDERR_FILENO);
-  const long long steps = scenario.StepCount();
   const double dt = scenario.navigation.sample_time_s;
-  const size_t n_obstacles = scenario.navigation.obstacles.size();
-
   TeamState state = MakeTeamState(scenario);
   std::vector<TeamEvent> events;
   std::vector<io::TrajectoryRow> rows;
@@ -76,27 +62,72 @@ int Run(const SimOptions& options) {
   auto record = [&] {
     rows.clear();
     for (const TeamMember& m : state.members) {
-      if (m.active) rows.push_back(NavigationRow(state.step * dt, m, n_obstacles));
+      if (m.active) rows.push_back(io::NavigationRow(scenario.navigation, state.step * dt, m));
     }
     recorder.AddSample(state.step, rows, state.exchange);
   };
-
   record();
-  long long next_progress = steps / 10;
-  while (state.step < steps) {
+  while (state.step < scenario.StepCount()) {
     StepTeam(scenario, state, events);
-    for (const TeamEvent& e : events) {
-      const std::string detail =
-          e.kind == TeamEvent::Kind::kRobotLeft ? "scheduled" : "obstacle " + std::to_string(e.obstacle_id);
-      recorder.AddEvent(e.step * dt, e.robot_id, EventName(e.kind), detail);
-    }
+    for (const TeamEvent& e : events) recorder.AddEvent(e);
     record();
-    if (show_progress && state.step >= next_progress) {
-      std::cerr << "\r" << scenario.name << ": " << (100 * state.step / steps) << " %" << std::flush;
-      next_progress += steps / 10;
+    progress.Update(state.step);
+  }
+}
+
+/// Tracking-only (Section IV) and integrated (Section V) runs: real robots.
+void RunRobots(const formation::Scenario& scenario, formation::io::RunRecorder& recorder,
+               Progress& progress) {
+  using namespace formation;
+  const double dt = scenario.navigation.sample_time_s;
+  const OnboardModel onboard = scenario.Onboard();
+  const ScheduleSteps schedule = ToSteps(scenario.schedule, dt);
+  RobotTeamState state = MakeRobotTeamState(scenario);
+  std::vector<int> ids;
+  for (const RobotSpec& r : scenario.robots) ids.push_back(r.id);
+  TrackingMetrics tracking(ids);
+  std::vector<TeamEvent> events;
+  std::vector<MemberSample> samples;
+  std::vector<io::TrajectoryRow> rows;
+  std::vector<PeerState> team;
+  std::vector<Vec2> positions;
+  while (state.step < scenario.StepCount()) {
+    const long long step = state.step;
+    StepRobotTeam(scenario, onboard, state, events, samples);
+    for (const TeamEvent& e : events) recorder.AddEvent(e);
+    const SchedulePosition at = LocateStep(schedule, step + 1);
+    const bool batch_end = scenario.kind == ScenarioKind::kIntegrated && at.j == 0 && at.batch >= 0;
+    rows.clear();
+    team.clear();
+    positions.clear();
+    for (const MemberSample& s : samples) {
+      rows.push_back(io::RobotRow(step * dt, s));
+      team.push_back(s.nav);
+      positions.push_back(Vec2(s.pose.x_m, s.pose.y_m));
+      tracking.Add(s.robot_id, s.pose, s.out.reference, s.out.tracking, scenario.robot, dt, batch_end);
+    }
+    tracking.AddTeam(positions, scenario.navigation.obstacles);
+    recorder.AddSample(step, rows, team);
+    progress.Update(state.step);
+  }
+  recorder.AddTrackingMetrics(tracking);
+}
+
+int Run(const SimOptions& options) {
+  using namespace formation;
+  const Scenario scenario = io::LoadScenario(options.scenario_path);
+  const std::string out = options.out_dir.empty() ? "runs/" + scenario.name : options.out_dir;
+  io::RunRecorder recorder(scenario, options.scenario_path, out);
+
+  const auto wall_start = std::chrono::steady_clock::now();
+  {
+    Progress progress(scenario.name, scenario.StepCount(), !options.quiet && isatty(STDERR_FILENO));
+    if (scenario.kind == ScenarioKind::kNavigation) {
+      RunNavigation(scenario, recorder, progress);
+    } else {
+      RunRobots(scenario, recorder, progress);
     }
   }
-  if (show_progress) std::cerr << "\r" << scenario.name << ": 100 %\n";
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
@@ -105,7 +136,8 @@ int Run(const SimOptions& options) {
                                     std::to_string(scenario.duration_s / std::max(wall_s, 1e-9)) + "}");
   recorder.Finish(options.no_plots ? "" : (options.plotter.empty() ? DefaultPlotter() : options.plotter));
   if (!options.quiet) {
-    std::cout << "run complete: " << out << " (" << steps << " samples, " << wall_s << " s wall)\n";
+    std::cout << "run complete: " << out << " (" << scenario.StepCount() << " samples, " << wall_s
+              << " s wall)\n";
   }
   return 0;
 }

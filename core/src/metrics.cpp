@@ -59,4 +59,50 @@ void RunMetrics::Add(const NavigationModel& model, double t_s, std::span<const P
   last_team_size_ = static_cast<int>(team.size());
 }
 
+TrackingMetrics::TrackingMetrics(const std::vector<int>& robot_ids)
+    : robots_(robot_ids.size()), last_mode_(robot_ids.size(), -1) {
+  for (size_t i = 0; i < robot_ids.size(); ++i) robots_[i].robot_id = robot_ids[i];
+}
+
+void TrackingMetrics::Add(int robot_id, const RobotState& pose, const Reference& ref,
+                          const TrackingOutput& out, const RobotParams& limits, double dt_s,
+                          bool batch_end) {
+  size_t i = 0;
+  while (i < robots_.size() && robots_[i].robot_id != robot_id) ++i;
+  if (i == robots_.size()) return;
+  RobotTrackingStats& r = robots_[i];
+  ModeErrorStats& m = r.by_mode[static_cast<size_t>(out.mode)];
+  const Eigen::Vector3d e(out.rho_e_m, out.phi_e_rad, out.theta_e_rad);
+  ++m.samples;
+  m.sum_sq += e.cwiseAbs2();
+  m.max_abs = m.max_abs.cwiseMax(e.cwiseAbs());
+  const int mode = static_cast<int>(out.mode);
+  if (last_mode_[i] >= 0 && last_mode_[i] != mode) ++r.mode_switches;
+  last_mode_[i] = mode;
+  r.peak_torque_Nm =
+      std::max({r.peak_torque_Nm, std::abs(out.torques.left_Nm), std::abs(out.torques.right_Nm)});
+  constexpr double kAtLimit = 1.0 - 1e-9;
+  if (std::abs(pose.v_mps) >= kAtLimit * limits.max_speed_mps ||
+      std::abs(pose.omega_radps) >= kAtLimit * limits.max_turn_rate_radps) {
+    r.saturated_s += dt_s;
+  }
+  r.max_speed_mps = std::max(r.max_speed_mps, std::abs(pose.v_mps));
+  r.max_turn_rate_radps = std::max(r.max_turn_rate_radps, std::abs(pose.omega_radps));
+  const double position_error = std::hypot(pose.x_m - ref.x_m, pose.y_m - ref.y_m);
+  if (batch_end) r.max_batch_end_error_m = std::max(r.max_batch_end_error_m, position_error);
+  r.final_position_error_m = position_error;
+}
+
+void TrackingMetrics::AddTeam(std::span<const Vec2> positions,
+                              std::span<const Obstacle> obstacles) {
+  for (size_t i = 0; i < positions.size(); ++i) {
+    for (size_t j = i + 1; j < positions.size(); ++j) {
+      min_distance_m_ = std::min(min_distance_m_, (positions[i] - positions[j]).norm());
+    }
+    for (const Obstacle& o : obstacles) {
+      min_clearance_m_ = std::min(min_clearance_m_, DistanceToBoundary(o, positions[i]).distance_m);
+    }
+  }
+}
+
 }  // namespace formation

@@ -1,8 +1,54 @@
 #include "formation/team.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace formation {
+
+namespace {
+
+/// Applies the faults due at `step` to any member type with robot_id/active.
+template <typename Member>
+bool ApplyFaults(const Scenario& scenario, long long step, std::vector<Member>& members,
+                 std::vector<TeamEvent>& events) {
+  bool changed = false;
+  for (const FaultSpec& fault : scenario.faults) {
+    if (FaultStep(fault, scenario.navigation.sample_time_s) != step) continue;
+    for (Member& m : members) {
+      if (m.robot_id == fault.robot_id && m.active) {
+        m.active = false;
+        changed = true;
+        events.push_back({TeamEvent::Kind::kRobotLeft, step, m.robot_id, -1});
+      }
+    }
+  }
+  return changed;
+}
+
+/// Appends zone entered/left events of one agent between two contact states.
+void ZoneEvents(const NavigationModel& model, long long step, int robot_id,
+                const std::array<ObstacleContact, kMaxObstacles>& before, const AgentState& after,
+                std::vector<TeamEvent>& events) {
+  for (size_t j = 0; j < model.obstacles.size(); ++j) {
+    const ZonePhase was = before[j].phase, now = after.contacts[j].phase;
+    if (was != ZonePhase::kInside && now == ZonePhase::kInside) {
+      events.push_back({TeamEvent::Kind::kZoneEntered, step, robot_id, model.obstacles[j].id});
+    } else if (was == ZonePhase::kInside && now != ZonePhase::kInside) {
+      events.push_back({TeamEvent::Kind::kZoneLeft, step, robot_id, model.obstacles[j].id});
+    }
+  }
+}
+
+template <typename Member>
+void Publish(const std::vector<Member>& members, std::vector<PeerState>& exchange,
+             auto&& agent_of) {
+  exchange.clear();
+  for (const Member& m : members) {
+    if (m.active) exchange.push_back({m.robot_id, agent_of(m).p_m, agent_of(m).v_mps});
+  }
+}
+
+}  // namespace
 
 long long FaultStep(const FaultSpec& fault, double sample_time_s) {
   // The small tolerance absorbs the rounding of time_s / dt for times that
@@ -26,10 +72,24 @@ TeamState MakeTeamState(const Scenario& scenario) {
 }
 
 void PublishExchange(TeamState& state) {
-  state.exchange.clear();
-  for (const TeamMember& m : state.members) {
-    if (m.active) state.exchange.push_back({m.robot_id, m.agent.p_m, m.agent.v_mps});
+  Publish(state.members, state.exchange,
+          [](const TeamMember& m) -> const AgentState& { return m.agent; });
+}
+
+const char* EventName(TeamEvent::Kind kind) {
+  switch (kind) {
+    case TeamEvent::Kind::kRobotLeft:
+      return "robot_left";
+    case TeamEvent::Kind::kZoneEntered:
+      return "zone_entered";
+    case TeamEvent::Kind::kZoneLeft:
+      return "zone_left";
+    case TeamEvent::Kind::kModeSwitch:
+      return "mode_switch";
+    case TeamEvent::Kind::kBatchStart:
+      return "batch_start";
   }
+  return "?";
 }
 
 void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>& events) {
@@ -38,39 +98,117 @@ void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>
 
   // Stage 1: scheduled faults. A robot that leaves stops publishing, so it
   // drops out of this sample's exchange.
-  bool membership_changed = false;
-  for (const FaultSpec& fault : scenario.faults) {
-    if (FaultStep(fault, model.sample_time_s) != state.step) continue;
-    for (TeamMember& m : state.members) {
-      if (m.robot_id == fault.robot_id && m.active) {
-        m.active = false;
-        membership_changed = true;
-        events.push_back({TeamEvent::Kind::kRobotLeft, state.step, m.robot_id, -1});
-      }
-    }
-  }
-  if (membership_changed) PublishExchange(state);
+  if (ApplyFaults(scenario, state.step, state.members, events)) PublishExchange(state);
 
   // Stage 2: every active robot steps on the exchange of this sample.
   for (TeamMember& m : state.members) {
     if (!m.active) continue;
     const auto before = m.agent.contacts;
     StepNavigation(model, m.robot_id, state.exchange, m.agent, m.centre);
-    for (size_t j = 0; j < model.obstacles.size(); ++j) {
-      const ZonePhase was = before[j].phase, now = m.agent.contacts[j].phase;
-      if (was != ZonePhase::kInside && now == ZonePhase::kInside) {
-        events.push_back({TeamEvent::Kind::kZoneEntered, state.step, m.robot_id,
-                          model.obstacles[j].id});
-      } else if (was == ZonePhase::kInside && now != ZonePhase::kInside) {
-        events.push_back(
-            {TeamEvent::Kind::kZoneLeft, state.step, m.robot_id, model.obstacles[j].id});
-      }
-    }
+    ZoneEvents(model, state.step, m.robot_id, before, m.agent, events);
   }
 
   // Stage 3: the exchange at the start of the next sample.
   ++state.step;
   PublishExchange(state);
+}
+
+RobotTeamState MakeRobotTeamState(const Scenario& scenario) {
+  RobotTeamState state;
+  state.members.reserve(scenario.robots.size());
+  for (const RobotSpec& robot : scenario.robots) {
+    RobotMember m;
+    m.robot_id = robot.id;
+    m.pose.x_m = robot.position_m.x();
+    m.pose.y_m = robot.position_m.y();
+    m.pose.theta_rad = robot.heading_rad;
+    m.onboard = MakeOnboardState(m.pose, scenario.centre_initial);
+    state.members.push_back(m);
+  }
+  state.exchange.reserve(scenario.robots.size());
+  Publish(state.members, state.exchange,
+          [](const RobotMember& m) -> const AgentState& { return m.onboard.agent; });
+  return state;
+}
+
+int HighestZonePhase(const NavigationModel& model, const AgentState& agent) {
+  int phase = 0;
+  for (size_t j = 0; j < model.obstacles.size(); ++j) {
+    phase = std::max(phase, static_cast<int>(agent.contacts[j].phase));
+  }
+  return phase;
+}
+
+OnboardOutput StepTrackingOnly(const Scenario& scenario, int self_id, OnboardState& state,
+                               const RobotState& pose, double t_s) {
+  OnboardOutput out;
+  out.reference = UnicycleReferenceAt(scenario.reference, t_s);
+  out.tracking =
+      ComputeTracking(scenario.tracking, scenario.robot, pose, out.reference, state.tracker);
+  state.reference = out.reference;
+  state.agent.p_m = Vec2(out.reference.x_m, out.reference.y_m);
+  state.agent.v_mps = Vec2(out.reference.xd_mps, out.reference.yd_mps);
+  out.published = {self_id, state.agent.p_m, state.agent.v_mps};
+  return out;
+}
+
+void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotTeamState& state,
+                   std::vector<TeamEvent>& events, std::vector<MemberSample>& samples) {
+  events.clear();
+  samples.clear();
+  const NavigationModel& model = scenario.navigation;
+  const double dt = model.sample_time_s;
+  const double t = static_cast<double>(state.step) * dt;
+  auto agent_of = [](const RobotMember& m) -> const AgentState& { return m.onboard.agent; };
+
+  // Stage 1: scheduled faults; a robot that leaves stops and is dropped.
+  if (ApplyFaults(scenario, state.step, state.members, events)) {
+    Publish(state.members, state.exchange, agent_of);
+  }
+
+  // Stage 2: on-board software of every active robot, on this sample's exchange.
+  bool batch_logged = false;
+  for (RobotMember& m : state.members) {
+    if (!m.active) continue;
+    MemberSample sample;
+    sample.robot_id = m.robot_id;
+    sample.pose = m.pose;
+    sample.nav = {m.robot_id, m.onboard.agent.p_m, m.onboard.agent.v_mps};
+    sample.centre_m = m.onboard.centre.p_m;
+    sample.zone_phase = HighestZonePhase(model, m.onboard.agent);
+    const auto contacts_before = m.onboard.agent.contacts;
+    const TrackingMode mode_before = m.onboard.tracker.mode;
+    const bool had_mode = m.onboard.tracker.initialised;
+    sample.out =
+        scenario.kind == ScenarioKind::kTracking
+            ? StepTrackingOnly(scenario, m.robot_id, m.onboard, m.pose, t)
+            : StepOnboard(onboard, m.robot_id, m.onboard, {state.step, m.pose, state.exchange});
+    ZoneEvents(model, state.step, m.robot_id, contacts_before, m.onboard.agent, events);
+    if (had_mode && sample.out.tracking.mode != mode_before) {
+      TeamEvent e{TeamEvent::Kind::kModeSwitch, state.step, m.robot_id, -1};
+      e.from_mode = static_cast<int>(mode_before);
+      e.to_mode = static_cast<int>(sample.out.tracking.mode);
+      events.push_back(e);
+    }
+    if (sample.out.batch_started && !batch_logged) {
+      events.push_back({TeamEvent::Kind::kBatchStart, state.step, -1, -1});
+      batch_logged = true;
+    }
+    samples.push_back(sample);
+  }
+
+  // Stage 3: the world integrates the dynamics of every active robot.
+  size_t i = 0;
+  for (RobotMember& m : state.members) {
+    if (!m.active) continue;
+    const WheelTorques disturbance = DisturbanceTorque(scenario.disturbance, t, m.robot_id);
+    m.pose = StepRobot(scenario.robot, m.pose, samples[i++].out.tracking.torques, disturbance, dt,
+                       scenario.robot_substeps);
+  }
+
+  // Stage 4: the exchange at the start of the next sample.
+  ++state.step;
+  Publish(state.members, state.exchange, agent_of);
 }
 
 }  // namespace formation

@@ -10,6 +10,64 @@
 namespace formation::io {
 namespace fs = std::filesystem;
 
+TrajectoryRow NavigationRow(const NavigationModel& model, double t_s, const TeamMember& m) {
+  TrajectoryRow row;
+  row.time_s = t_s;
+  row.robot_id = m.robot_id;
+  row.nav_p_m = m.agent.p_m;
+  row.nav_v_mps = m.agent.v_mps;
+  row.centre_p_m = m.centre.p_m;
+  row.zone_phase = HighestZonePhase(model, m.agent);
+  return row;
+}
+
+TrajectoryRow RobotRow(double t_s, const MemberSample& s) {
+  TrajectoryRow row;
+  row.time_s = t_s;
+  row.robot_id = s.robot_id;
+  row.nav_p_m = s.nav.p_m;
+  row.nav_v_mps = s.nav.v_mps;
+  row.centre_p_m = s.centre_m;
+  row.zone_phase = s.zone_phase;
+  row.has_robot = true;
+  row.x_m = s.pose.x_m;
+  row.y_m = s.pose.y_m;
+  row.theta_rad = s.pose.theta_rad;
+  row.v_mps = s.pose.v_mps;
+  row.omega_radps = s.pose.omega_radps;
+  row.ref_x_m = s.out.reference.x_m;
+  row.ref_y_m = s.out.reference.y_m;
+  row.ref_theta_rad = s.out.reference.theta_rad;
+  row.mode = static_cast<int>(s.out.tracking.mode);
+  row.rho_e_m = s.out.tracking.rho_e_m;
+  row.phi_e_rad = s.out.tracking.phi_e_rad;
+  row.theta_e_rad = s.out.tracking.theta_e_rad;
+  row.tau_left_Nm = s.out.tracking.torques.left_Nm;
+  row.tau_right_Nm = s.out.tracking.torques.right_Nm;
+  return row;
+}
+
+const char* ModeName(int mode) {
+  switch (mode) {
+    case 0: return "forward";
+    case 1: return "reverse";
+    case 2: return "heading";
+  }
+  return "?";
+}
+
+std::string EventDetail(const TeamEvent& e) {
+  switch (e.kind) {
+    case TeamEvent::Kind::kRobotLeft: return "scheduled";
+    case TeamEvent::Kind::kZoneEntered:
+    case TeamEvent::Kind::kZoneLeft: return "obstacle " + std::to_string(e.obstacle_id);
+    case TeamEvent::Kind::kModeSwitch:
+      return std::string(ModeName(e.from_mode)) + "->" + ModeName(e.to_mode);
+    case TeamEvent::Kind::kBatchStart: return "";
+  }
+  return "";
+}
+
 RunRecorder::RunRecorder(const Scenario& scenario, const std::string& scenario_path,
                          const fs::path& out_dir)
     : scenario_(scenario),
@@ -49,6 +107,41 @@ void RunRecorder::AddSample(long long step, std::span<const TrajectoryRow> rows,
 void RunRecorder::AddEvent(double time_s, int robot_id, const std::string& event,
                            const std::string& detail) {
   events_.WriteLine(EventLine(time_s, robot_id, event, detail));
+}
+
+void RunRecorder::AddEvent(const TeamEvent& e) {
+  AddEvent(static_cast<double>(e.step) * scenario_.navigation.sample_time_s, e.robot_id,
+           EventName(e.kind), EventDetail(e));
+}
+
+void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
+  auto finite_or_null = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  nlohmann::json robots = nlohmann::json::array();
+  for (const RobotTrackingStats& r : metrics.robots()) {
+    nlohmann::json modes = nlohmann::json::object();
+    for (int mode = 0; mode < 3; ++mode) {
+      const ModeErrorStats& m = r.by_mode[static_cast<size_t>(mode)];
+      if (m.samples == 0) continue;
+      const Eigen::Vector3d rms = m.Rms();
+      modes[ModeName(mode)] = {{"samples", m.samples},
+                               {"rms_rho_e_m", rms[0]}, {"rms_phi_e_rad", rms[1]}, {"rms_theta_e_rad", rms[2]},
+                               {"max_rho_e_m", m.max_abs[0]}, {"max_phi_e_rad", m.max_abs[1]},
+                               {"max_theta_e_rad", m.max_abs[2]}};
+    }
+    robots.push_back({{"robot_id", r.robot_id},
+                      {"modes", modes},
+                      {"mode_switches", r.mode_switches},
+                      {"peak_torque_Nm", r.peak_torque_Nm},
+                      {"saturated_s", r.saturated_s},
+                      {"max_speed_mps", r.max_speed_mps},
+                      {"max_turn_rate_radps", r.max_turn_rate_radps},
+                      {"max_batch_end_position_error_m", r.max_batch_end_error_m},
+                      {"final_position_error_m", r.final_position_error_m}});
+  }
+  nlohmann::json doc = {{"robots", robots},
+                        {"min_robot_distance_m", finite_or_null(metrics.min_robot_distance_m())},
+                        {"min_robot_obstacle_clearance_m", finite_or_null(metrics.min_robot_clearance_m())}};
+  extra_metrics_.emplace_back("tracking", doc.dump());
 }
 
 void RunRecorder::AddMetrics(const std::string& key, const std::string& json_text) {

@@ -305,6 +305,82 @@ void ParseFaults(Fields& top, Scenario& s) {
   }
 }
 
+void ParseRobotParams(Fields f, Scenario& s) {
+  RobotParams& r = s.robot;
+  r.mass_kg = f.Double("mass_kg", r.mass_kg, 0.0, kBig, true);
+  r.inertia_kgm2 = f.Double("inertia_kgm2", r.inertia_kgm2, 0.0, kBig, true);
+  r.wheel_radius_m = f.Double("wheel_radius_m", r.wheel_radius_m, 0.0, kBig, true);
+  r.half_axle_m = f.Double("half_axle_m", r.half_axle_m, 0.0, kBig, true);
+  r.max_speed_mps = f.Double("max_speed_mps", r.max_speed_mps, 0.0, kBig, true);
+  r.max_turn_rate_radps = f.Double("max_turn_rate_radps", r.max_turn_rate_radps, 0.0, kBig, true);
+  s.robot_substeps = f.Int("substeps", s.robot_substeps, 1, 1000);
+  f.Finish();
+}
+
+void ParseDisturbance(Fields f, DisturbanceParams& d) {
+  d.kind = f.Choice<DisturbanceKind>("kind", d.kind,
+                                     {{"none", DisturbanceKind::kNone},
+                                      {"constant", DisturbanceKind::kConstant},
+                                      {"sinusoidal", DisturbanceKind::kSinusoidal},
+                                      {"random", DisturbanceKind::kRandom}});
+  d.amplitude_Nm = f.Vector("amplitude_Nm", d.amplitude_Nm);
+  d.frequency_hz = f.Double("frequency_hz", d.frequency_hz, 0.0, kBig, true);
+  d.seed = static_cast<std::uint64_t>(f.Int("seed", 0, 0, 1 << 30));
+  f.Finish();
+}
+
+void ParseTracking(Fields f, TrackingParams& t) {
+  t.k0 = f.Double("k0", t.k0, 0.0, kBig, true);
+  t.k1_per_s = f.Double("k1_per_s", t.k1_per_s, 0.0, kBig, true);
+  t.k2_per_s = f.Double("k2_per_s", t.k2_per_s, 0.0, kBig, true);
+  t.k3_position_per_s = f.Double("k3_position_per_s", t.k3_position_per_s, 0.0, kBig, true);
+  t.k3_heading_per_s = f.Double("k3_heading_per_s", t.k3_heading_per_s, 0.0, kBig, true);
+  t.p_diag = f.Vector("p_diag", t.p_diag);
+  t.q_diag = f.Vector("q_diag", t.q_diag);
+  if (t.p_diag.minCoeff() <= 0.0) f.Fail(f.node()["p_diag"], f.Key("p_diag"), "P must be positive definite");
+  if (t.q_diag.minCoeff() <= 0.0) f.Fail(f.node()["q_diag"], f.Key("q_diag"), "Q must be positive definite");
+  t.rho_deadband_m = f.Double("rho_deadband_m", t.rho_deadband_m, 0.0, kBig, true);
+  t.phi_deadband_rad = f.Double("phi_deadband_rad", t.phi_deadband_rad, 0.0, 3.2, true);
+  t.origin_m = f.Vector("origin_m", t.origin_m);
+  t.min_rho_m = f.Double("min_rho_m", t.min_rho_m, 0.0, kBig, true);
+  t.limit_k0 = f.Bool("limit_k0", t.limit_k0);
+  t.min_coupling = f.Double("min_coupling", t.min_coupling, 0.0, 1.0, true);
+  t.heading_mode_stops = f.Bool("heading_mode_stops", t.heading_mode_stops);
+  t.latch_direction_when_stationary =
+      f.Bool("latch_direction_when_stationary", t.latch_direction_when_stationary);
+  t.direction_hysteresis = f.Double("direction_hysteresis", t.direction_hysteresis, 0.0, 1.0);
+  f.Finish();
+}
+
+void ParseSchedule(Fields f, Scenario& s) {
+  IntegratedSchedule& c = s.schedule;
+  const double dt = s.navigation.sample_time_s;
+  c.hold_s = f.Double("hold_s", c.hold_s, 0.0, 1e5);
+  c.batch_s = f.Double("batch_s", c.batch_s, dt, 1e5);
+  c.generation_s = f.Double("generation_s", c.generation_s, dt, c.batch_s);
+  c.waypoint_period_s = f.Double("waypoint_period_s", c.waypoint_period_s, dt, c.generation_s);
+  const ScheduleSteps st = ToSteps(c, dt);
+  if (st.generation / st.waypoint > kMaxWaypointsPerBatch) {
+    f.Fail(f.node(), f.Key("waypoint_period_s"),
+           "more than " + std::to_string(kMaxWaypointsPerBatch) + " waypoints per batch");
+  }
+  if (st.generation % st.waypoint != 0) {
+    f.Fail(f.node(), f.Key("generation_s"), "must be a whole number of waypoint periods");
+  }
+  f.Finish();
+}
+
+void ParseReference(Fields f, UnicycleReferenceSpec& r) {
+  const Vec2 p = f.Vector("position_m", Vec2(r.start.x_m, r.start.y_m));
+  r.start.x_m = p.x();
+  r.start.y_m = p.y();
+  r.start.theta_rad = f.Double("heading_rad", r.start.theta_rad, -10.0, 10.0);
+  r.v_mps = f.Double("v_mps", r.v_mps, -kBig, kBig);
+  r.omega_radps = f.Double("omega_radps", r.omega_radps, -kBig, kBig);
+  r.stop_time_s = f.Double("stop_time_s", r.stop_time_s, 0.0, 1e9);
+  f.Finish();
+}
+
 }  // namespace
 
 const char* KindName(ScenarioKind kind) {
@@ -348,6 +424,11 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
   ParseObstacles(top, s);
   ParseRobots(top, s);
   ParseFaults(top, s);
+  ParseRobotParams(top.Sub("robot"), s);
+  ParseDisturbance(top.Sub("disturbance"), s.disturbance);
+  ParseTracking(top.Sub("tracking"), s.tracking);
+  ParseSchedule(top.Sub("schedule"), s);
+  ParseReference(top.Sub("reference"), s.reference);
   {
     Fields out = top.Sub("output");
     s.output.every_n_steps = out.Int("every_n_steps", s.output.every_n_steps, 1, 1 << 30);

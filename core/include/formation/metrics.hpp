@@ -2,11 +2,13 @@
 // tests check (regular polygon of the predicted radius, clearances).
 #pragma once
 
+#include <array>
 #include <limits>
 #include <span>
 #include <vector>
 
 #include "formation/navigation.hpp"
+#include "formation/tracking.hpp"
 
 namespace formation {
 
@@ -59,6 +61,53 @@ class RunMetrics {
   double converged_since_s_ = 0.0;
   int last_team_size_ = -1;
   FormationShape last_shape_;
+};
+
+/// Tracking statistics of one robot in one mode.
+struct ModeErrorStats {
+  long long samples = 0;
+  Eigen::Vector3d sum_sq = Eigen::Vector3d::Zero();  ///< sums of rho_e^2, phi_e^2, theta_e^2
+  Eigen::Vector3d max_abs = Eigen::Vector3d::Zero(); ///< max |rho_e|, |phi_e|, |theta_e|
+  Eigen::Vector3d Rms() const {
+    return samples > 0 ? Eigen::Vector3d((sum_sq / static_cast<double>(samples)).cwiseSqrt())
+                       : Eigen::Vector3d::Zero();
+  }
+};
+
+/// Execution-layer metrics of one robot over a run.
+struct RobotTrackingStats {
+  int robot_id = 0;
+  std::array<ModeErrorStats, 3> by_mode{};  ///< indexed by TrackingMode
+  int mode_switches = 0;
+  double peak_torque_Nm = 0.0;              ///< max |tau_L|, |tau_R|
+  double saturated_s = 0.0;                 ///< time with |v| or |omega| at its limit
+  double max_speed_mps = 0.0;               ///< max |v| seen
+  double max_turn_rate_radps = 0.0;         ///< max |omega| seen
+  double max_batch_end_error_m = 0.0;       ///< max |p - p_ref| at the last sample of a batch
+  double final_position_error_m = 0.0;      ///< |p - p_ref| at the last sample
+};
+
+/// Accumulates the execution-layer metrics of a robot team.
+class TrackingMetrics {
+ public:
+  explicit TrackingMetrics(const std::vector<int>& robot_ids);
+
+  /// Adds one robot's sample: its true state, the reference and the tracker's
+  /// output; `batch_end` marks the last sample of a batch.
+  void Add(int robot_id, const RobotState& pose, const Reference& ref,
+           const TrackingOutput& out, const RobotParams& limits, double dt_s, bool batch_end);
+  /// Adds the team geometry of the true robots at one sample.
+  void AddTeam(std::span<const Vec2> positions, std::span<const Obstacle> obstacles);
+
+  const std::vector<RobotTrackingStats>& robots() const { return robots_; }
+  double min_robot_distance_m() const { return min_distance_m_; }
+  double min_robot_clearance_m() const { return min_clearance_m_; }
+
+ private:
+  std::vector<RobotTrackingStats> robots_;
+  std::vector<int> last_mode_;
+  double min_distance_m_ = std::numeric_limits<double>::infinity();
+  double min_clearance_m_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace formation

@@ -7,6 +7,9 @@
 #include <vector>
 
 #include "formation/navigation.hpp"
+#include "formation/onboard.hpp"
+#include "formation/robot_dynamics.hpp"
+#include "formation/tracking.hpp"
 
 namespace formation {
 
@@ -48,6 +51,17 @@ struct Scenario {
   std::vector<RobotSpec> robots;  ///< sorted by ascending id after loading
   std::vector<FaultSpec> faults;
   OutputSpec output;
+
+  // Execution layer (tracking and integrated scenarios).
+  RobotParams robot;                 ///< differential-drive robot of every team member
+  int robot_substeps = 10;           ///< world integration substeps per sample
+  DisturbanceParams disturbance;     ///< tau_d on every robot (zero by default)
+  TrackingParams tracking;           ///< sliding-mode controller
+  IntegratedSchedule schedule;       ///< batches of Section V (integrated scenarios)
+  UnicycleReferenceSpec reference;   ///< the desired trajectory (tracking scenarios)
+
+  /// The on-board software's constant definition, as every robot holds it.
+  OnboardModel Onboard() const { return {navigation, robot, tracking, schedule}; }
 
   /// Number of samples of the run.
   long long StepCount() const {

@@ -17,12 +17,16 @@ long long FaultStep(const FaultSpec& fault, double sample_time_s);
 
 /// Something that happened during a sample, for the events file.
 struct TeamEvent {
-  enum class Kind : std::uint8_t { kRobotLeft, kZoneEntered, kZoneLeft };
+  enum class Kind : std::uint8_t { kRobotLeft, kZoneEntered, kZoneLeft, kModeSwitch, kBatchStart };
   Kind kind = Kind::kRobotLeft;
   long long step = 0;
   int robot_id = 0;
   int obstacle_id = -1;
+  int from_mode = 0, to_mode = 0;  ///< kModeSwitch: TrackingMode before and after
 };
+
+/// Name of an event kind as written in events.csv.
+const char* EventName(TeamEvent::Kind kind);
 
 /// Per-robot state of a navigation run, in the order of Scenario::robots.
 struct TeamMember {
@@ -49,5 +53,49 @@ void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>
 
 /// Rebuilds `state.exchange` from the active members (ascending id).
 void PublishExchange(TeamState& state);
+
+// ---------------------------------------------------------------------------
+// Teams of real robots (tracking and integrated scenarios)
+// ---------------------------------------------------------------------------
+
+/// One robot: its true state (owned by the world) and its on-board software.
+struct RobotMember {
+  int robot_id = 0;
+  bool active = true;
+  RobotState pose;       ///< true state, integrated by the world
+  OnboardState onboard;  ///< navigation + tracking on board
+};
+
+struct RobotTeamState {
+  long long step = 0;
+  std::vector<RobotMember> members;
+  std::vector<PeerState> exchange;  ///< navigation states published at `step`
+};
+
+/// What one robot did at one sample: the inputs it saw and what it output.
+struct MemberSample {
+  int robot_id = 0;
+  RobotState pose;           ///< true state at the start of the sample
+  PeerState nav;             ///< navigation state at the start of the sample (as published)
+  Vec2 centre_m = Vec2::Zero();  ///< centre copy at the start of the sample
+  int zone_phase = 0;        ///< highest obstacle phase at the start of the sample
+  OnboardOutput out;
+};
+
+RobotTeamState MakeRobotTeamState(const Scenario& scenario);
+
+/// Highest ZonePhase of an agent over the model's obstacles.
+int HighestZonePhase(const NavigationModel& model, const AgentState& agent);
+
+/// One sample of the robot team: faults, then every active robot's on-board
+/// step on the shared exchange (integrated: StepOnboard; tracking: the
+/// scenario's reference and the tracker), then the world integrates every
+/// active robot's dynamics with its torques (and the disturbance).
+void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotTeamState& state,
+                   std::vector<TeamEvent>& events, std::vector<MemberSample>& samples);
+
+/// The tracking-only on-board step: reference of the scenario at t_s, tracker.
+OnboardOutput StepTrackingOnly(const Scenario& scenario, int self_id, OnboardState& state,
+                               const RobotState& pose, double t_s);
 
 }  // namespace formation

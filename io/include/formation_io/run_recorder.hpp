@@ -10,9 +10,22 @@
 
 #include "formation/metrics.hpp"
 #include "formation/scenario.hpp"
+#include "formation/team.hpp"
 #include "formation_io/run_directory.hpp"
 
 namespace formation::io {
+
+/// Trajectory row of a navigation-only team member at t_s.
+TrajectoryRow NavigationRow(const NavigationModel& model, double t_s, const TeamMember& member);
+
+/// Trajectory row of a robot at one sample (tracking and integrated runs).
+TrajectoryRow RobotRow(double t_s, const MemberSample& sample);
+
+/// The detail column of an event ("obstacle 3", "forward->heading", ...).
+std::string EventDetail(const TeamEvent& event);
+
+/// Name of a tracking mode as written in events ("forward", "reverse", "heading").
+const char* ModeName(int mode);
 
 class RunRecorder {
  public:
@@ -28,6 +41,11 @@ class RunRecorder {
 
   /// Records an event (robot left, zone entered or left, mode switch, ...).
   void AddEvent(double time_s, int robot_id, const std::string& event, const std::string& detail);
+  /// Records a core event with its standard name and detail.
+  void AddEvent(const TeamEvent& event);
+
+  /// Adds the execution-layer metrics under "tracking" in metrics.json.
+  void AddTrackingMetrics(const TrackingMetrics& metrics);
 
   /// Extra key/values merged into metrics.json (e.g. the tracking metrics, DDS counters).
   void AddMetrics(const std::string& key, const std::string& json_text);

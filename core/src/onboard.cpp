@@ -1,0 +1,175 @@
+#include "formation/onboard.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace formation {
+
+Reference UnicycleReferenceAt(const UnicycleReferenceSpec& spec, double t_s) {
+  const bool moving = t_s < spec.stop_time_s;
+  const double t = std::min(t_s, spec.stop_time_s);
+  RobotState pose = AdvancePoseExact(spec.start, spec.v_mps, spec.omega_radps, t);
+  pose.v_mps = moving ? spec.v_mps : 0.0;
+  pose.omega_radps = moving ? spec.omega_radps : 0.0;
+  return UnicycleReference(pose, 0.0, 0.0);
+}
+
+ScheduleSteps ToSteps(const IntegratedSchedule& schedule, double dt) {
+  auto n = [dt](double s) { return static_cast<long long>(std::llround(s / dt)); };
+  return {n(schedule.hold_s), n(schedule.batch_s), n(schedule.generation_s),
+          n(schedule.waypoint_period_s)};
+}
+
+SchedulePosition LocateStep(const ScheduleSteps& steps, long long step) {
+  SchedulePosition pos;
+  if (step < steps.hold) return pos;
+  pos.batch = (step - steps.hold) / steps.batch;
+  pos.j = (step - steps.hold) % steps.batch;
+  pos.phase = pos.j == 0                  ? OnboardPhase::kReset
+              : pos.j <= steps.generation ? OnboardPhase::kGenerate
+                                          : OnboardPhase::kCatchUp;
+  return pos;
+}
+
+OnboardState MakeOnboardState(const RobotState& pose, const CentreState& centre) {
+  OnboardState s;
+  s.agent = MakeAgentState(Vec2(pose.x_m, pose.y_m));
+  s.centre = centre;
+  s.heading_hold_rad = pose.theta_rad;
+  s.reference = StationaryReference(pose.x_m, pose.y_m, pose.theta_rad);
+  return s;
+}
+
+namespace {
+/// Below this reference speed the heading is held, not taken from the path [m/s].
+constexpr double kMinHeadingSpeed_mps = 0.05;
+}  // namespace
+
+Reference WaypointReference(const OnboardState& state, double period_s, double tau_s,
+                            double fallback_heading_rad, double max_turn_rate_radps) {
+  const int last = state.waypoint_count - 1;
+  const double u_total = std::max(tau_s, 0.0) / period_s;
+  const int i = std::min(static_cast<int>(u_total), std::max(last - 1, 0));
+  Reference ref;
+  if (last < 1) {
+    ref = StationaryReference(state.waypoints[0].p_m.x(), state.waypoints[0].p_m.y(),
+                              fallback_heading_rad);
+    return ref;
+  }
+  // Cubic Hermite on [w_i, w_{i+1}] in u in [0, 1]; derivatives by the chain rule.
+  const double u = std::clamp(u_total - i, 0.0, 1.0);
+  const double T = period_s;
+  const Vec2 p0 = state.waypoints[i].p_m, p1 = state.waypoints[i + 1].p_m;
+  const Vec2 m0 = T * state.waypoints[i].v_mps, m1 = T * state.waypoints[i + 1].v_mps;
+  const double u2 = u * u, u3 = u2 * u;
+  const Vec2 p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 +
+                 (u3 - u2) * m1;
+  const Vec2 dp = ((6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 +
+                   (3 * u2 - 2 * u) * m1) /
+                  T;
+  const Vec2 ddp =
+      ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (T * T);
+  const Vec2 dddp = (12 * p0 + 6 * m0 - 12 * p1 + 6 * m1) / (T * T * T);
+  ref.x_m = p.x();
+  ref.y_m = p.y();
+  ref.xd_mps = dp.x();
+  ref.yd_mps = dp.y();
+  ref.xdd_mps2 = ddp.x();
+  ref.ydd_mps2 = ddp.y();
+  // Heading along the velocity: theta = atan2(y', x'), theta' = (x'y'' - y'x'')/|v|^2,
+  // theta'' from the quotient rule with the jerk. Below a crawl the heading
+  // is not defined by the path (its derivatives grow like 1/|v|^2 and
+  // 1/|v|^4): hold the previous heading with zero rates.
+  const double n = dp.squaredNorm();
+  if (n < kMinHeadingSpeed_mps * kMinHeadingSpeed_mps) {
+    ref.theta_rad = fallback_heading_rad;
+  } else {
+    const double c = Cross(dp, ddp);
+    const double dc = Cross(dp, dddp);
+    const double dn = 2.0 * dp.dot(ddp);
+    // Keep theta continuous with the fallback (no jump by 2 pi).
+    ref.theta_rad =
+        fallback_heading_rad + WrapToPi(std::atan2(dp.y(), dp.x()) - fallback_heading_rad);
+    // The robot cannot turn faster than its limit, so neither does the
+    // reference: where the path's turn rate exceeds it (a crawl through a
+    // bend), the rate is clamped and its derivative dropped.
+    const double rate = c / n;
+    if (std::abs(rate) > max_turn_rate_radps) {
+      ref.thetad_radps = std::copysign(max_turn_rate_radps, rate);
+      ref.thetadd_radps2 = 0.0;
+    } else {
+      ref.thetad_radps = rate;
+      ref.thetadd_radps2 = (dc * n - c * dn) / (n * n);
+    }
+  }
+  ref.stationary = false;
+  return ref;
+}
+
+OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& state,
+                          const OnboardInput& input) {
+  const double dt = model.navigation.sample_time_s;
+  const ScheduleSteps steps = ToSteps(model.schedule, dt);
+  const SchedulePosition at = LocateStep(steps, input.step);
+  OnboardOutput out;
+  out.phase = at.phase;
+
+  // Stage 1: the hold heading points along the first navigation segment,
+  // i.e. the formation force on the agent at its initial position.
+  if (!state.initialised) {
+    state.initialised = true;
+    const Vec2 f = FormationForce(model.navigation.formation, model.navigation.agent.charge_C,
+                                  self_id, state.agent.p_m, state.centre.p_m, input.team);
+    if (f.norm() > 1e-9) state.heading_hold_rad = std::atan2(f.y(), f.x());
+    state.reference = StationaryReference(input.pose.x_m, input.pose.y_m, state.heading_hold_rad);
+  }
+
+  // Stage 2: navigation layer.
+  switch (at.phase) {
+    case OnboardPhase::kHold:
+    case OnboardPhase::kCatchUp:
+      break;
+    case OnboardPhase::kReset: {
+      // Re-initialise the agent from the robot's actual pose and velocity.
+      state.agent.p_m = Vec2(input.pose.x_m, input.pose.y_m);
+      state.agent.v_mps =
+          input.pose.v_mps * Vec2(std::cos(input.pose.theta_rad), std::sin(input.pose.theta_rad));
+      state.waypoints[0] = {state.agent.p_m, state.agent.v_mps};
+      state.waypoint_count = 1;
+      out.batch_started = true;
+      break;
+    }
+    case OnboardPhase::kGenerate: {
+      StepNavigation(model.navigation, self_id, input.team, state.agent, state.centre);
+      if (at.j % steps.waypoint == 0 && state.waypoint_count <= kMaxWaypointsPerBatch) {
+        state.waypoints[state.waypoint_count++] = {state.agent.p_m, state.agent.v_mps};
+      }
+      break;
+    }
+  }
+
+  // Stage 3: reference. During generation and catch-up it runs one waypoint
+  // period behind the navigation layer; once past the last waypoint it stops
+  // there (stationary, enabling the heading mode).
+  if (at.phase == OnboardPhase::kGenerate || at.phase == OnboardPhase::kCatchUp) {
+    const double tau = static_cast<double>(at.j - steps.waypoint) * dt;
+    const double end =
+        static_cast<double>(state.waypoint_count - 1) * model.schedule.waypoint_period_s;
+    if (tau < end) {
+      state.reference = WaypointReference(state, model.schedule.waypoint_period_s, tau,
+                                          state.reference.theta_rad, model.robot.max_turn_rate_radps);
+    } else {
+      const NavWaypoint& w = state.waypoints[state.waypoint_count - 1];
+      state.reference = StationaryReference(w.p_m.x(), w.p_m.y(), state.reference.theta_rad);
+    }
+  }
+  out.reference = state.reference;
+
+  // Stage 4: sliding-mode tracking.
+  out.tracking =
+      ComputeTracking(model.tracking, model.robot, input.pose, state.reference, state.tracker);
+  out.published = {self_id, state.agent.p_m, state.agent.v_mps};
+  return out;
+}
+
+}  // namespace formation
