@@ -1,0 +1,59 @@
+// Conversions between the DDS message types (idl/formation.idl) and the core
+// library's types, and the checks every received sample passes before a
+// node uses it. Doubles cross the wire unchanged, so a value converted to a
+// message and back is the same bits.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "formation.h"
+#include "formation/scenario.hpp"
+#include "formation/team.hpp"
+
+namespace formation::transport {
+
+// ---- Mission (planner -> robots) ------------------------------------------
+
+/// The planner's mission for a scenario: formation parameters, centre law
+/// and initial centre. `waypoints` provides the storage the message's
+/// sequence points into (it must outlive the message).
+formation_msgs_Mission MissionFromScenario(const Scenario& scenario,
+                                           std::vector<formation_msgs_Waypoint>& waypoints);
+
+/// Applies a received mission to a robot's navigation model and centre.
+void ApplyMission(const formation_msgs_Mission& mission, NavigationModel& model,
+                  CentreState& centre);
+
+// ---- Obstacles (world -> robots) ------------------------------------------
+
+formation_msgs_ObstacleSet ObstacleSetFromScenario(const Scenario& scenario,
+                                                   std::vector<formation_msgs_Obstacle>& storage);
+std::vector<Obstacle> ObstaclesFromMessage(const formation_msgs_ObstacleSet& set);
+
+// ---- Robot outputs (robot -> world, peers) --------------------------------
+
+/// Fills a RobotOutput for step `step` from what the robot published and
+/// computed. `inside_mask` has bit j set when the agent is inside obstacle j.
+formation_msgs_RobotOutput MakeRobotOutput(int robot_id, long long step, double time_s,
+                                           const AgentState& agent, const CentreState& centre,
+                                           const NavigationModel& model,
+                                           const OnboardOutput* onboard);
+
+/// The navigation state a peer published, as the core's exchange entry.
+inline PeerState PeerFromOutput(const formation_msgs_RobotOutput& out) {
+  return {out.robot_id, Vec2(out.nav_x_m, out.nav_y_m), Vec2(out.nav_vx_mps, out.nav_vy_mps)};
+}
+
+/// Bit j set when the agent is inside obstacle j's influence zone (phase 1).
+std::uint16_t InsideMask(const NavigationModel& model, const AgentState& agent);
+
+// ---- Validation -------------------------------------------------------------
+
+/// Why a received sample was rejected (empty: accepted).
+std::string CheckRobotOutput(const formation_msgs_RobotOutput& out);
+std::string CheckWorldTick(const formation_msgs_WorldTick& tick);
+std::string CheckMission(const formation_msgs_Mission& mission);
+std::string CheckObstacleSet(const formation_msgs_ObstacleSet& set);
+
+}  // namespace formation::transport

@@ -1,0 +1,125 @@
+// QoS: an owning wrapper over dds_qos_t and one profile per topic.
+//
+// Every process must build the QoS of a topic with the same profile function
+// and the same arguments, for writers and readers alike. DDS matches a writer
+// and a reader only if the offered QoS is at least what is requested:
+//   - reliability: RELIABLE reader needs a RELIABLE writer;
+//   - durability: a TRANSIENT_LOCAL reader needs a TRANSIENT_LOCAL writer (a
+//     VOLATILE reader of a TRANSIENT_LOCAL writer matches but gets no history);
+//   - liveliness: writer lease <= reader lease;
+//   - deadline: writer period <= reader period.
+// A mismatch is silent except for the *_INCOMPATIBLE_QOS statuses (see
+// Writer::IncompatibleQos / Reader::IncompatibleQos) and WaitForMatched timing
+// out, so pass the same lease and deadline everywhere (take them from the
+// scenario, not from per-node defaults).
+//
+// Lockstep argument for the history depths (used below). The world publishes
+// tick k+1 only after it holds RobotOutput k of every active robot, and a
+// robot publishes output k only after it has taken tick k. Hence:
+//   - WorldTick: when tick k+1 reaches a robot, that robot has already taken
+//     tick k (it had to, to answer it). At most one unconsumed tick exists per
+//     participating reader, so KEEP_LAST 1 never overwrites a needed sample.
+//   - RobotOutput, read by the world: output k+1 of robot j needs tick k+1,
+//     which needs the world to have consumed output k of j. Depth 1 suffices.
+//   - RobotOutput, read by another robot i (neighbour state): robot j may
+//     publish output k+1 as soon as it has tick k+1, possibly before robot i
+//     has taken j's output k (tick k+1 and output k travel different paths).
+//     Output k+2 of j needs tick k+2, which needs i's output k+1, which needs
+//     i to have consumed j's output k. So at most two outputs of j (k and k+1)
+//     are unconsumed at i: depth 2 suffices, and is what the profile uses.
+// A reader that is not part of the lockstep loop (a logger, the planner, a
+// browser) may miss samples with these depths: it sees the latest ones.
+//
+// Liveliness: AUTOMATIC means Cyclone asserts it from its own threads, so a
+// busy main loop does not lose liveliness, but a crashed (kill -9) or stopped
+// (SIGSTOP) process does after about one lease (measured: 300 ms lease ->
+// detected after ~0.22 s; the default participant lease alone takes ~10 s).
+// A lease that is too short gives spurious losses on an overloaded machine
+// (2 cores, tens of processes): liveliness then comes back by itself, which
+// readers see as alive_count going up again.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <chrono>
+
+#include "formation_transport/duration.hpp"
+
+namespace formation::transport {
+
+// Owning, copyable, movable wrapper over dds_qos_t (dds_create_qos /
+// dds_copy_qos / dds_delete_qos).
+class Qos {
+ public:
+  // Empty QoS: every policy unset (the entity's defaults apply).
+  Qos();
+  ~Qos();
+  Qos(const Qos& other);
+  Qos& operator=(const Qos& other);
+  Qos(Qos&& other) noexcept;
+  Qos& operator=(Qos&& other) noexcept;
+
+  // For dds_qset_* / dds_qget_* and dds_create_*; never null unless moved from.
+  dds_qos_t* get() noexcept { return qos_; }
+  const dds_qos_t* get() const noexcept { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+namespace qos {
+
+// Default writer lease for the lockstep topics: long enough not to trip on a
+// loaded 2-core machine, short enough to detect a dead robot in about a second.
+inline constexpr Duration kDefaultLease = std::chrono::seconds(1);
+// Default: no deadline (lockstep steps have no fixed real-time period).
+inline constexpr Duration kNoDeadline = kInfinite;
+// How long a reliable write may block on a full writer history. KEEP_LAST
+// writers do not block on history, so this only bounds resource-limit stalls.
+inline constexpr Duration kMaxBlocking = std::chrono::milliseconds(100);
+
+// "formation/world_tick" (WorldTick, no key).
+//   RELIABLE: a lost tick would stall the lockstep.
+//   VOLATILE: a tick is only meaningful at its step; late joiners wait for the
+//     next one (and are admitted via the Ready barrier, not via history).
+//   KEEP_LAST 1: see the lockstep argument above.
+//   Liveliness AUTOMATIC, `lease`: robots notice a dead world within a lease.
+//   Deadline `deadline` (default none): a real-time run may set it to a few
+//     step periods to be told (REQUESTED_DEADLINE_MISSED) that the world is
+//     stalled but alive; a lockstep run should not, it has no fixed period.
+Qos WorldTick(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
+
+// "formation/robot_output" (RobotOutput, key robot_id: one instance per robot).
+//   RELIABLE: the world waits for every robot's output of the step.
+//   VOLATILE: only the current step matters.
+//   KEEP_LAST 2 per instance: see the lockstep argument above (1 would do for
+//     the world alone; 2 covers robots reading each other's outputs).
+//   Liveliness AUTOMATIC, `lease`: the world detects a crashed robot within
+//     about one lease (its instance becomes NOT_ALIVE_DISPOSED, its writer
+//     not alive; see Reader).
+//   Deadline as for WorldTick (per instance, i.e. per robot).
+Qos RobotOutput(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
+
+// "formation/obstacles" (ObstacleSet, no key).
+//   RELIABLE + TRANSIENT_LOCAL: static scene data that a robot starting after
+//     the world must still receive (served from the world's writer history).
+//   KEEP_LAST 1 (history and durability service): only the current set matters.
+//   Liveliness AUTOMATIC, infinite lease: nobody waits on this topic per step.
+Qos ObstacleSet();
+
+// "formation/mission" (Mission, no key).
+//   RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1: the planner publishes the current
+//     mission; late joiners get the latest one. A mission replaced before a
+//     late joiner started is not replayed: a late joiner must not need
+//     missions whose valid_from_step it has missed.
+Qos Mission();
+
+// "formation/ready" (Ready, key node: one instance per node).
+//   RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1 per node: the start-up barrier.
+//     A coordinator that starts (or matches) after a node announced itself
+//     still receives the announcement; a node that exits is disposed
+//     (auto-dispose on writer deletion) and drops out of the barrier.
+Qos Ready();
+
+}  // namespace qos
+}  // namespace formation::transport

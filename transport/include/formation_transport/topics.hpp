@@ -1,0 +1,59 @@
+// Topic names, in one place, and the type <-> descriptor <-> name <-> QoS map.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <string_view>
+
+#include "formation.h"
+#include "formation_transport/qos.hpp"
+
+namespace formation::transport {
+
+inline constexpr std::string_view kWorldTickTopic = "formation/world_tick";
+inline constexpr std::string_view kRobotOutputTopic = "formation/robot_output";
+inline constexpr std::string_view kObstaclesTopic = "formation/obstacles";
+inline constexpr std::string_view kMissionTopic = "formation/mission";
+inline constexpr std::string_view kReadyTopic = "formation/ready";
+
+// TopicTraits<T>: kName, Descriptor() and DefaultQos() (the qos:: profile with
+// default arguments) of each message type. Used by MakeTopic<T>(participant).
+template <class T>
+struct TopicTraits;
+
+template <>
+struct TopicTraits<formation_msgs_WorldTick> {
+  static constexpr std::string_view kName = kWorldTickTopic;
+  static const dds_topic_descriptor_t& Descriptor() { return formation_msgs_WorldTick_desc; }
+  static Qos DefaultQos() { return qos::WorldTick(); }
+};
+
+template <>
+struct TopicTraits<formation_msgs_RobotOutput> {
+  static constexpr std::string_view kName = kRobotOutputTopic;
+  static const dds_topic_descriptor_t& Descriptor() { return formation_msgs_RobotOutput_desc; }
+  static Qos DefaultQos() { return qos::RobotOutput(); }
+};
+
+template <>
+struct TopicTraits<formation_msgs_ObstacleSet> {
+  static constexpr std::string_view kName = kObstaclesTopic;
+  static const dds_topic_descriptor_t& Descriptor() { return formation_msgs_ObstacleSet_desc; }
+  static Qos DefaultQos() { return qos::ObstacleSet(); }
+};
+
+template <>
+struct TopicTraits<formation_msgs_Mission> {
+  static constexpr std::string_view kName = kMissionTopic;
+  static const dds_topic_descriptor_t& Descriptor() { return formation_msgs_Mission_desc; }
+  static Qos DefaultQos() { return qos::Mission(); }
+};
+
+template <>
+struct TopicTraits<formation_msgs_Ready> {
+  static constexpr std::string_view kName = kReadyTopic;
+  static const dds_topic_descriptor_t& Descriptor() { return formation_msgs_Ready_desc; }
+  static Qos DefaultQos() { return qos::Ready(); }
+};
+
+}  // namespace formation::transport

@@ -1,0 +1,191 @@
+#include "formation_transport/convert.hpp"
+
+#include <cmath>
+#include <initializer_list>
+
+namespace formation::transport {
+namespace {
+
+bool AllFinite(std::initializer_list<double> values) {
+  for (double v : values) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+formation_msgs_Mission MissionFromScenario(const Scenario& s,
+                                           std::vector<formation_msgs_Waypoint>& waypoints) {
+  const CentreLaw& law = s.navigation.centre_law;
+  waypoints.clear();
+  for (const Vec2& w : law.waypoints_m) waypoints.push_back({w.x(), w.y()});
+  formation_msgs_Mission m{};
+  m.valid_from_step = 0;
+  m.alpha_m = s.navigation.formation.alpha_m;
+  m.k_sk = s.navigation.formation.k_sk;
+  m.k_r = s.navigation.formation.k_r;
+  m.law_kind = static_cast<std::uint8_t>(law.kind);
+  m.force_x_N = law.force_N.x();
+  m.force_y_N = law.force_N.y();
+  m.amplitude_N = law.amplitude_N;
+  m.length_m = law.length_m;
+  m.waypoint_gain_Npm = law.waypoint_gain_Npm;
+  m.max_force_N = law.max_force_N;
+  m.waypoint_tolerance_m = law.waypoint_tolerance_m;
+  m.waypoints._maximum = static_cast<std::uint32_t>(waypoints.size());
+  m.waypoints._length = static_cast<std::uint32_t>(waypoints.size());
+  m.waypoints._buffer = waypoints.data();
+  m.waypoints._release = false;
+  m.centre_x0_m = s.centre_initial.p_m.x();
+  m.centre_y0_m = s.centre_initial.p_m.y();
+  return m;
+}
+
+void ApplyMission(const formation_msgs_Mission& m, NavigationModel& model, CentreState& centre) {
+  model.formation = {m.alpha_m, m.k_sk, m.k_r};
+  CentreLaw& law = model.centre_law;
+  law.kind = static_cast<CentreLawKind>(m.law_kind);
+  law.force_N = Vec2(m.force_x_N, m.force_y_N);
+  law.amplitude_N = m.amplitude_N;
+  law.length_m = m.length_m;
+  law.waypoint_gain_Npm = m.waypoint_gain_Npm;
+  law.max_force_N = m.max_force_N;
+  law.waypoint_tolerance_m = m.waypoint_tolerance_m;
+  law.waypoints_m.clear();
+  for (std::uint32_t i = 0; i < m.waypoints._length; ++i) {
+    law.waypoints_m.emplace_back(m.waypoints._buffer[i].x_m, m.waypoints._buffer[i].y_m);
+  }
+  centre = CentreState{};
+  centre.p_m = Vec2(m.centre_x0_m, m.centre_y0_m);
+}
+
+formation_msgs_ObstacleSet ObstacleSetFromScenario(const Scenario& s,
+                                                   std::vector<formation_msgs_Obstacle>& storage) {
+  storage.clear();
+  for (const Obstacle& o : s.navigation.obstacles) {
+    storage.push_back({o.id, static_cast<std::uint8_t>(o.shape), o.centre_m.x(), o.centre_m.y(),
+                       o.half_extent_m.x(), o.half_extent_m.y(), o.radius_m, o.influence_m});
+  }
+  formation_msgs_ObstacleSet set{};
+  set.obstacles._maximum = static_cast<std::uint32_t>(storage.size());
+  set.obstacles._length = static_cast<std::uint32_t>(storage.size());
+  set.obstacles._buffer = storage.data();
+  set.obstacles._release = false;
+  return set;
+}
+
+std::vector<Obstacle> ObstaclesFromMessage(const formation_msgs_ObstacleSet& set) {
+  std::vector<Obstacle> out;
+  for (std::uint32_t i = 0; i < set.obstacles._length; ++i) {
+    const formation_msgs_Obstacle& m = set.obstacles._buffer[i];
+    Obstacle o;
+    o.id = m.id;
+    o.shape = static_cast<ObstacleShape>(m.shape);
+    o.centre_m = Vec2(m.centre_x_m, m.centre_y_m);
+    o.half_extent_m = Vec2(m.half_x_m, m.half_y_m);
+    o.radius_m = m.radius_m;
+    o.influence_m = m.influence_m;
+    out.push_back(o);
+  }
+  return out;
+}
+
+std::uint16_t InsideMask(const NavigationModel& model, const AgentState& agent) {
+  std::uint16_t mask = 0;
+  for (size_t j = 0; j < model.obstacles.size(); ++j) {
+    if (agent.contacts[j].phase == ZonePhase::kInside) mask |= static_cast<std::uint16_t>(1u << j);
+  }
+  return mask;
+}
+
+formation_msgs_RobotOutput MakeRobotOutput(int robot_id, long long step, double time_s,
+                                           const AgentState& agent, const CentreState& centre,
+                                           const NavigationModel& model,
+                                           const OnboardOutput* onboard) {
+  formation_msgs_RobotOutput o{};
+  o.robot_id = robot_id;
+  o.step = step;
+  o.time_s = time_s;
+  o.nav_x_m = agent.p_m.x();
+  o.nav_y_m = agent.p_m.y();
+  o.nav_vx_mps = agent.v_mps.x();
+  o.nav_vy_mps = agent.v_mps.y();
+  o.centre_x_m = centre.p_m.x();
+  o.centre_y_m = centre.p_m.y();
+  o.centre_vx_mps = centre.v_mps.x();
+  o.centre_vy_mps = centre.v_mps.y();
+  o.waypoint_index = centre.waypoint_index;
+  o.zone_phase = static_cast<std::uint8_t>(HighestZonePhase(model, agent));
+  o.inside_mask = InsideMask(model, agent);
+  if (onboard) {
+    o.mode = static_cast<std::uint8_t>(onboard->tracking.mode);
+    o.ref_x_m = onboard->reference.x_m;
+    o.ref_y_m = onboard->reference.y_m;
+    o.ref_theta_rad = onboard->reference.theta_rad;
+    o.rho_e_m = onboard->tracking.rho_e_m;
+    o.phi_e_rad = onboard->tracking.phi_e_rad;
+    o.theta_e_rad = onboard->tracking.theta_e_rad;
+    o.tau_left_Nm = onboard->tracking.torques.left_Nm;
+    o.tau_right_Nm = onboard->tracking.torques.right_Nm;
+    o.batch_started = onboard->batch_started;
+  }
+  return o;
+}
+
+std::string CheckRobotOutput(const formation_msgs_RobotOutput& o) {
+  if (o.robot_id < 0 || o.robot_id >= kMaxRobots * 1000) return "robot id out of range";
+  if (!AllFinite({o.time_s, o.nav_x_m, o.nav_y_m, o.nav_vx_mps, o.nav_vy_mps, o.centre_x_m,
+                  o.centre_y_m, o.centre_vx_mps, o.centre_vy_mps, o.ref_x_m, o.ref_y_m,
+                  o.ref_theta_rad, o.rho_e_m, o.phi_e_rad, o.theta_e_rad, o.tau_left_Nm,
+                  o.tau_right_Nm})) {
+    return "non-finite value";
+  }
+  if (o.zone_phase > 2 || o.mode > 2) return "enumeration out of range";
+  return "";
+}
+
+std::string CheckWorldTick(const formation_msgs_WorldTick& t) {
+  if (t.step < 0) return "negative step";
+  if (!std::isfinite(t.time_s)) return "non-finite time";
+  if (t.robots._length > static_cast<std::uint32_t>(kMaxRobots)) return "too many robots";
+  for (std::uint32_t i = 0; i < t.robots._length; ++i) {
+    const formation_msgs_RobotPose& p = t.robots._buffer[i];
+    if (!AllFinite({p.x_m, p.y_m, p.theta_rad, p.v_mps, p.omega_radps})) return "non-finite pose";
+  }
+  return "";
+}
+
+std::string CheckMission(const formation_msgs_Mission& m) {
+  if (!AllFinite({m.alpha_m, m.k_sk, m.k_r, m.force_x_N, m.force_y_N, m.amplitude_N, m.length_m,
+                  m.waypoint_gain_Npm, m.max_force_N, m.waypoint_tolerance_m, m.centre_x0_m,
+                  m.centre_y0_m})) {
+    return "non-finite value";
+  }
+  if (m.alpha_m <= 0.0 || m.k_sk <= 0.0 || m.k_r < 0.0) return "formation parameters out of range";
+  if (m.law_kind > 3) return "unknown centre law";
+  if (m.law_kind == 2 && m.length_m <= 0.0) return "sinusoid length must be > 0";
+  if (m.law_kind == 3 && m.waypoints._length == 0) return "waypoint law without waypoints";
+  for (std::uint32_t i = 0; i < m.waypoints._length; ++i) {
+    if (!AllFinite({m.waypoints._buffer[i].x_m, m.waypoints._buffer[i].y_m})) {
+      return "non-finite waypoint";
+    }
+  }
+  return "";
+}
+
+std::string CheckObstacleSet(const formation_msgs_ObstacleSet& set) {
+  if (set.obstacles._length > static_cast<std::uint32_t>(kMaxObstacles))
+    return "too many obstacles";
+  for (std::uint32_t i = 0; i < set.obstacles._length; ++i) {
+    const formation_msgs_Obstacle& o = set.obstacles._buffer[i];
+    if (!AllFinite(
+            {o.centre_x_m, o.centre_y_m, o.half_x_m, o.half_y_m, o.radius_m, o.influence_m})) {
+      return "non-finite obstacle";
+    }
+    if (o.shape > 1 || o.influence_m <= 0.0) return "obstacle out of range";
+  }
+  return "";
+}
+
+}  // namespace formation::transport

@@ -1,0 +1,95 @@
+#include "formation_transport/qos.hpp"
+
+#include <new>
+#include <utility>
+
+#include "formation_transport/error.hpp"
+
+namespace formation::transport {
+namespace {
+
+dds_qos_t* NewQos() {
+  dds_qos_t* q = dds_create_qos();
+  if (q == nullptr) throw std::bad_alloc();
+  return q;
+}
+
+// The policies every profile shares: reliable, KEEP_LAST depth, liveliness
+// AUTOMATIC with `lease`, deadline `deadline`.
+Qos Base(int32_t depth, Duration lease, Duration deadline) {
+  Qos q;
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, ToDdsDuration(qos::kMaxBlocking));
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, depth);
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, ToDdsDuration(lease));
+  dds_qset_deadline(q.get(), ToDdsDuration(deadline));
+  return q;
+}
+
+Qos Volatile(int32_t depth, Duration lease, Duration deadline) {
+  Qos q = Base(depth, lease, deadline);
+  dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
+  return q;
+}
+
+// TRANSIENT_LOCAL is served from the writer's history; Cyclone sizes the part
+// of it kept for late joiners from the durability-service history, so set it
+// to the same KEEP_LAST depth explicitly.
+Qos TransientLocal(int32_t depth) {
+  Qos q = Base(depth, kInfinite, kInfinite);
+  dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, depth, DDS_LENGTH_UNLIMITED,
+                              DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  return q;
+}
+
+}  // namespace
+
+Qos::Qos() : qos_(NewQos()) {}
+
+Qos::~Qos() {
+  if (qos_ != nullptr) dds_delete_qos(qos_);
+}
+
+Qos::Qos(const Qos& other) : qos_(NewQos()) {
+  if (other.qos_ != nullptr) Check(dds_copy_qos(qos_, other.qos_), "dds_copy_qos");
+}
+
+Qos& Qos::operator=(const Qos& other) {
+  if (this != &other) {
+    Qos copy(other);
+    std::swap(qos_, copy.qos_);
+  }
+  return *this;
+}
+
+Qos::Qos(Qos&& other) noexcept : qos_(std::exchange(other.qos_, nullptr)) {}
+
+Qos& Qos::operator=(Qos&& other) noexcept {
+  if (this != &other) std::swap(qos_, other.qos_);
+  return *this;
+}
+
+namespace qos {
+
+Qos WorldTick(Duration lease, Duration deadline) {
+  return Volatile(1, lease, deadline);
+}
+
+Qos RobotOutput(Duration lease, Duration deadline) {
+  return Volatile(2, lease, deadline);
+}
+
+Qos ObstacleSet() {
+  return TransientLocal(1);
+}
+
+Qos Mission() {
+  return TransientLocal(1);
+}
+
+Qos Ready() {
+  return TransientLocal(1);
+}
+
+}  // namespace qos
+}  // namespace formation::transport
