@@ -21,6 +21,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(spdlog REQUIRED)
 
 # Dependencies point one way: nodes -> transport -> core (math).
 add_subdirectory(core)        # formation_core: the paper's math, no DDS/threads/I/O

@@ -1,1 +1,2 @@
-# placeholder: filled in by the multi-process work (issue 4)
+add_executable(planner_node planner_node.cpp)
+target_link_libraries(planner_node PRIVATE formation_transport formation_io formation_core)

@@ -1,1 +1,2 @@
-# placeholder: filled in by the multi-process work (issue 4)
+add_executable(robot_node robot_node.cpp)
+target_link_libraries(robot_node PRIVATE formation_transport formation_io formation_core)

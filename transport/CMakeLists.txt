@@ -8,13 +8,14 @@ add_library(formation_transport STATIC
   src/endpoint.cpp
   src/entity.cpp
   src/error.cpp
+  src/node_runtime.cpp
   src/participant.cpp
   src/qos.cpp
   src/reader.cpp
   src/topic.cpp
   src/waitset.cpp)
 target_include_directories(formation_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(formation_transport PUBLIC formation_msgs formation_core CycloneDDS::ddsc)
+target_link_libraries(formation_transport PUBLIC formation_msgs formation_core CycloneDDS::ddsc CLI11::CLI11 spdlog::spdlog)
 target_compile_features(formation_transport PUBLIC cxx_std_20)
 
 # The same loopback configuration as a file, for scripts and tools.

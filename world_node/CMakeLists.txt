@@ -1,1 +1,3 @@
-# placeholder: filled in by the multi-process work (issue 4)
+add_executable(world_node world_node.cpp)
+target_link_libraries(world_node PRIVATE formation_transport formation_io formation_core)
+target_compile_definitions(world_node PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -15,6 +15,11 @@ double Sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));
 }
 
+// sgn(s) of the reaching law, or sat(s / width) inside a boundary layer.
+double Switching(double s, double width) {
+  return width > 0.0 ? std::clamp(s / width, -1.0, 1.0) : Sgn(s);
+}
+
 // Everything the law needs at one instant: s, and s' = A z' + b with A upper
 // triangular, A = [[1, a01], [0, d]] (docs/tracking.md, section 4).
 struct Surface {
@@ -41,7 +46,7 @@ Surface HeadingSurface(const TrackingParams& p, const RobotState& r, const Refer
   const double e3 = WrapToPi(r.theta_rad - ref.theta_rad);
   const double e3_dot = r.omega_radps - ref.thetad_radps;
   // Desired speed along theta_d and its derivative.
-  const double v_d = ref.xd_mps * c + ref.yd_mps * sn;
+  const double v_d = ReferenceSpeed(ref);
   const double v_d_dot =
       ref.xdd_mps2 * c + ref.ydd_mps2 * sn + ref.thetad_radps * (-ref.xd_mps * sn + ref.yd_mps * c);
   out.s.x() = p.heading_mode_stops ? r.v_mps - v_d : 0.0;
@@ -93,7 +98,11 @@ Surface PositionSurface(const TrackingParams& p, const RobotState& r, const Refe
   const double e1 = rho_true - d.q.x();
   const double e2 = WrapToPi(phi - d.q.y());
   out.theta_e_rad = WrapToPi(r.theta_rad - d.q.z());
-  const double e3 = reverse ? WrapToPi(r.theta_rad - d.q.z() - kPi) : out.theta_e_rad;
+  // The law holds the heading TravelHeading (+ pi in reverse), i.e. theta_d
+  // plus pi when exactly one of "reverse mode" and "reference drives
+  // backwards" holds.
+  const bool flipped = reverse != ReferenceDrivesBackwards(p, ref);
+  const double e3 = flipped ? WrapToPi(r.theta_rad - d.q.z() - kPi) : out.theta_e_rad;
   const double e1_dot = rho_dot - d.q_dot.x();
   const double e2_dot = phi_dot - d.q_dot.y();
   const double e3_dot = omega - d.q_dot.z();
@@ -178,6 +187,19 @@ double WrapToPi(double angle_rad) {
   return a;
 }
 
+double ReferenceSpeed(const Reference& ref) {
+  return ref.xd_mps * std::cos(ref.theta_rad) + ref.yd_mps * std::sin(ref.theta_rad);
+}
+
+bool ReferenceDrivesBackwards(const TrackingParams& params, const Reference& ref) {
+  return params.direction_from_travel && !ref.stationary &&
+         ReferenceSpeed(ref) < -params.min_travel_speed_mps;
+}
+
+double TravelHeading(const TrackingParams& params, const Reference& ref) {
+  return ReferenceDrivesBackwards(params, ref) ? ref.theta_rad + kPi : ref.theta_rad;
+}
+
 Reference StationaryReference(double x_m, double y_m, double theta_rad) {
   Reference ref;
   ref.x_m = x_m;
@@ -233,12 +255,14 @@ TrackingMode SelectMode(const TrackingParams& params, const RobotState& robot, c
   const Vec2 dd(ref.x_m - params.origin_m.x(), ref.y_m - params.origin_m.y());
   const double rho_e = dr.norm() - dd.norm();
   const double phi_e = WrapToPi(std::atan2(dr.y(), dr.x()) - std::atan2(dd.y(), dd.x()));
-  const double theta_e = WrapToPi(robot.theta_rad - ref.theta_rad);
   if (ref.stationary && std::abs(rho_e) < params.rho_deadband_m &&
       std::abs(phi_e) < params.phi_deadband_rad) {
     return TrackingMode::kHeading;  // Eq. 14
   }
-  const double c = std::cos(theta_e);
+  // cos of the heading error from the direction of travel: cos(theta_e) for a
+  // reference that drives forwards (the paper's rule), -cos(theta_e) for one
+  // that drives backwards.
+  const double c = std::cos(robot.theta_rad - TravelHeading(params, ref));
   const bool was_position = previous.initialised && previous.mode != TrackingMode::kHeading;
   if (was_position && ref.stationary && params.latch_direction_when_stationary) {
     return previous.mode;
@@ -267,9 +291,13 @@ TrackingOutput ComputeTracking(const TrackingParams& params, const RobotParams& 
 
   const Surface f = EvaluateSurface(params, robot, ref, mode);
 
-  // Target s' = -Q s - P sgn(s); solve A z' = target - b (A upper triangular).
-  const Eigen::Vector2d target(-params.q_diag.x() * f.s.x() - params.p_diag.x() * Sgn(f.s.x()),
-                               -params.q_diag.y() * f.s.y() - params.p_diag.y() * Sgn(f.s.y()));
+  // Target s' = -Q s - P sgn(s) (or P sat(s/phi)); solve A z' = target - b
+  // (A upper triangular).
+  const Eigen::Vector2d target(
+      -params.q_diag.x() * f.s.x() -
+          params.p_diag.x() * Switching(f.s.x(), params.boundary_layer.x()),
+      -params.q_diag.y() * f.s.y() -
+          params.p_diag.y() * Switching(f.s.y(), params.boundary_layer.y()));
   const Eigen::Vector2d rhs = target - f.b;
   // Damped inverse for |d| < min_coupling (section 4.4). The relative margin
   // keeps |d| = min_coupling (the value limit_k0 produces, up to rounding)

@@ -183,7 +183,7 @@ void RunRecorder::Finish(const std::string& plotter) {
   dir_.WriteJson("metrics.json", doc);
 
   if (!plotter.empty() && scenario_.output.plots) {
-    const std::string command = plotter + " '" + dir_.File("").string() + "'";
+    const std::string command = plotter + " '" + dir_.File("").string() + "' >/dev/null";
     if (std::system(command.c_str()) != 0) {
       std::cerr << "warning: plotting failed (" << command << "); the run itself is complete\n";
     }

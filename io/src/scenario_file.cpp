@@ -349,6 +349,10 @@ void ParseTracking(Fields f, TrackingParams& t) {
   t.latch_direction_when_stationary =
       f.Bool("latch_direction_when_stationary", t.latch_direction_when_stationary);
   t.direction_hysteresis = f.Double("direction_hysteresis", t.direction_hysteresis, 0.0, 1.0);
+  t.direction_from_travel = f.Bool("direction_from_travel", t.direction_from_travel);
+  t.min_travel_speed_mps = f.Double("min_travel_speed_mps", t.min_travel_speed_mps, 0.0, kBig);
+  t.boundary_layer = f.Vector("boundary_layer", t.boundary_layer);
+  if (t.boundary_layer.minCoeff() < 0.0) f.Fail(f.node()["boundary_layer"], f.Key("boundary_layer"), "widths must be >= 0");
   f.Finish();
 }
 

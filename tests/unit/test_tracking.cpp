@@ -8,6 +8,7 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <vector>
 
 #include "formation/robot_dynamics.hpp"
 #include "formation/tracking.hpp"
@@ -176,6 +177,34 @@ TEST(TrackingSurface, VanishesOnTheReversedReference) {
   EXPECT_NEAR(std::abs(s_fwd.y()), tp.k3_position_per_s * kPi, 1e-9);
 }
 
+TEST(TrackingSurface, VanishesOnAReversingReference) {
+  // A reference driving backwards (v_d < 0 along theta_d): its direction of
+  // travel is theta_d + pi. A robot on it backs with it (reverse mode,
+  // heading theta_d); a robot facing its direction of travel drives forwards
+  // (forward mode, heading theta_d + pi). s = 0 exactly on both.
+  TrackingParams tp;
+  tp.origin_m = Vec2(0.0, -5.0);
+  RobotState pose;
+  pose.x_m = 1.0;
+  pose.y_m = 0.5;
+  pose.theta_rad = 0.8;
+  pose.v_mps = -1.2;
+  pose.omega_radps = -0.4;
+  const Reference ref = UnicycleReference(pose, 0.3, 0.1);
+  ASSERT_TRUE(ReferenceDrivesBackwards(tp, ref));
+  EXPECT_NEAR(WrapToPi(TravelHeading(tp, ref) - pose.theta_rad - kPi), 0.0, 1e-12);
+  EXPECT_NEAR(SlidingVariables(tp, pose, ref, TrackingMode::kReverse).norm(), 0.0, 1e-12);
+  RobotState facing = pose;
+  facing.theta_rad = pose.theta_rad + kPi;
+  facing.v_mps = -pose.v_mps;
+  EXPECT_NEAR(SlidingVariables(tp, facing, ref, TrackingMode::kForward).norm(), 0.0, 1e-12);
+  // The printed rule measures the heading from theta_d (+ pi in reverse):
+  // the same states are then off the surface by k3 pi in s_2.
+  tp.direction_from_travel = false;
+  EXPECT_NEAR(std::abs(SlidingVariables(tp, pose, ref, TrackingMode::kReverse).y()),
+              tp.k3_position_per_s * kPi, 1e-9);
+}
+
 TEST(TrackingSurface, TorquesRealiseTheCommandedAcceleration) {
   const TrackingParams tp;
   const RobotParams rp;
@@ -313,6 +342,39 @@ TEST(TrackingModes, HysteresisDelaysTheDirectionSwitch) {
   EXPECT_EQ(SelectMode(tp, slightly_back, moving, reverse), TrackingMode::kReverse);
   const RobotState clearly_back = PoseNear(moving, 0.5, 0.5, 0.5 * kPi + 0.3);
   EXPECT_EQ(SelectMode(tp, clearly_back, moving, forward), TrackingMode::kReverse);
+}
+
+TEST(TrackingModes, DirectionFromTravelForAReversingReference) {
+  // Reverse iff the robot faces away from the direction of travel. For a
+  // reference driving forwards that is the paper's cos(theta_e) < 0; for one
+  // driving backwards the rule is mirrored.
+  TrackingParams tp;
+  tp.origin_m = Vec2(0.0, -5.0);
+  const TrackerState fresh;
+  const Reference backwards = LineReference(0.0, -1.0);  // heading 0, v_d = -1
+  ASSERT_LT(ReferenceSpeed(backwards), 0.0);
+  const RobotState along = PoseNear(backwards, 0.3, 0.3, 0.2);         // faces theta_d
+  const RobotState facing = PoseNear(backwards, 0.3, 0.3, kPi - 0.2);  // faces the travel
+  EXPECT_EQ(SelectMode(tp, along, backwards, fresh), TrackingMode::kReverse);
+  EXPECT_EQ(SelectMode(tp, facing, backwards, fresh), TrackingMode::kForward);
+  // Hysteresis acts on the same cosine.
+  tp.direction_hysteresis = 0.2;
+  TrackerState forward;
+  forward.initialised = true;
+  forward.mode = TrackingMode::kForward;
+  const RobotState slightly_along = PoseNear(backwards, 0.3, 0.3, 0.5 * kPi - 0.1);
+  EXPECT_EQ(SelectMode(tp, slightly_along, backwards, forward), TrackingMode::kForward);
+  EXPECT_EQ(SelectMode(tp, PoseNear(backwards, 0.3, 0.3, 0.5 * kPi - 0.3), backwards, forward),
+            TrackingMode::kReverse);
+  tp.direction_hysteresis = 0.0;
+  // Slower than min_travel_speed: the direction of travel is theta_d.
+  const Reference crawl = LineReference(0.0, -0.5 * tp.min_travel_speed_mps);
+  EXPECT_FALSE(ReferenceDrivesBackwards(tp, crawl));
+  EXPECT_EQ(SelectMode(tp, along, crawl, fresh), TrackingMode::kForward);
+  // The printed rule.
+  tp.direction_from_travel = false;
+  EXPECT_EQ(SelectMode(tp, along, backwards, fresh), TrackingMode::kForward);
+  EXPECT_EQ(SelectMode(tp, facing, backwards, fresh), TrackingMode::kReverse);
 }
 
 TEST(TrackingModes, SwitchesAreCounted) {
@@ -501,8 +563,11 @@ TEST(TrackingConvergence, ReversePointFromFourQuadrants) {
   ExpectPointConvergence(kPi - 0.1, TrackingMode::kReverse);
 }
 
+// reference_backwards: the reference drives backwards, so the robot's
+// heading settles at theta_d in reverse and at theta_d + pi forwards.
 void ExpectMovingConvergence(const TrackingParams& tp, const ReferenceFn& reference,
-                             double heading_offset, bool reverse) {
+                             double heading_offset, bool reverse,
+                             bool reference_backwards = false) {
   const RobotParams rp;
   for (const Vec2& offset : {Vec2(0.5, 0.5), Vec2(-0.5, 0.5), Vec2(-0.5, -0.5), Vec2(0.5, -0.5)}) {
     SCOPED_TRACE(testing::Message()
@@ -523,8 +588,10 @@ void ExpectMovingConvergence(const TrackingParams& tp, const ReferenceFn& refere
           const Reference ref = reference(t);
           late_max_position_error =
               std::max(late_max_position_error, std::hypot(r.x_m - ref.x_m, r.y_m - ref.y_m));
-          // Reverse: theta_e settles near pi (the robot backs along the path).
-          const double heading_error = reverse ? WrapToPi(out.theta_e_rad - kPi) : out.theta_e_rad;
+          // Reverse: theta_e settles near pi (the robot backs along the path);
+          // mirrored for a reference that drives backwards.
+          const double settled = reverse != reference_backwards ? kPi : 0.0;
+          const double heading_error = WrapToPi(out.theta_e_rad - settled);
           late_max_heading_error = std::max(late_max_heading_error, std::abs(heading_error));
           late_min_signed_speed = std::min(late_min_signed_speed, reverse ? -r.v_mps : r.v_mps);
           return true;
@@ -549,6 +616,17 @@ TEST(TrackingConvergence, MovingLineReverse) {
   tp.origin_m = Vec2(0.0, -5.0);
   ExpectMovingConvergence(
       tp, [](double t) { return LineReference(t, 1.0); }, kPi - 0.2, true);
+}
+
+TEST(TrackingConvergence, ReversingLineEitherWay) {
+  // A reference driving backwards: facing theta_d the robot backs with it
+  // (reverse, theta_e -> 0, v < 0); facing its direction of travel it drives
+  // forwards (forward, theta_e -> pi, v > 0). No switches.
+  TrackingParams tp;
+  tp.origin_m = Vec2(0.0, -5.0);
+  const auto ref = [](double t) { return LineReference(t, -1.0); };
+  ExpectMovingConvergence(tp, ref, 0.2, true, true);
+  ExpectMovingConvergence(tp, ref, kPi - 0.2, false, true);
 }
 
 TEST(TrackingConvergence, CircleForwardAndReverse) {
@@ -594,6 +672,83 @@ TEST(TrackingConvergence, HeadingModeAlignsAStationaryReference) {
     EXPECT_LT(max_theta_e_after_settle, tp.phi_deadband_rad);
     // Turning on the spot: the speed chatters at the O(p1 dt) level only.
     EXPECT_LT(max_speed, 2.0 * tp.p_diag.x() * 0.01);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Discrete time: the tracker sampled every dt, torques held (section 9)
+// ---------------------------------------------------------------------------
+
+// Heading mode on the target, moving radially at v0 with theta_e = 0: then
+// s_1 = v, s_theta = 0, b = 0, no limit is active and the world integrates
+// the held acceleration exactly, so the sampled loop is exactly
+//   v_{k+1} = v_k - dt (q1 v_k + p1 switching(v_k)).
+struct HeadingStop {
+  std::vector<double> v;      // v at each sample
+  std::vector<double> v_dot;  // commanded v' at each sample
+};
+
+HeadingStop RunHeadingStop(const TrackingParams& tp, double v0_mps, double dt_s,
+                           double duration_s) {
+  const RobotParams rp;
+  const Reference point = StationaryReference(0.0, 0.0, 0.25 * kPi);  // heading radial from o
+  RobotState robot = PoseNear(point, 0.0, 0.0, 0.0);
+  robot.v_mps = v0_mps;
+  HeadingStop out;
+  RunClosedLoop(
+      tp, rp, robot, [&](double) { return point; }, dt_s, 10, duration_s,
+      [&](double, const RobotState& r, const TrackingOutput& o) {
+        EXPECT_EQ(o.mode, TrackingMode::kHeading);
+        out.v.push_back(r.v_mps);
+        out.v_dot.push_back(o.z_dot_cmd.x());
+        return true;
+      });
+  return out;
+}
+
+TEST(TrackingDiscreteTime, SgnSettlesOnThePeriodTwoCycle) {
+  // v -> (1 - q dt) v - p dt sgn(v) has the 2-cycle +-a, a = p dt/(2 - q dt),
+  // attracting with factor (1 - q dt)^2 per two samples (q dt < 1). The
+  // commanded acceleration then flips between +-(q a + p) every sample.
+  TrackingParams tp;
+  tp.origin_m = Vec2(-5.0, -5.0);
+  const double dt = 0.01;
+  const double q = tp.q_diag.x();
+  const double p = tp.p_diag.x();
+  const double a = p * dt / (2.0 - q * dt);
+  const HeadingStop run = RunHeadingStop(tp, 0.3, dt, 3.0);
+  const size_t late = run.v.size() - 100;  // the last second
+  for (size_t k = late; k < run.v.size(); ++k) {
+    ASSERT_NEAR(std::abs(run.v[k]), a, 1e-9) << "k = " << k;
+    ASSERT_LT(run.v[k] * run.v[k - 1], 0.0);
+    ASSERT_NEAR(std::abs(run.v_dot[k]), q * a + p, 1e-6);
+    ASSERT_LT(run.v_dot[k] * run.v_dot[k - 1], 0.0);
+  }
+}
+
+TEST(TrackingDiscreteTime, BoundaryLayerLandsWithoutChattering) {
+  // With sat(s/phi), phi = p dt/(1 - q dt), the sampled map inside the layer
+  // is v -> (1 - q dt - p dt/phi) v = 0: one sample after entering the layer
+  // s_1 is 0 and stays there, and v never changes sign on the way.
+  TrackingParams tp;
+  tp.origin_m = Vec2(-5.0, -5.0);
+  const double dt = 0.01;
+  const double q = tp.q_diag.x();
+  const double p = tp.p_diag.x();
+  tp.boundary_layer.x() = p * dt / (1.0 - q * dt);
+  const double v0 = 0.3;
+  const HeadingStop run = RunHeadingStop(tp, v0, dt, 1.0);
+  // Outside the layer it is the sgn law, which takes T = ln(1 + q v0/p)/q to
+  // reach 0; entering the layer is no later, landing one sample after.
+  const double reach = std::log(1.0 + q * v0 / p) / q;
+  const size_t landed = static_cast<size_t>(std::ceil(reach / dt)) + 2;
+  ASSERT_LT(landed, run.v.size());
+  for (size_t k = 0; k < run.v.size(); ++k) {
+    ASSERT_GE(run.v[k], -1e-15) << "k = " << k;  // 0 up to rounding once landed
+    if (k >= landed) {
+      ASSERT_LT(std::abs(run.v[k]), 1e-12) << "k = " << k;
+      ASSERT_LT(std::abs(run.v_dot[k]), 1e-9) << "k = " << k;
+    }
   }
 }
 

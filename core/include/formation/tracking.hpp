@@ -58,9 +58,31 @@ struct TrackingParams {
   /// theta_e = +-pi/2 whenever the bearing to the target is perpendicular to
   /// theta_d, and the robot stalls there (docs/tracking.md, section 6).
   bool latch_direction_when_stationary = true;
-  /// Forward -> reverse when cos(theta_e) < -h, reverse -> forward when
-  /// cos(theta_e) > h (moving references). 0 is the paper's rule [1].
+  /// Forward -> reverse when cos(theta - TravelHeading) < -h, reverse ->
+  /// forward when it is > h (moving references). 0 is the paper's rule [1].
   double direction_hysteresis = 0.0;
+  /// The paper detects "v_d < 0" (the robot has to back) by cos(theta_e) < 0,
+  /// which presumes that theta_d is the reference's direction of travel. For
+  /// a reference that itself drives backwards (v_d < 0 along theta_d) that
+  /// rule selects, in each half plane, the law whose heading attractor lies
+  /// in the other one, and the mode chatters at theta_e = +-pi/2
+  /// (docs/tracking.md, section 6). true: the heading error of the mode
+  /// decision and of the position laws is measured from the direction of
+  /// travel, TravelHeading(). false: from theta_d, as printed.
+  bool direction_from_travel = true;
+  /// A moving reference counts as driving backwards when its speed along
+  /// theta_d is below -min_travel_speed_mps. Slower references keep theta_d
+  /// (their direction of travel is not defined; the on-board reference
+  /// holds its heading below the same 0.05 m/s) [m/s].
+  double min_travel_speed_mps = 0.05;
+  /// Boundary layer: sgn(s_i) of the reaching law is replaced by
+  /// sat(s_i / phi_i), phi_i = boundary_layer[i]; 0 keeps sgn (the paper).
+  /// Sampled with a zero-order hold every dt, sgn makes s_i settle on a
+  /// period-2 cycle of amplitude p_i dt / (2 - q_i dt), with the torque
+  /// flipping sign every sample; phi_i >= p_i dt / (1 - q_i dt) removes the
+  /// cycle, the smallest such phi_i gives a one-sample (deadbeat) landing
+  /// (docs/tracking.md, section 9) [units of s].
+  Vec2 boundary_layer = Vec2::Zero();
 };
 
 // ---------------------------------------------------------------------------
@@ -104,13 +126,26 @@ PolarTrajectory DesiredPolar(const TrackingParams& params, const Reference& ref)
 /// Wraps an angle to (-pi, pi].
 double WrapToPi(double angle_rad);
 
+/// Speed of the reference along its heading, v_d = x_d' cos theta_d +
+/// y_d' sin theta_d [m/s].
+double ReferenceSpeed(const Reference& ref);
+
+/// The reference drives backwards: direction_from_travel, not stationary,
+/// and ReferenceSpeed < -min_travel_speed_mps.
+bool ReferenceDrivesBackwards(const TrackingParams& params, const Reference& ref);
+
+/// Direction of travel of the reference: theta_d + pi if it drives
+/// backwards, else theta_d. The forward law holds the robot's heading at it,
+/// the reverse law at it + pi [rad].
+double TravelHeading(const TrackingParams& params, const Reference& ref);
+
 // ---------------------------------------------------------------------------
 // Modes and controller state
 // ---------------------------------------------------------------------------
 
 enum class TrackingMode : std::uint8_t {
-  kForward = 0,  ///< Eq. 12, surface s = M w, k3 = k3_position
-  kReverse = 1,  ///< Eq. 13, surface s = N w, k3 = k3_position, heading measured from theta_d + pi
+  kForward = 0,  ///< Eq. 12, surface s = M w, k3 = k3_position, heading from TravelHeading
+  kReverse = 1,  ///< Eq. 13, surface s = N w, k3 = k3_position, heading from TravelHeading + pi
   kHeading = 2,  ///< Eq. 14, s = (v - v_d, s_theta), k3 = k3_heading
 };
 
@@ -123,8 +158,10 @@ struct TrackerState {
 
 /// Paper's mode logic: heading (Eq. 14) when |rho_e| < rho_deadband,
 /// |phi_e| < phi_deadband and the reference is stationary; else reverse
-/// (Eq. 13) if cos(theta_e) < 0, else forward (Eq. 12). `previous` adds the
-/// latch for stationary references and the optional hysteresis.
+/// (Eq. 13) if cos(theta - TravelHeading) < 0, else forward (Eq. 12); for a
+/// reference driving forwards that is the paper's cos(theta_e) < 0.
+/// `previous` adds the latch for stationary references and the optional
+/// hysteresis.
 TrackingMode SelectMode(const TrackingParams& params, const RobotState& robot, const Reference& ref,
                         const TrackerState& previous);
 
@@ -137,7 +174,8 @@ struct TrackingOutput {
   double phi_e_rad = 0.0;                       ///< wrap(phi - phi_d) [rad]
   /// wrap(theta - theta_d); settles near pi in the reverse mode [rad]
   double theta_e_rad = 0.0;
-  /// heading error used by the law; reverse mode: wrap(theta - theta_d - pi) [rad]
+  /// heading error used by the law: wrap(theta - TravelHeading), reverse
+  /// mode wrap(theta - TravelHeading - pi) [rad]
   double theta_e_control_rad = 0.0;
   /// commanded accelerations (v' [m/s^2], omega' [rad/s^2])
   Eigen::Vector2d z_dot_cmd = Eigen::Vector2d::Zero();

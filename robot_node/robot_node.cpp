@@ -1,0 +1,364 @@
+// robot_node: one robot of a multi-process run. It holds the robot's
+// on-board navigation and tracking layers and learns everything else from
+// DDS: its own pose and the team's membership from the world's tick, its
+// peers' navigation states from their outputs, the obstacles from the world
+// and the mission from the planner. Per tick it runs the same step function
+// as the single-process simulator and publishes its output.
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <chrono>
+#include <map>
+#include <optional>
+
+#include "formation/team.hpp"
+#include "formation_io/scenario_file.hpp"
+#include "formation_transport/convert.hpp"
+#include "formation_transport/node_runtime.hpp"
+#include "formation_transport/transport.hpp"
+
+namespace {
+
+using namespace formation;
+namespace tp = formation::transport;
+using Clock = std::chrono::steady_clock;
+
+struct RobotOptions {
+  std::string scenario_path;  ///< scenario YAML: this robot's own configuration
+  int robot_id = -1;          ///< which robot of the scenario this process is
+  bool realtime = false;      ///< use the latest peer data instead of waiting for the step's
+  tp::NodeOptions node;
+};
+
+/// The last few outputs of one peer, by step (a peer is at most one step ahead).
+struct PeerHistory {
+  static constexpr int kDepth = 4;
+  std::array<formation_msgs_RobotOutput, kDepth> outputs{};
+  std::array<bool, kDepth> valid{};
+  long long latest_step = -2;
+  const formation_msgs_RobotOutput* Find(long long step) const {
+    const int i = static_cast<int>(((step % kDepth) + kDepth) % kDepth);
+    return valid[i] && outputs[i].step == step ? &outputs[i] : nullptr;
+  }
+  void Store(const formation_msgs_RobotOutput& out) {
+    const int i = static_cast<int>(((out.step % kDepth) + kDepth) % kDepth);
+    outputs[i] = out;
+    valid[i] = true;
+    latest_step = std::max(latest_step, static_cast<long long>(out.step));
+  }
+  const formation_msgs_RobotOutput* Latest() const { return Find(latest_step); }
+};
+
+class RobotNode {
+ public:
+  RobotNode(const Scenario& scenario, const RobotOptions& options)
+      : scenario_(scenario),
+        options_(options),
+        participant_(options.node.domain),
+        tick_topic_(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease()))),
+        output_topic_(tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease()))),
+        obstacle_topic_(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_)),
+        mission_topic_(tp::MakeTopic<formation_msgs_Mission>(participant_)),
+        tick_reader_(participant_, tick_topic_, tp::qos::WorldTick(options.node.lease()), 4),
+        output_reader_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease()), 64),
+        output_writer_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease())),
+        obstacle_reader_(participant_, obstacle_topic_, tp::qos::ObstacleSet(), 1),
+        mission_reader_(participant_, mission_topic_, tp::qos::Mission(), 1),
+        tick_condition_(tick_reader_),
+        output_condition_(output_reader_),
+        setup_condition_(mission_reader_),
+        obstacle_condition_(obstacle_reader_),
+        shutdown_guard_(participant_),
+        waitset_(participant_),
+        barrier_(participant_, tp::Barrier::RobotNodeName(options.robot_id), "robot", options.robot_id) {
+    waitset_.Attach(tick_condition_, 1);
+    waitset_.Attach(output_condition_, 2);
+    waitset_.Attach(setup_condition_, 3);
+    waitset_.Attach(obstacle_condition_, 4);
+    waitset_.Attach(shutdown_guard_, 5);
+    for (const RobotSpec& r : scenario.robots) {
+      if (r.id == options.robot_id) spec_ = r;
+      if (r.id != options.robot_id) peers_[r.id] = PeerHistory{};
+    }
+    if (!spec_) {
+      throw io::ScenarioError(options.scenario_path + ": no robot with id " +
+                              std::to_string(options.robot_id) + " (--id)");
+    }
+  }
+
+  tp::GuardCondition& shutdown_guard() { return shutdown_guard_; }
+
+  struct Interrupted : std::runtime_error {
+    Interrupted() : std::runtime_error("interrupted by a signal") {}
+  };
+
+  int Run(const tp::ShutdownSignals& signals) {
+    signals_ = &signals;
+    // Stage 1: the mission and the environment (TRANSIENT_LOCAL).
+    ReceiveSetup();
+    // Stage 2: matched with the world and every peer, then ready.
+    const auto n_peers = static_cast<uint32_t>(peers_.size());
+    const tp::Duration timeout = options_.node.startup_timeout();
+    if (!tick_reader_.WaitForMatched(1, timeout)) throw std::runtime_error("start-up: no world_node on the domain");
+    if (!output_writer_.WaitForMatched(n_peers + 1, timeout) || !output_reader_.WaitForMatched(n_peers, timeout)) {
+      throw std::runtime_error("start-up: matched " + std::to_string(output_reader_.MatchedCount()) + " of " +
+                               std::to_string(n_peers) + " peer robots within " +
+                               std::to_string(options_.node.startup_timeout_s) + " s");
+    }
+    barrier_.Announce();
+    spdlog::info("ready: {} peers, {} obstacles, {} samples", n_peers, model_.navigation.obstacles.size(),
+                 scenario_.StepCount());
+    // Stage 3: answer every tick.
+    Loop();
+    output_writer_.WaitForAcks(std::chrono::seconds(2));
+    return 0;
+  }
+
+ private:
+  void ReceiveSetup() {
+    std::optional<formation_msgs_Mission> mission_msg;
+    bool have_obstacles = false;
+    model_ = scenario_.Onboard();  // own configuration; mission and obstacles come from DDS
+    CentreState centre;
+    const Clock::time_point give_up = Clock::now() + options_.node.startup_timeout();
+    dds_attach_t triggered[8];
+    while (!mission_msg || !have_obstacles) {
+      if (signals_->Requested()) throw Interrupted();
+      mission_reader_.Take([&](const formation_msgs_Mission& m, const dds_sample_info_t& info) {
+        if (!info.valid_data) return;
+        if (const std::string why = tp::CheckMission(m); !why.empty()) {
+          spdlog::warn("rejected mission: {}", why);
+          return;
+        }
+        tp::ApplyMission(m, model_.navigation, centre);
+        mission_msg = m;
+      });
+      obstacle_reader_.Take([&](const formation_msgs_ObstacleSet& set, const dds_sample_info_t& info) {
+        if (!info.valid_data) return;
+        if (const std::string why = tp::CheckObstacleSet(set); !why.empty()) {
+          spdlog::warn("rejected obstacles: {}", why);
+          return;
+        }
+        model_.navigation.obstacles = tp::ObstaclesFromMessage(set);
+        have_obstacles = true;
+      });
+      if (Clock::now() > give_up) {
+        throw std::runtime_error(std::string("start-up: no ") + (!mission_msg ? "mission from planner_node" : "obstacles from world_node") +
+                                 " within " + std::to_string(options_.node.startup_timeout_s) + " s");
+      }
+      waitset_.Wait(triggered, std::chrono::milliseconds(100));
+    }
+    waitset_.Detach(setup_condition_);
+    waitset_.Detach(obstacle_condition_);
+    // The planner may die later: the robot keeps this mission (it never re-reads).
+    RobotState pose;
+    pose.x_m = spec_->position_m.x();
+    pose.y_m = spec_->position_m.y();
+    pose.theta_rad = spec_->heading_rad;
+    onboard_ = MakeOnboardState(pose, centre);
+    agent_ = MakeAgentState(spec_->position_m);
+    centre_ = centre;
+  }
+
+  void DrainOutputs() {
+    output_reader_.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+      auto it = peers_.find(out.robot_id);
+      if (it == peers_.end()) {
+        if (out.robot_id != options_.robot_id) ++rejected_;
+        return;
+      }
+      if (!info.valid_data) return;  // a peer left; the world's tick says so too
+      if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
+        ++rejected_;
+        spdlog::warn("rejected output of robot {}: {}", out.robot_id, why);
+        return;
+      }
+      it->second.Store(out);
+    });
+  }
+
+  /// Waits for the next tick; false when the world is gone.
+  bool NextTick(formation_msgs_WorldTick& tick, std::vector<formation_msgs_RobotPose>& poses) {
+    dds_attach_t triggered[8];
+    const Clock::time_point give_up = Clock::now() + 20 * options_.node.lease();
+    while (true) {
+      bool got = false, world_gone = false;
+      tick_reader_.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+        if (!info.valid_data) {
+          if (!tp::IsAlive(info)) world_gone = true;
+          return;
+        }
+        if (const std::string why = tp::CheckWorldTick(t); !why.empty()) {
+          ++rejected_;
+          spdlog::warn("rejected world tick: {}", why);
+          return;
+        }
+        if (t.step <= last_tick_) {
+          ++rejected_;  // a tick from the past
+          return;
+        }
+        tick.step = t.step;
+        tick.time_s = t.time_s;
+        poses.assign(t.robots._buffer, t.robots._buffer + t.robots._length);
+        got = true;
+      });
+      DrainOutputs();
+      if (got) return true;
+      if (world_gone || tick_reader_.AliveWriterCount() == 0) return false;
+      if (signals_->Requested()) throw Interrupted();
+      if (Clock::now() > give_up) return false;
+      waitset_.Wait(triggered, std::chrono::milliseconds(100));
+    }
+  }
+
+  void Loop() {
+    const long long steps = scenario_.StepCount();
+    const double dt = scenario_.navigation.sample_time_s;
+    formation_msgs_WorldTick tick{};
+    std::vector<formation_msgs_RobotPose> poses;
+    std::vector<PeerState> team;
+    dds_attach_t triggered[8];
+    while (true) {
+      if (!NextTick(tick, poses)) {
+        // The world is gone: stop the wheels (no torque) and leave.
+        throw std::runtime_error("world_node lost (no live tick writer within the lease): stopping the wheels");
+      }
+      const long long k = tick.step;
+      if (last_tick_ >= 0 && k != last_tick_ + 1 && !options_.realtime) {
+        throw std::runtime_error("lockstep broken: tick " + std::to_string(k) + " after " + std::to_string(last_tick_));
+      }
+      last_tick_ = k;
+      // Stage 1: membership and own pose from the tick.
+      const formation_msgs_RobotPose* self = nullptr;
+      for (const auto& p : poses) {
+        if (p.robot_id == options_.robot_id) self = &p;
+      }
+      if (!self) throw std::runtime_error("tick " + std::to_string(k) + " does not list this robot");
+      if (!self->active) {
+        spdlog::info("inactive in tick {}: leaving the formation", k);
+        formation_msgs_RobotOutput key{};
+        key.robot_id = options_.robot_id;
+        output_writer_.Dispose(key);
+        return;
+      }
+      // Stage 2: the exchange of sample k: every active robot's navigation
+      // state after step k-1 (initial states at k = 0), ascending id.
+      team.clear();
+      const Clock::time_point give_up = Clock::now() + 20 * options_.node.lease();
+      for (const auto& p : poses) {
+        if (!p.active) continue;
+        if (p.robot_id == options_.robot_id) {
+          team.push_back({p.robot_id, agent_.p_m, agent_.v_mps});
+          continue;
+        }
+        if (k == 0) {
+          team.push_back({p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
+          continue;
+        }
+        PeerHistory& peer = peers_[p.robot_id];
+        const formation_msgs_RobotOutput* out = peer.Find(k - 1);
+        while (!out && !options_.realtime) {
+          if (signals_->Requested()) throw Interrupted();
+          if (Clock::now() > give_up) {
+            throw std::runtime_error("sample " + std::to_string(k) + ": no output of robot " +
+                                     std::to_string(p.robot_id) + " for step " + std::to_string(k - 1));
+          }
+          waitset_.Wait(triggered, std::chrono::milliseconds(50));
+          DrainOutputs();
+          out = peer.Find(k - 1);
+        }
+        if (!out) {
+          out = peer.Latest();
+          ++stale_peers_;
+        }
+        team.push_back(out ? tp::PeerFromOutput(*out) : PeerState{p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
+      }
+      std::sort(team.begin(), team.end(), [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
+      // Stage 3: the on-board step, exactly as the simulator runs it.
+      RobotState pose{self->x_m, self->y_m, self->theta_rad, self->v_mps, self->omega_radps};
+      formation_msgs_RobotOutput out{};
+      if (scenario_.kind == ScenarioKind::kNavigation) {
+        StepNavigation(model_.navigation, options_.robot_id, team, agent_, centre_);
+        out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation, nullptr);
+      } else {
+        const OnboardOutput o = scenario_.kind == ScenarioKind::kTracking
+                                    ? StepTrackingOnly(scenario_, options_.robot_id, onboard_, pose, k * dt)
+                                    : StepOnboard(model_, options_.robot_id, onboard_, {k, pose, team});
+        agent_ = onboard_.agent;
+        centre_ = onboard_.centre;
+        out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation, &o);
+      }
+      // Stage 4: publish.
+      output_writer_.Write(out);
+      if (k + 1 >= steps) {
+        spdlog::info("answered the last sample ({}); {} rejected samples, {} stale peer states", k, rejected_,
+                     stale_peers_);
+        return;
+      }
+    }
+  }
+
+  const Scenario& scenario_;
+  const RobotOptions& options_;
+  const tp::ShutdownSignals* signals_ = nullptr;
+  tp::Participant participant_;
+  tp::Topic<formation_msgs_WorldTick> tick_topic_;
+  tp::Topic<formation_msgs_RobotOutput> output_topic_;
+  tp::Topic<formation_msgs_ObstacleSet> obstacle_topic_;
+  tp::Topic<formation_msgs_Mission> mission_topic_;
+  tp::Reader<formation_msgs_WorldTick> tick_reader_;
+  tp::Reader<formation_msgs_RobotOutput> output_reader_;
+  tp::Writer<formation_msgs_RobotOutput> output_writer_;
+  tp::Reader<formation_msgs_ObstacleSet> obstacle_reader_;
+  tp::Reader<formation_msgs_Mission> mission_reader_;
+  tp::ReadCondition tick_condition_;
+  tp::ReadCondition output_condition_;
+  tp::ReadCondition setup_condition_;
+  tp::ReadCondition obstacle_condition_;
+  tp::GuardCondition shutdown_guard_;
+  tp::WaitSet waitset_;
+  tp::Barrier barrier_;
+  std::optional<RobotSpec> spec_;
+  std::map<int, PeerHistory> peers_;
+  OnboardModel model_;
+  OnboardState onboard_;
+  AgentState agent_;
+  CentreState centre_;
+  long long last_tick_ = -1;
+  long long rejected_ = 0;
+  long long stale_peers_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  tp::ShutdownSignals signals;
+  RobotOptions options;
+  CLI::App app{
+      "robot_node: one robot of a multi-process formation run (navigation and tracking\n"
+      "layers on board). Learns its pose, its peers, the obstacles and the mission from DDS."};
+  app.add_option("scenario", options.scenario_path, "scenario YAML file (this robot's configuration)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--id", options.robot_id, "robot id in the scenario")->required();
+  app.add_flag("--realtime", options.realtime, "real-time clock mode: use the latest peer states");
+  tp::AddNodeOptions(app, options.node);
+  CLI11_PARSE(app, argc, argv);
+  tp::SetUpLogging("robot_" + std::to_string(options.robot_id), options.node.log_level);
+  try {
+    const Scenario scenario = io::LoadScenario(options.scenario_path);
+    tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
+    RobotNode node(scenario, options);
+    const tp::ScopedWatch watch(signals, node.shutdown_guard());
+    return node.Run(signals);
+  } catch (const io::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const RobotNode::Interrupted& e) {
+    spdlog::warn("{}: stopping", e.what());
+    return 130;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,101 @@
+#include "formation_transport/node_runtime.hpp"
+
+#include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+#include <ctime>
+
+#include "formation_transport/config.hpp"
+
+namespace formation::transport {
+
+Duration NodeOptions::lease() const {
+  return std::chrono::duration_cast<Duration>(std::chrono::duration<double>(lease_s));
+}
+
+Duration NodeOptions::startup_timeout() const {
+  return std::chrono::duration_cast<Duration>(std::chrono::duration<double>(startup_timeout_s));
+}
+
+void AddNodeOptions(CLI::App& app, NodeOptions& options) {
+  if (const char* env = std::getenv("FORMATION_DDS_DOMAIN")) options.domain = std::atoi(env);
+  app.add_option("--domain", options.domain, "DDS domain id (default: $FORMATION_DDS_DOMAIN or 0)")
+      ->check(CLI::Range(0, 230));
+  app.add_option("--lease", options.lease_s,
+                 "liveliness lease of the per-step topics [s]; a dead process is detected "
+                 "within about one lease; every process of a run must use the same value")
+      ->check(CLI::Range(0.05, 3600.0));
+  app.add_option("--startup-timeout", options.startup_timeout_s,
+                 "how long to wait for the other processes at start-up [s]")
+      ->check(CLI::Range(0.1, 3600.0));
+  app.add_option("--max-participants", options.max_participants,
+                 "processes that may share the domain on this host (loopback config; 0: robots + 8)")
+      ->check(CLI::Range(0, 120));
+  app.add_option("--log-level", options.log_level, "trace, debug, info, warn or error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+}
+
+void SetUpLogging(const std::string& node_name, const std::string& level) {
+  auto logger = spdlog::stderr_color_mt(node_name);
+  logger->set_pattern("[%H:%M:%S.%e] [%n] %l: %v");
+  logger->set_level(spdlog::level::from_str(level));
+  logger->flush_on(spdlog::level::info);
+  spdlog::set_default_logger(logger);
+}
+
+void ConfigureTransport(const NodeOptions& options, int n_robots) {
+  const int n = options.max_participants > 0 ? options.max_participants
+                                             : std::min(n_robots + 8, kMaxLoopbackParticipants);
+  if (ConfigureLoopbackIfUnset(n)) {
+    spdlog::debug("CYCLONEDDS_URI unset: loopback-only configuration for {} processes", n);
+  } else {
+    spdlog::debug("using CYCLONEDDS_URI from the environment");
+  }
+}
+
+ShutdownSignals::ShutdownSignals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  thread_ = std::thread([this, set] {
+    const timespec poll{0, 100'000'000};  // re-check stop_ every 100 ms
+    while (!stop_.load()) {
+      const int sig = sigtimedwait(&set, nullptr, &poll);
+      if (sig <= 0) continue;  // timeout or EINTR
+      signal_.store(sig);
+      requested_.store(true);
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (guard_) {
+        try {
+          guard_->Set(true);
+        } catch (...) {
+          // The participant may already be gone; the flag is enough then.
+        }
+      }
+    }
+  });
+}
+
+ShutdownSignals::~ShutdownSignals() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+void ShutdownSignals::Watch(GuardCondition& guard) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  guard_ = &guard;
+  if (requested_.load()) guard.Set(true);
+}
+
+void ShutdownSignals::Unwatch() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  guard_ = nullptr;
+}
+
+}  // namespace formation::transport

@@ -1,0 +1,486 @@
+// world_node: the world of a multi-process run. It owns the obstacles and
+// every robot's true state, integrates the differential-drive dynamics from
+// the robots' torques, paces the run (lockstep or real time), and writes the
+// run directory with the same recorder as the single-process simulator.
+//
+// Lockstep protocol, per sample k (docs/architecture.md):
+//   world  -> WorldTick{k, poses at t_k, active flags}
+//   robots -> RobotOutput{k} (navigation state after the step, torques)
+//   world waits for every active robot's output k (or its loss), records
+//   sample k, integrates the dynamics to t_{k+1} and publishes tick k+1.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "formation/team.hpp"
+#include "formation_io/run_recorder.hpp"
+#include "formation_io/scenario_file.hpp"
+#include "formation_transport/convert.hpp"
+#include "formation_transport/node_runtime.hpp"
+#include "formation_transport/transport.hpp"
+
+namespace {
+
+using namespace formation;
+namespace tp = formation::transport;
+using Clock = std::chrono::steady_clock;
+
+struct WorldOptions {
+  std::string scenario_path;   ///< scenario YAML file
+  std::string out_dir;         ///< run directory (default runs/<name>)
+  bool realtime = false;       ///< pace by the wall clock instead of lockstep
+  bool no_plots = false;       ///< skip the plots
+  double step_timeout_s = 0;   ///< lockstep: give up on a silent live robot after this [s]; 0 = 20 leases
+  tp::NodeOptions node;
+};
+
+std::string DefaultPlotter() {
+  if (const char* env = std::getenv("FORMATION_PLOTTER")) return env;
+  return "/usr/bin/python3 '" FORMATION_SOURCE_DIR "/tools/plot_run.py'";
+}
+
+/// What the world knows about one robot.
+struct RobotSlot {
+  int robot_id = 0;
+  bool active = true;
+  RobotState pose;
+  bool has_output = false;          ///< output of the current step received
+  formation_msgs_RobotOutput now{};  ///< output of the current step
+  formation_msgs_RobotOutput prev{};  ///< output of the previous step (or the initial state)
+  Clock::time_point last_heard{};
+  long long late_samples = 0;       ///< real time: outputs that missed their tick
+  long long rejected_samples = 0;   ///< failed validation
+};
+
+class World {
+ public:
+  World(const Scenario& scenario, const WorldOptions& options)
+      : scenario_(scenario),
+        options_(options),
+        participant_(options.node.domain),
+        tick_topic_(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease()))),
+        output_topic_(tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease()))),
+        obstacle_topic_(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_)),
+        tick_writer_(participant_, tick_topic_, tp::qos::WorldTick(options.node.lease())),
+        output_reader_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease()), 64),
+        obstacle_writer_(participant_, obstacle_topic_, tp::qos::ObstacleSet()),
+        output_condition_(output_reader_),
+        shutdown_guard_(participant_),
+        waitset_(participant_),
+        barrier_(participant_, "world", "world") {
+    waitset_.Attach(output_condition_, kOutputTag);
+    waitset_.Attach(shutdown_guard_, kShutdownTag);
+    for (const RobotSpec& r : scenario.robots) {
+      RobotSlot slot;
+      slot.robot_id = r.id;
+      slot.pose.x_m = r.position_m.x();
+      slot.pose.y_m = r.position_m.y();
+      slot.pose.theta_rad = r.heading_rad;
+      // The exchange at sample 0: every agent at rest at its initial position.
+      slot.prev = tp::MakeRobotOutput(r.id, -1, 0.0, MakeAgentState(r.position_m),
+                                      scenario.centre_initial, scenario.navigation, nullptr);
+      slots_.push_back(slot);
+      index_[r.id] = slots_.size() - 1;
+    }
+    poses_.resize(slots_.size());
+  }
+
+  tp::GuardCondition& shutdown_guard() { return shutdown_guard_; }
+
+  int Run(const tp::ShutdownSignals& signals) {
+    signals_ = &signals;
+    // Stage 1: the environment, for every present and late robot.
+    std::vector<formation_msgs_Obstacle> storage;
+    obstacle_writer_.Write(tp::ObstacleSetFromScenario(scenario_, storage));
+
+    // Stage 2: start-up barrier: the planner and every robot, matched.
+    std::set<std::string> expected{"planner"};
+    for (const RobotSlot& s : slots_) expected.insert(tp::Barrier::RobotNodeName(s.robot_id));
+    const auto n = static_cast<uint32_t>(slots_.size());
+    if (!output_reader_.WaitForMatched(n, options_.node.startup_timeout()) ||
+        !tick_writer_.WaitForMatched(n, options_.node.startup_timeout())) {
+      barrier_.Poll();
+      std::vector<std::string> missing;
+      for (const std::string& name : expected) {
+        if (!barrier_.Ready().count(name)) missing.push_back(name);
+      }
+      throw std::runtime_error("start-up: robots not matched within " +
+                               std::to_string(options_.node.startup_timeout_s) + " s; " +
+                               tp::Barrier::FormatMissing(missing));
+    }
+    barrier_.Announce();
+    const std::vector<std::string> missing = barrier_.WaitForReady(expected, options_.node.startup_timeout());
+    if (signals.Requested()) throw Interrupted();
+    if (!missing.empty()) {
+      throw std::runtime_error("start-up: not ready within " +
+                               std::to_string(options_.node.startup_timeout_s) + " s; " +
+                               tp::Barrier::FormatMissing(missing));
+    }
+    spdlog::info("all {} robots and the planner are ready; running {} samples ({})", n,
+                 scenario_.StepCount(), options_.realtime ? "real time" : "lockstep");
+
+    // Stage 3: the run.
+    const std::string out = options_.out_dir.empty() ? "runs/" + scenario_.name : options_.out_dir;
+    io::RunRecorder recorder(scenario_, options_.scenario_path, out);
+    recorder_ = &recorder;
+    try {
+      RunSamples();
+    } catch (const std::exception& e) {
+      recorder.Fail(e.what());
+      throw;
+    }
+    AddDdsMetrics(recorder);
+    recorder.Finish(options_.no_plots ? "" : DefaultPlotter());
+    spdlog::info("run complete: {}", out);
+    return 0;
+  }
+
+  struct Interrupted : std::runtime_error {
+    Interrupted() : std::runtime_error("interrupted by a signal") {}
+  };
+
+ private:
+  static constexpr dds_attach_t kOutputTag = 1;
+  static constexpr dds_attach_t kShutdownTag = 2;
+
+  bool robots_kind() const { return scenario_.kind != ScenarioKind::kNavigation; }
+
+  void RunSamples() {
+    const double dt = scenario_.navigation.sample_time_s;
+    const long long steps = scenario_.StepCount();
+    const ScheduleSteps schedule = ToSteps(scenario_.schedule, dt);
+    std::vector<int> ids;
+    for (const RobotSlot& s : slots_) ids.push_back(s.robot_id);
+    TrackingMetrics tracking(ids);
+    std::vector<io::TrajectoryRow> rows;
+    std::vector<PeerState> team;
+    std::vector<Vec2> positions;
+    const Clock::time_point start = Clock::now();
+
+    if (!robots_kind()) RecordNavigationSample(0, rows, team);
+    for (long long k = 0; k < steps; ++k) {
+      if (signals_->Requested()) throw Interrupted();
+      // Stage 1: scheduled faults take effect before the tick.
+      for (const FaultSpec& fault : scenario_.faults) {
+        if (FaultStep(fault, dt) != k) continue;
+        RobotSlot& s = slots_[index_.at(fault.robot_id)];
+        if (!s.active) continue;
+        s.active = false;
+        recorder_->AddEvent(k * dt, s.robot_id, "robot_left", "scheduled");
+        spdlog::info("robot {} leaves at sample {} (scheduled)", s.robot_id, k);
+      }
+      // Stage 2: tick k with the true poses.
+      PublishTick(k);
+      // Stage 3: collect the outputs of step k.
+      if (options_.realtime) {
+        const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
+                                                       std::chrono::duration<double>((k + 1) * dt));
+        CollectUntil(k, deadline);
+      } else {
+        CollectAll(k);
+      }
+      // Stage 4: record sample k (robots) or k+1 (navigation), with the events.
+      if (robots_kind()) {
+        rows.clear();
+        team.clear();
+        positions.clear();
+        const bool batch_end = scenario_.kind == ScenarioKind::kIntegrated &&
+                               LocateStep(schedule, k + 1).j == 0 && LocateStep(schedule, k + 1).batch >= 0;
+        bool batch_logged = false;
+        for (RobotSlot& s : slots_) {
+          if (!s.active || !s.has_output) continue;
+          ZoneAndModeEvents(k, s);
+          if (s.now.batch_started && !batch_logged) {
+            recorder_->AddEvent(k * dt, -1, "batch_start", "");
+            batch_logged = true;
+          }
+          const MemberSample sample = ToSample(s);
+          rows.push_back(io::RobotRow(k * dt, sample));
+          team.push_back(sample.nav);
+          positions.push_back(Vec2(s.pose.x_m, s.pose.y_m));
+          tracking.Add(s.robot_id, s.pose, sample.out.reference, sample.out.tracking, scenario_.robot,
+                       dt, batch_end);
+        }
+        tracking.AddTeam(positions, scenario_.navigation.obstacles);
+        recorder_->AddSample(k, rows, team);
+        // Stage 5: integrate every active robot's dynamics to t_{k+1}.
+        for (RobotSlot& s : slots_) {
+          if (!s.active) continue;
+          const WheelTorques torques{s.now.tau_left_Nm, s.now.tau_right_Nm};
+          s.pose = StepRobot(scenario_.robot, s.pose, torques,
+                             DisturbanceTorque(scenario_.disturbance, k * dt, s.robot_id), dt,
+                             scenario_.robot_substeps);
+        }
+      } else {
+        for (RobotSlot& s : slots_) {
+          if (s.active && s.has_output) ZoneAndModeEvents(k, s);
+        }
+      }
+      // Stage 6: this step's outputs become the exchange of the next.
+      for (RobotSlot& s : slots_) {
+        if (s.has_output) s.prev = s.now;
+        s.has_output = false;
+      }
+      if (!robots_kind()) RecordNavigationSample(k + 1, rows, team);
+    }
+    if (robots_kind()) recorder_->AddTrackingMetrics(tracking);
+  }
+
+  /// Navigation runs: sample k holds the navigation states after step k-1.
+  void RecordNavigationSample(long long k, std::vector<io::TrajectoryRow>& rows,
+                              std::vector<PeerState>& team) {
+    rows.clear();
+    team.clear();
+    for (const RobotSlot& s : slots_) {
+      if (!s.active) continue;
+      io::TrajectoryRow row;
+      row.time_s = k * scenario_.navigation.sample_time_s;
+      row.robot_id = s.robot_id;
+      row.nav_p_m = Vec2(s.prev.nav_x_m, s.prev.nav_y_m);
+      row.nav_v_mps = Vec2(s.prev.nav_vx_mps, s.prev.nav_vy_mps);
+      row.centre_p_m = Vec2(s.prev.centre_x_m, s.prev.centre_y_m);
+      row.zone_phase = s.prev.zone_phase;
+      rows.push_back(row);
+      team.push_back(tp::PeerFromOutput(s.prev));
+    }
+    recorder_->AddSample(k, rows, team);
+  }
+
+  /// A robot's sample as the simulator sees it: pose at t_k, navigation state
+  /// and centre at t_k (previous output), tracking of this step.
+  MemberSample ToSample(const RobotSlot& s) const {
+    MemberSample m;
+    m.robot_id = s.robot_id;
+    m.pose = s.pose;
+    m.nav = tp::PeerFromOutput(s.prev);
+    m.centre_m = Vec2(s.prev.centre_x_m, s.prev.centre_y_m);
+    m.zone_phase = s.prev.zone_phase;
+    m.out.reference.x_m = s.now.ref_x_m;
+    m.out.reference.y_m = s.now.ref_y_m;
+    m.out.reference.theta_rad = s.now.ref_theta_rad;
+    m.out.tracking.mode = static_cast<TrackingMode>(s.now.mode);
+    m.out.tracking.rho_e_m = s.now.rho_e_m;
+    m.out.tracking.phi_e_rad = s.now.phi_e_rad;
+    m.out.tracking.theta_e_rad = s.now.theta_e_rad;
+    m.out.tracking.torques = {s.now.tau_left_Nm, s.now.tau_right_Nm};
+    return m;
+  }
+
+  /// The simulator's zone and mode events, from consecutive outputs.
+  void ZoneAndModeEvents(long long k, const RobotSlot& s) {
+    const double t = k * scenario_.navigation.sample_time_s;
+    for (size_t j = 0; j < scenario_.navigation.obstacles.size(); ++j) {
+      const bool was = (s.prev.inside_mask >> j) & 1u, now = (s.now.inside_mask >> j) & 1u;
+      const std::string detail = "obstacle " + std::to_string(scenario_.navigation.obstacles[j].id);
+      if (!was && now) recorder_->AddEvent(t, s.robot_id, "zone_entered", detail);
+      if (was && !now) recorder_->AddEvent(t, s.robot_id, "zone_left", detail);
+    }
+    if (robots_kind() && k > 0 && s.now.mode != s.prev.mode) {
+      recorder_->AddEvent(t, s.robot_id, "mode_switch",
+                          std::string(io::ModeName(s.prev.mode)) + "->" + io::ModeName(s.now.mode));
+    }
+  }
+
+  void PublishTick(long long k) {
+    for (size_t i = 0; i < slots_.size(); ++i) {
+      const RobotSlot& s = slots_[i];
+      poses_[i] = {s.robot_id, s.active, s.pose.x_m, s.pose.y_m, s.pose.theta_rad, s.pose.v_mps,
+                   s.pose.omega_radps};
+    }
+    formation_msgs_WorldTick tick{};
+    tick.step = k;
+    tick.time_s = k * scenario_.navigation.sample_time_s;
+    tick.robots._maximum = static_cast<uint32_t>(poses_.size());
+    tick.robots._length = static_cast<uint32_t>(poses_.size());
+    tick.robots._buffer = poses_.data();
+    tick.robots._release = false;
+    tick_writer_.Write(tick);
+  }
+
+  bool AllAnswered() const {
+    for (const RobotSlot& s : slots_) {
+      if (s.active && !s.has_output) return false;
+    }
+    return true;
+  }
+
+  /// Lockstep: waits for every active robot's output of step k. A robot whose
+  /// writer loses liveliness (or is disposed) is dropped and the rest go on.
+  void CollectAll(long long k) {
+    const double timeout_s = options_.step_timeout_s > 0 ? options_.step_timeout_s : 20 * options_.node.lease_s;
+    const Clock::time_point give_up =
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+    dds_attach_t triggered[4];
+    while (true) {
+      Drain(k);
+      if (AllAnswered()) return;
+      if (signals_->Requested()) throw Interrupted();
+      if (Clock::now() > give_up) {
+        std::string silent;
+        for (const RobotSlot& s : slots_) {
+          if (s.active && !s.has_output) silent += (silent.empty() ? "" : ", ") + tp::Barrier::RobotNodeName(s.robot_id);
+        }
+        throw std::runtime_error("sample " + std::to_string(k) + ": no answer within " +
+                                 std::to_string(timeout_s) + " s from live robots: " + silent);
+      }
+      waitset_.Wait(triggered, std::chrono::milliseconds(100));
+    }
+  }
+
+  /// Real time: takes what arrives until the deadline; robots that miss it
+  /// keep their last torques and are counted late.
+  void CollectUntil(long long k, Clock::time_point deadline) {
+    dds_attach_t triggered[4];
+    while (true) {
+      Drain(k);
+      if (AllAnswered()) break;
+      if (signals_->Requested()) throw Interrupted();
+      const auto left = deadline - Clock::now();
+      if (left <= Clock::duration::zero()) break;
+      waitset_.Wait(triggered, std::chrono::duration_cast<tp::Duration>(left));
+    }
+    for (RobotSlot& s : slots_) {
+      if (s.active && !s.has_output) {
+        ++s.late_samples;
+        s.now = s.prev;  // hold the last command
+        s.has_output = true;
+      }
+    }
+    std::this_thread::sleep_until(deadline);
+  }
+
+  /// Takes every pending output: current ones are kept, stale or malformed
+  /// ones counted, lost writers end their robot.
+  void Drain(long long k) {
+    output_reader_.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+      auto it = index_.find(out.robot_id);
+      if (it == index_.end()) {
+        ++unknown_samples_;
+        return;
+      }
+      RobotSlot& s = slots_[it->second];
+      if (!info.valid_data) {
+        if (!tp::IsAlive(info) && s.active) RobotLost(k, s);
+        return;
+      }
+      if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
+        ++s.rejected_samples;
+        spdlog::warn("robot {}: rejected output ({})", s.robot_id, why);
+        return;
+      }
+      s.last_heard = Clock::now();
+      if (out.step == k) {
+        s.now = out;
+        s.has_output = true;
+      } else if (out.step < k) {
+        ++s.late_samples;
+      } else {
+        ++s.rejected_samples;  // from the future: not ours to use
+      }
+    });
+  }
+
+  void RobotLost(long long k, RobotSlot& s) {
+    s.active = false;
+    s.has_output = false;
+    s.pose.v_mps = 0.0;
+    s.pose.omega_radps = 0.0;
+    const double latency_s =
+        s.last_heard == Clock::time_point{} ? 0.0 : std::chrono::duration<double>(Clock::now() - s.last_heard).count();
+    lost_.push_back({s.robot_id, k, latency_s});
+    recorder_->AddEvent(k * scenario_.navigation.sample_time_s, s.robot_id, "robot_left",
+                        "liveliness lost after " + std::to_string(latency_s) + " s");
+    spdlog::warn("robot {} lost at sample {} (no live writer; {:.3f} s after its last output)",
+                 s.robot_id, k, latency_s);
+  }
+
+  void AddDdsMetrics(io::RunRecorder& recorder) const {
+    std::string robots = "[";
+    for (const RobotSlot& s : slots_) {
+      if (robots.size() > 1) robots += ", ";
+      robots += "{\"robot_id\": " + std::to_string(s.robot_id) +
+                ", \"late_samples\": " + std::to_string(s.late_samples) +
+                ", \"rejected_samples\": " + std::to_string(s.rejected_samples) + "}";
+    }
+    robots += "]";
+    std::string lost = "[";
+    for (const Lost& l : lost_) {
+      if (lost.size() > 1) lost += ", ";
+      lost += "{\"robot_id\": " + std::to_string(l.robot_id) + ", \"sample\": " + std::to_string(l.step) +
+              ", \"detection_latency_s\": " + std::to_string(l.latency_s) + "}";
+    }
+    lost += "]";
+    recorder.AddMetrics("dds", "{\"clock\": \"" + std::string(options_.realtime ? "realtime" : "lockstep") +
+                                   "\", \"robots\": " + robots + ", \"lost\": " + lost +
+                                   ", \"unknown_robot_samples\": " + std::to_string(unknown_samples_) + "}");
+  }
+
+  struct Lost {
+    int robot_id;
+    long long step;
+    double latency_s;
+  };
+
+  const Scenario& scenario_;
+  const WorldOptions& options_;
+  const tp::ShutdownSignals* signals_ = nullptr;
+  tp::Participant participant_;
+  tp::Topic<formation_msgs_WorldTick> tick_topic_;
+  tp::Topic<formation_msgs_RobotOutput> output_topic_;
+  tp::Topic<formation_msgs_ObstacleSet> obstacle_topic_;
+  tp::Writer<formation_msgs_WorldTick> tick_writer_;
+  tp::Reader<formation_msgs_RobotOutput> output_reader_;
+  tp::Writer<formation_msgs_ObstacleSet> obstacle_writer_;
+  tp::ReadCondition output_condition_;
+  tp::GuardCondition shutdown_guard_;
+  tp::WaitSet waitset_;
+  tp::Barrier barrier_;
+  std::vector<RobotSlot> slots_;
+  std::map<int, size_t> index_;
+  std::vector<formation_msgs_RobotPose> poses_;
+  std::vector<Lost> lost_;
+  long long unknown_samples_ = 0;
+  io::RunRecorder* recorder_ = nullptr;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  tp::ShutdownSignals signals;  // first: DDS threads inherit the blocked mask
+  WorldOptions options;
+  CLI::App app{
+      "world_node: the world of a multi-process formation run. Owns the obstacles and the\n"
+      "robots' true states, integrates their dynamics, paces the run and writes the run\n"
+      "directory. Start it with planner_node and one robot_node per robot (run_scenario.sh)."};
+  app.add_option("scenario", options.scenario_path, "scenario YAML file")->required()->check(CLI::ExistingFile);
+  app.add_option("-o,--out", options.out_dir, "run directory to write (default: runs/<scenario name>)");
+  app.add_flag("--realtime", options.realtime,
+               "pace by the wall clock at the sample time (default: lockstep, deterministic)");
+  app.add_flag("--no-plots", options.no_plots, "do not make the PNG plots");
+  app.add_option("--step-timeout", options.step_timeout_s,
+                 "lockstep: fail if a live robot does not answer within this many seconds (0: 20 leases)")
+      ->check(CLI::NonNegativeNumber);
+  tp::AddNodeOptions(app, options.node);
+  CLI11_PARSE(app, argc, argv);
+  tp::SetUpLogging("world", options.node.log_level);
+  try {
+    const Scenario scenario = io::LoadScenario(options.scenario_path);
+    tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
+    World world(scenario, options);
+    const tp::ScopedWatch watch(signals, world.shutdown_guard());
+    return world.Run(signals);
+  } catch (const io::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const World::Interrupted& e) {
+    spdlog::warn("{}: stopping", e.what());
+    return 130;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
