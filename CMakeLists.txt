@@ -36,6 +36,14 @@ if(FORMATION_BUILD_DDS)
   add_subdirectory(planner_node)
 endif()
 
+# Optional parts, each in its own directory: the DDS inspection tool, the
+# parameter sweep and the benchmarks.
+foreach(dir tools/formation_spy sweep bench)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
 if(FORMATION_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
