@@ -26,7 +26,7 @@ struct IntegratedSchedule {
 /// at `start` and drives with constant (v, omega) until stop_time_s.
 struct UnicycleReferenceSpec {
   RobotState start;               ///< x, y, theta used; v and omega below
-  double v_mps = 0.0;             ///< reference speed (negative: reverse, Fig. 5) [m/s]
+  double v_mps = 0.0;             ///< reference speed along its heading (negative: drives backwards) [m/s]
   double omega_radps = 0.0;       ///< reference turn rate [rad/s]
   double stop_time_s = 1e9;       ///< the reference stops here [s]
 };
@@ -114,8 +114,10 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
 
 /// The reference through the waypoints at time tau_s after the reset: cubic
 /// Hermite between consecutive waypoints (positions and velocities), heading
-/// along the velocity. Exposed for tests.
+/// along the velocity, its rate bounded by the robot's turn-rate limit
+/// (the robot cannot turn faster, so neither does its reference). Exposed
+/// for tests.
 Reference WaypointReference(const OnboardState& state, double waypoint_period_s, double tau_s,
-                            double fallback_heading_rad);
+                            double fallback_heading_rad, double max_turn_rate_radps);
 
 }  // namespace formation
