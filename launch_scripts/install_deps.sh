@@ -13,7 +13,7 @@ packages=(
   nlohmann-json3-dev                     # metrics / JSON lines
   libgtest-dev                           # unit tests
   cyclonedds-dev cyclonedds-tools        # DDS C API, idlc, ddsperf
-  python3 python3-matplotlib python3-numpy  # plots
+  python3 python3-matplotlib python3-numpy python3-yaml  # plots, scenario peeks in scripts
   iproute2 openssl procps                # namespaces, certificates, process tools
 )
 
