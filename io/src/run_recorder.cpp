@@ -1,5 +1,7 @@
 #include "formation_io/run_recorder.hpp"
 
+#include "formation_io/scenario_file.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -162,7 +164,7 @@ void RunRecorder::Finish(const std::string& plotter) {
   auto finite_or_null = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
   nlohmann::json doc = {
       {"scenario", scenario_.name},
-      {"kind", "see scenario.yaml"},
+      {"kind", KindName(scenario_.kind)},
       {"duration_s", last_time_s_},
       {"samples", samples_},
       {"formation",
@@ -178,7 +180,6 @@ void RunRecorder::Finish(const std::string& plotter) {
       {"min_inter_robot_distance_m", finite_or_null(metrics_.min_pair_distance_m())},
       {"min_obstacle_clearance_m", finite_or_null(metrics_.min_obstacle_clearance_m())},
   };
-  doc.erase("kind");
   for (const auto& [key, text] : extra_metrics_) doc[key] = nlohmann::json::parse(text);
   dir_.WriteJson("metrics.json", doc);
 
