@@ -15,3 +15,10 @@ foreach(dir integration inspection reliability)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# Command-line behaviour of the programs (help, bad input, run directory).
+if(FORMATION_BUILD_DDS)
+  add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh)
+  set_tests_properties(cli PROPERTIES TIMEOUT 60 LABELS cli
+    ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()

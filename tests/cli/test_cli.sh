@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Command-line behaviour of every program: --help works, a bad scenario is
+# rejected with FILE:LINE:COLUMN: KEY and exit code 2, and leaves nothing behind.
+set -euo pipefail
+build=${BUILD_DIR:?BUILD_DIR must point at the build directory}
+src=${SOURCE_DIR:?SOURCE_DIR must point at the source tree}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+programs=("$build/sim/formation_sim" "$build/world_node/world_node" "$build/robot_node/robot_node"
+          "$build/planner_node/planner_node")
+for p in "${programs[@]}"; do
+  [ -x "$p" ] || fail "missing $p"
+  "$p" --help >"$tmp/help" 2>&1 || fail "$p --help exited non-zero"
+  grep -q "scenario" "$tmp/help" || fail "$p --help does not describe its scenario argument"
+  echo "ok: $(basename "$p") --help"
+done
+
+# A scenario with an unknown key on line 3.
+cat >"$tmp/bad.yaml" <<'YAML'
+name: bad
+duration_s: 1.0
+formaton: {alpha_m: 1.0}
+robots:
+  - {id: 1, position_m: [0, 2]}
+  - {id: 2, position_m: [1, 2]}
+YAML
+for p in "$build/sim/formation_sim" "$build/world_node/world_node"; do
+  set +e
+  "$p" "$tmp/bad.yaml" --out "$tmp/out" >"$tmp/err" 2>&1
+  rc=$?
+  set -e
+  [ $rc -eq 2 ] || fail "$(basename "$p"): bad scenario exit code $rc, expected 2"
+  grep -q "bad.yaml:3:1: formaton: unknown key" "$tmp/err" || { cat "$tmp/err"; fail "$(basename "$p"): message lacks file:line:col: key"; }
+  [ ! -e "$tmp/out" ] && [ ! -e "$tmp/out.partial" ] || fail "$(basename "$p"): left an output directory behind"
+  echo "ok: $(basename "$p") rejects a bad scenario (exit 2, file:line:col: key, nothing written)"
+done
+
+# A good run leaves a complete run directory, and refuses to overwrite a
+# directory that is not a run directory.
+"$build/sim/formation_sim" "$src/scenarios/fig2_n3_alpha1.yaml" --out "$tmp/run" --no-plots --quiet
+grep -q '"complete"' "$tmp/run/status.json" || fail "run not marked complete"
+for f in trajectory.csv events.csv metrics.json obstacles.csv scenario.yaml; do
+  [ -s "$tmp/run/$f" ] || [ "$f" = events.csv ] || fail "missing $f"
+done
+mkdir -p "$tmp/precious" && echo keep >"$tmp/precious/notes.txt"
+set +e
+"$build/sim/formation_sim" "$src/scenarios/fig2_n3_alpha1.yaml" --out "$tmp/precious" --no-plots --quiet 2>"$tmp/err"
+rc=$?
+set -e
+[ $rc -ne 0 ] && grep -q "not a run directory" "$tmp/err" && [ -f "$tmp/precious/notes.txt" ] ||
+  fail "overwrote a directory that is not a run directory"
+echo "ok: run directory complete; foreign directories are never replaced"
