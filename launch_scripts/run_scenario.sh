@@ -25,7 +25,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${BUILD_DIR:-$root/build}
 
-usage() { sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 die() { echo "run_scenario: $*" >&2; exit 2; }
 
 scenario="" out="" domain="" realtime=0 lease=1 startup=30 plots=1 log_level=info only=""
@@ -52,8 +52,12 @@ done
 name=$(basename "$scenario" .yaml)
 out=${out:-$root/runs/$name}
 
-# Robot ids from the scenario (validated by the nodes themselves; a bad file
-# makes world_node fail with FILE:LINE: KEY: problem).
+# A bad scenario is rejected before anything is created or started:
+# world_node --check prints FILE:LINE:COLUMN: KEY: problem.
+"$build_dir/world_node/world_node" "$scenario" --check --log-level "$log_level" ||
+  die "bad scenario: $scenario (nothing started)"
+
+# Robot ids from the (valid) scenario.
 mapfile -t ids < <(/usr/bin/python3 - "$scenario" <<'PY'
 import sys, yaml
 try:
@@ -64,7 +68,7 @@ except Exception as e:
     print(f"run_scenario: cannot read robots from {sys.argv[1]}: {e}", file=sys.stderr)
 PY
 )
-[ ${#ids[@]} -gt 0 ] || { "$build_dir/world_node/world_node" "$scenario" --no-plots --startup-timeout 0.1 >/dev/null 2>&1 || true; die "no robots in $scenario"; }
+[ ${#ids[@]} -gt 0 ] || die "no robots in $scenario"
 
 # A private DDS domain: the first one whose lock we can take (held until we exit).
 lockdir=${TMPDIR:-/tmp}/formation_dds_domains
@@ -81,17 +85,33 @@ fi
 logs="$out.logs"
 rm -rf "$logs"
 mkdir -p "$logs" "$(dirname "$out")"
+# An older run directory at $out stays until the world commits this run's
+# (renames $out.partial to $out): tell the two apart by the inode.
+out_before=$(stat -c %i "$out" 2>/dev/null || true)
+committed() { [ -d "$out" ] && [ "$(stat -c %i "$out")" != "$out_before" ]; }
+# Logs go into the run directory once the world has committed it.
+move_logs() {
+  if committed && [ "$logs" != "$out/logs" ]; then
+    rm -rf "$out/logs"
+    mv "$logs" "$out/logs"
+    logs="$out/logs"
+  fi
+}
 common=(--domain "$domain" --lease "$lease" --startup-timeout "$startup" --log-level "$log_level")
 rt=(); [ $realtime -eq 1 ] && rt=(--realtime)
 
 declare -A pids=()
+alive() { local n; for n in "${!pids[@]}"; do kill -0 "${pids[$n]}" 2>/dev/null && return 0; done; return 1; }
 cleanup() {
-  local rc=$?
+  local rc=$? n
   trap - EXIT INT TERM
+  # SIGTERM (the nodes leave the domain cleanly; an interrupted world marks
+  # the run failed), up to 1 s to go, then SIGKILL.
   for n in "${!pids[@]}"; do kill -TERM "${pids[$n]}" 2>/dev/null || true; done
-  sleep 0.5
+  for _ in $(seq 1 20); do alive || break; sleep 0.05; done
   for n in "${!pids[@]}"; do kill -KILL "${pids[$n]}" 2>/dev/null || true; done
   wait 2>/dev/null || true
+  move_logs
   exit $rc
 }
 trap cleanup EXIT
@@ -114,7 +134,11 @@ start planner "$build_dir/planner_node/planner_node" "$scenario" "${common[@]}"
 for id in "${ids[@]}"; do
   start "robot_$id" "$build_dir/robot_node/robot_node" "$scenario" --id "$id" "${common[@]}" "${rt[@]}"
 done
-echo "run_scenario: $name on DDS domain $domain: world, planner and ${#ids[@]} robots (logs: $logs)"
+if [ -z "$only" ]; then
+  echo "run_scenario: $name on DDS domain $domain: world, planner and ${#ids[@]} robots (logs: $logs)"
+else
+  echo "run_scenario: $name on DDS domain $domain: $(cut -d' ' -f1 "$logs/pids" 2>/dev/null | tr '\n' ' ')only (logs: $logs)"
+fi
 
 # The world decides the run: wait for it (or, without a local world, for
 # everything), then give the others a moment.
@@ -144,14 +168,9 @@ for n in planner $(printf 'robot_%s ' "${ids[@]}"); do
 done
 set -e
 
-# Logs go into the run directory once the world has renamed it into place.
-if [ -d "$out" ]; then
-  rm -rf "$out/logs"
-  mv "$logs" "$out/logs"
-  logs="$out/logs"
-fi
+move_logs
 echo "run_scenario: ${summary[*]}"
-if [ -f "$out/status.json" ]; then
+if committed && [ -f "$out/status.json" ]; then
   echo "run_scenario: $(cat "$out/status.json" | tr -d '\n ') -> $out"
 fi
 grep -h -E "\] (warning|error):" "$logs"/*.log 2>/dev/null | head -20 || true

@@ -6,6 +6,7 @@
 // as the single-process simulator and publishes its output.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <map>
@@ -36,6 +37,7 @@ struct PeerHistory {
   std::array<formation_msgs_RobotOutput, kDepth> outputs{};
   std::array<bool, kDepth> valid{};
   long long latest_step = -2;
+  bool gone = false;  ///< its writer lost liveliness or was disposed (until its next sample)
   const formation_msgs_RobotOutput* Find(long long step) const {
     const int i = static_cast<int>(((step % kDepth) + kDepth) % kDepth);
     return valid[i] && outputs[i].step == step ? &outputs[i] : nullptr;
@@ -45,6 +47,7 @@ struct PeerHistory {
     outputs[i] = out;
     valid[i] = true;
     latest_step = std::max(latest_step, static_cast<long long>(out.step));
+    gone = false;
   }
   const formation_msgs_RobotOutput* Latest() const { return Find(latest_step); }
 };
@@ -70,6 +73,8 @@ class RobotNode {
         obstacle_condition_(obstacle_reader_),
         shutdown_guard_(participant_),
         waitset_(participant_),
+        presence_(participant_, tp::Barrier::RobotNodeName(options.robot_id) + "/present", "robot_present",
+                  options.robot_id),
         barrier_(participant_, tp::Barrier::RobotNodeName(options.robot_id), "robot", options.robot_id) {
     waitset_.Attach(tick_condition_, 1);
     waitset_.Attach(output_condition_, 2);
@@ -94,16 +99,31 @@ class RobotNode {
 
   int Run(const tp::ShutdownSignals& signals) {
     signals_ = &signals;
+    // Stage 0: on the domain (the world names the robots that are not, if the
+    // start-up fails).
+    presence_.Announce();
     // Stage 1: the mission and the environment (TRANSIENT_LOCAL).
     ReceiveSetup();
     // Stage 2: matched with the world and every peer, then ready.
+    // This process's own output reader and writer match each other too (DDS
+    // matches endpoints of the same participant): the writer needs the world,
+    // every peer and itself; the reader every peer and itself. Waits in short
+    // slices, to answer a signal.
     const auto n_peers = static_cast<uint32_t>(peers_.size());
-    const tp::Duration timeout = options_.node.startup_timeout();
-    if (!tick_reader_.WaitForMatched(1, timeout)) throw std::runtime_error("start-up: no world_node on the domain");
-    if (!output_writer_.WaitForMatched(n_peers + 1, timeout) || !output_reader_.WaitForMatched(n_peers, timeout)) {
-      throw std::runtime_error("start-up: matched " + std::to_string(output_reader_.MatchedCount()) + " of " +
-                               std::to_string(n_peers) + " peer robots within " +
-                               std::to_string(options_.node.startup_timeout_s) + " s");
+    const Clock::time_point give_up = Clock::now() + options_.node.startup_timeout();
+    const auto matched = [&](const auto& endpoint, uint32_t count) {
+      while (!endpoint.WaitForMatched(count, std::chrono::milliseconds(100))) {
+        if (signals.Requested()) throw Interrupted();
+        if (Clock::now() > give_up) return false;
+      }
+      return true;
+    };
+    if (!matched(tick_reader_, 1)) throw std::runtime_error("start-up: no world_node on the domain");
+    if (!matched(output_writer_, n_peers + 2) || !matched(output_reader_, n_peers + 1)) {
+      // Counted at once: peers that time out too leave and unmatch.
+      const uint32_t peers_matched = std::max(output_reader_.MatchedCount(), 1u) - 1;
+      throw std::runtime_error("start-up: matched " + std::to_string(peers_matched) + " of " + std::to_string(n_peers) +
+                               " peer robots within " + std::to_string(options_.node.startup_timeout_s) + " s");
     }
     barrier_.Announce();
     spdlog::info("ready: {} peers, {} obstacles, {} samples", n_peers, model_.navigation.obstacles.size(),
@@ -167,7 +187,10 @@ class RobotNode {
         if (out.robot_id != options_.robot_id) ++rejected_;
         return;
       }
-      if (!info.valid_data) return;  // a peer left; the world's tick says so too
+      if (!info.valid_data) {  // a peer left; the world's tick says so too, from the next tick
+        if (!tp::IsAlive(info)) it->second.gone = true;
+        return;
+      }
       if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
         ++rejected_;
         spdlog::warn("rejected output of robot {}: {}", out.robot_id, why);
@@ -224,11 +247,9 @@ class RobotNode {
         throw std::runtime_error("world_node lost (no live tick writer within the lease): stopping the wheels");
       }
       const long long k = tick.step;
-      if (last_tick_ >= 0 && k != last_tick_ + 1 && !options_.realtime) {
-        throw std::runtime_error("lockstep broken: tick " + std::to_string(k) + " after " + std::to_string(last_tick_));
-      }
-      last_tick_ = k;
-      // Stage 1: membership and own pose from the tick.
+      // Stage 1: membership and own pose from the tick. The world does not
+      // wait for a robot it has made inactive, so that robot may miss the
+      // tick that says so (keep-last 1) and see a later one: leave first.
       const formation_msgs_RobotPose* self = nullptr;
       for (const auto& p : poses) {
         if (p.robot_id == options_.robot_id) self = &p;
@@ -241,6 +262,10 @@ class RobotNode {
         output_writer_.Dispose(key);
         return;
       }
+      if (last_tick_ >= 0 && k != last_tick_ + 1 && !options_.realtime) {
+        throw std::runtime_error("lockstep broken: tick " + std::to_string(k) + " after " + std::to_string(last_tick_));
+      }
+      last_tick_ = k;
       // Stage 2: the exchange of sample k: every active robot's navigation
       // state after step k-1 (initial states at k = 0), ascending id.
       team.clear();
@@ -255,9 +280,12 @@ class RobotNode {
           team.push_back({p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
           continue;
         }
+        // A peer that died after the world took its output k-1 may not have
+        // sent it here: its latest state then (the run is no longer the
+        // simulator's anyway).
         PeerHistory& peer = peers_[p.robot_id];
         const formation_msgs_RobotOutput* out = peer.Find(k - 1);
-        while (!out && !options_.realtime) {
+        while (!out && !options_.realtime && !peer.gone) {
           if (signals_->Requested()) throw Interrupted();
           if (Clock::now() > give_up) {
             throw std::runtime_error("sample " + std::to_string(k) + ": no output of robot " +
@@ -317,7 +345,8 @@ class RobotNode {
   tp::ReadCondition obstacle_condition_;
   tp::GuardCondition shutdown_guard_;
   tp::WaitSet waitset_;
-  tp::Barrier barrier_;
+  tp::Barrier presence_;  ///< "robot_<id>/present": this process exists
+  tp::Barrier barrier_;   ///< "robot_<id>": matched with the world and every peer
   std::optional<RobotSpec> spec_;
   std::map<int, PeerHistory> peers_;
   OnboardModel model_;

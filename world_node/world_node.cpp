@@ -10,6 +10,7 @@
 //   sample k, integrates the dynamics to t_{k+1} and publishes tick k+1.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -34,6 +35,7 @@ struct WorldOptions {
   std::string out_dir;         ///< run directory (default runs/<name>)
   bool realtime = false;       ///< pace by the wall clock instead of lockstep
   bool no_plots = false;       ///< skip the plots
+  bool check = false;          ///< only validate the scenario
   double step_timeout_s = 0;   ///< lockstep: give up on a silent live robot after this [s]; 0 = 20 leases
   tp::NodeOptions node;
 };
@@ -41,6 +43,12 @@ struct WorldOptions {
 std::string DefaultPlotter() {
   if (const char* env = std::getenv("FORMATION_PLOTTER")) return env;
   return "/usr/bin/python3 '" FORMATION_SOURCE_DIR "/tools/plot_run.py'";
+}
+
+std::string Join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
 }
 
 /// What the world knows about one robot.
@@ -100,21 +108,34 @@ class World {
     // Stage 2: start-up barrier: the planner and every robot, matched.
     std::set<std::string> expected{"planner"};
     for (const RobotSlot& s : slots_) expected.insert(tp::Barrier::RobotNodeName(s.robot_id));
+    // Waits in short slices, to answer a signal and to remember every process
+    // that announced itself (robots announce "robot_<id>/present" first),
+    // even one that has given up and left by the time this one gives up.
+    // The tick's readers are every robot and the planner.
     const auto n = static_cast<uint32_t>(slots_.size());
-    if (!output_reader_.WaitForMatched(n, options_.node.startup_timeout()) ||
-        !tick_writer_.WaitForMatched(n, options_.node.startup_timeout())) {
+    const Clock::time_point give_up = Clock::now() + options_.node.startup_timeout();
+    std::set<std::string> seen;
+    const auto poll = [&] {
       barrier_.Poll();
-      std::vector<std::string> missing;
+      for (const auto& entry : barrier_.Ready()) seen.insert(entry.first);
+      if (signals.Requested()) throw Interrupted();
+      return Clock::now() < give_up;
+    };
+    while (!output_reader_.WaitForMatched(n, kStartupSlice) || !tick_writer_.WaitForMatched(n + 1, kStartupSlice)) {
+      if (poll()) continue;
+      std::vector<std::string> absent, not_ready;
       for (const std::string& name : expected) {
-        if (!barrier_.Ready().count(name)) missing.push_back(name);
+        if (barrier_.Ready().count(name)) continue;
+        (seen.count(name) || seen.count(name + "/present") ? not_ready : absent).push_back(name);
       }
-      throw std::runtime_error("start-up: robots not matched within " +
+      throw std::runtime_error("start-up: not matched with every process within " +
                                std::to_string(options_.node.startup_timeout_s) + " s; " +
-                               tp::Barrier::FormatMissing(missing));
+                               (absent.empty() ? "present but not ready: " + Join(not_ready)
+                                               : tp::Barrier::FormatMissing(absent)));
     }
     barrier_.Announce();
-    const std::vector<std::string> missing = barrier_.WaitForReady(expected, options_.node.startup_timeout());
-    if (signals.Requested()) throw Interrupted();
+    std::vector<std::string> missing = barrier_.WaitForReady(expected, kStartupSlice);
+    while (!missing.empty() && poll()) missing = barrier_.WaitForReady(expected, kStartupSlice);
     if (!missing.empty()) {
       throw std::runtime_error("start-up: not ready within " +
                                std::to_string(options_.node.startup_timeout_s) + " s; " +
@@ -127,12 +148,17 @@ class World {
     const std::string out = options_.out_dir.empty() ? "runs/" + scenario_.name : options_.out_dir;
     io::RunRecorder recorder(scenario_, options_.scenario_path, out);
     recorder_ = &recorder;
+    const Clock::time_point wall_start = Clock::now();
     try {
       RunSamples();
     } catch (const std::exception& e) {
       recorder.Fail(e.what());
       throw;
     }
+    const double wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
+    // Stage 4: the metrics the simulator writes too (docs/run_directory.md), and the DDS ones.
+    recorder.AddMetrics("timing", "{\"wall_s\": " + std::to_string(wall_s) + ", \"real_time_factor\": " +
+                                      std::to_string(scenario_.duration_s / std::max(wall_s, 1e-9)) + "}");
     AddDdsMetrics(recorder);
     recorder.Finish(options_.no_plots ? "" : DefaultPlotter());
     spdlog::info("run complete: {}", out);
@@ -146,6 +172,7 @@ class World {
  private:
   static constexpr dds_attach_t kOutputTag = 1;
   static constexpr dds_attach_t kShutdownTag = 2;
+  static constexpr std::chrono::milliseconds kStartupSlice{100};  ///< start-up waits, between checks
 
   bool robots_kind() const { return scenario_.kind != ScenarioKind::kNavigation; }
 
@@ -461,6 +488,8 @@ int main(int argc, char** argv) {
   app.add_flag("--realtime", options.realtime,
                "pace by the wall clock at the sample time (default: lockstep, deterministic)");
   app.add_flag("--no-plots", options.no_plots, "do not make the PNG plots");
+  app.add_flag("--check", options.check,
+               "only validate the scenario (exit 0, or 2 with FILE:LINE:COLUMN: KEY: problem)");
   app.add_option("--step-timeout", options.step_timeout_s,
                  "lockstep: fail if a live robot does not answer within this many seconds (0: 20 leases)")
       ->check(CLI::NonNegativeNumber);
@@ -469,6 +498,10 @@ int main(int argc, char** argv) {
   tp::SetUpLogging("world", options.node.log_level);
   try {
     const Scenario scenario = io::LoadScenario(options.scenario_path);
+    if (options.check) {
+      spdlog::debug("{}: valid scenario", options.scenario_path);
+      return 0;
+    }
     tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
     World world(scenario, options);
     const tp::ScopedWatch watch(signals, world.shutdown_guard());

@@ -1,0 +1,48 @@
+# Multi-process integration tests: bash scripts that start the real
+# world_node, planner_node and robot_nodes through
+# launch_scripts/run_scenario.sh (a private DDS domain per run, by flock) and
+# check the run directories they leave. They need formation_sim and the
+# three nodes built in this build tree (ctest does not build them).
+#
+# RESOURCE_LOCK: the tests run one at a time, so the liveliness and timing
+# checks see the machine as loaded by one run only (2-core CI); the whole set
+# takes about a minute and a half. Every test has its own TIMEOUT, with room
+# for a loaded machine.
+set(FORMATION_IT_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+# formation_integration_test(NAME TIMEOUT_S SCRIPT [ARGS...])
+function(formation_integration_test name timeout script)
+  add_test(NAME integration.${name}
+           COMMAND bash ${FORMATION_IT_DIR}/${script} ${ARGN}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(integration.${name} PROPERTIES
+    TIMEOUT ${timeout}
+    LABELS integration
+    RESOURCE_LOCK formation_integration
+    ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+endfunction()
+
+# 1. Lockstep multi-process runs == the single-process simulator, byte for byte.
+foreach(s fig2_n4_alpha1 fig4_obstacle_alpha1 fig3_swarm_alpha1 fig5_reverse_tracking)
+  formation_integration_test(equivalence.${s} 90 test_equivalence.sh ${PROJECT_SOURCE_DIR}/scenarios/${s}.yaml)
+endforeach()
+formation_integration_test(equivalence.integrated_alpha3_obstacle_short 120 test_equivalence.sh
+                           ${FORMATION_IT_DIR}/scenarios/integrated_alpha3_obstacle_short.yaml)
+# 2. A scheduled malfunction (Fig. 3).
+formation_integration_test(scheduled_malfunction 90 test_scheduled_malfunction.sh)
+# 3. kill -9 of a robot, at three times of the run (simulated seconds).
+foreach(t 2 8 15)
+  formation_integration_test(kill_robot.at_${t}s 120 test_kill_robot.sh ${t})
+endforeach()
+# 4. kill -9 of the planner.
+formation_integration_test(kill_planner 120 test_kill_planner.sh)
+# 5. A robot never started.
+formation_integration_test(startup_missing_robot 60 test_startup_missing_robot.sh)
+# 6. kill -9 of the world.
+formation_integration_test(kill_world 120 test_kill_world.sh)
+# 7. SIGINT to run_scenario.sh.
+formation_integration_test(sigint 120 test_sigint.sh)
+# 8. Real-time clock.
+formation_integration_test(realtime 60 test_realtime.sh)
+# A bad scenario.
+formation_integration_test(bad_scenario 30 test_bad_scenario.sh)

@@ -1,0 +1,25 @@
+name: integrated_alpha3_obstacle_short
+description: >
+  Integration test copy of scenarios/integrated_alpha3_obstacle.yaml
+  (tests/integration/test_equivalence.sh), shortened to 30 s: the 20 s hold
+  of the heading controllers, three whole 3 s batches of waypoints and the
+  first second of a fourth (a run may end inside a batch). Everything else
+  as in the original; keep the two in sync.
+kind: integrated
+duration_s: 30.0
+sample_time_s: 0.01
+substeps: 5
+formation: {alpha_m: 3.0, k_sk: 100.0, k_r: 1000.0}
+agent: {max_speed_mps: 1.5}
+avoidance: {k_oa: 1.0, tau_per_m: 0.05, k_p: 3.3, entry_force: damping}
+centre:
+  position_m: [4.0, 5.0]
+  law: {kind: constant, force_N: [6.0, 6.0]}
+obstacles:
+  - {id: 1, shape: rectangle, centre_m: [16.0, 19.4], half_extent_m: [3.0, 3.0], influence_m: 3.0}
+robots:
+  - {id: 1, position_m: [5.0, 5.0], heading_rad: 0.0}
+  - {id: 2, position_m: [2.0, 4.0], heading_rad: 0.0}
+  - {id: 3, position_m: [4.0, 4.0], heading_rad: 0.0}
+  - {id: 4, position_m: [5.0, 1.0], heading_rad: 0.0}
+schedule: {hold_s: 20.0, batch_s: 3.0, generation_s: 1.0, waypoint_period_s: 0.1}

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Start-up with a missing robot: robot_3 of the scenario is never started.
+# The run must fail (non-zero exit) within a bounded time, say which robot
+# is missing, leave no complete run directory and no process behind.
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+scenario=$SCENARIOS/fig2_n4_alpha1.yaml
+out=$WORK/run
+startup=3
+# Bound: the start-up timeout, the 5 s run_scenario.sh gives each process
+# after the world has gone, and slack for a loaded machine.
+bound=$((startup + 5 + 10))
+
+run_mp "$scenario" "$out" --only world,planner,robot_1,robot_2,robot_4 --startup-timeout "$startup"
+
+check "run_scenario.sh failed (non-zero exit) within $bound s"
+[ "$RC" -ne 0 ] || fail "exit 0"
+py "import sys; sys.exit(0 if $ELAPSED < $bound else 1)" || fail "took $ELAPSED s"
+ok "exit $RC after $ELAPSED s (start-up timeout $startup s)"
+
+check "the output or the world log names the missing robot ('missing: robot_3')"
+world_log=$out.logs/world.log
+[ -f "$world_log" ] || world_log=$out/logs/world.log
+if grep -q "missing: robot_3\b" "$out.out" "$world_log" 2>/dev/null; then
+  ok "$(grep -h "missing: robot_3" "$out.out" "$world_log" | head -1)"
+else
+  cat "$out.out" >&2
+  fail "no 'missing: robot_3'"
+fi
+grep -hE "missing: .*robot_(1|2|4)\b" "$out.out" "$world_log" && fail "a robot that was started is reported missing"
+ok "no started robot reported missing"
+
+check "no complete run directory (absent, or status failed)"
+status=$(status_of "$out")
+[ "$status" = absent ] || [ "$status" = failed ] || fail "run directory status: $status"
+ok "run directory: $status"
+
+check "no process of the run remains"
+stray=$(live_node_pids "$out")
+[ -z "$stray" ] || fail "still running: $stray"
+ok "none"
