@@ -1,0 +1,38 @@
+# Tests of the inspection tool formation_spy (tools/formation_spy,
+# docs/inspection.md): LABELS inspection. The scripts start real runs through
+# launch_scripts/run_scenario.sh on private DDS domains (flock, as
+# run_scenario.sh does) and need formation_spy, formation_sim and the three
+# nodes built in this tree.
+#
+# RESOURCE_LOCK formation_integration: they run one at a time with each
+# other and with the multi-process integration tests (tests/integration), so
+# no timing check sees a machine loaded by two runs (2-core CI). Total about
+# 40-60 s; every test has its own TIMEOUT with room for a loaded machine.
+if(NOT TARGET formation_spy)
+  return()
+endif()
+
+add_executable(formation_spy_tests codec_test.cpp)
+target_link_libraries(formation_spy_tests PRIVATE formation_spy_lib GTest::gtest_main)
+add_test(NAME inspection.codec COMMAND formation_spy_tests)
+set_tests_properties(inspection.codec PROPERTIES LABELS inspection TIMEOUT 30)
+
+set(FORMATION_SPY_TEST_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+# formation_spy_test(NAME TIMEOUT_S SCRIPT [PROPERTIES...])
+function(formation_spy_test name timeout script)
+  add_test(NAME inspection.${name}
+           COMMAND bash ${FORMATION_SPY_TEST_DIR}/${script}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(inspection.${name} PROPERTIES
+    TIMEOUT ${timeout}
+    LABELS inspection
+    RESOURCE_LOCK formation_integration
+    ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}"
+    ${ARGN})
+endfunction()
+
+formation_spy_test(cli 60 test_spy_cli.sh)
+formation_spy_test(lockstep 120 test_spy_lockstep.sh)
+formation_spy_test(realtime 90 test_spy_realtime.sh)
+# Network namespaces (root / CAP_NET_ADMIN): skipped with exit 77 elsewhere.
+formation_spy_test(netns_multihost 120 test_netns_multihost.sh SKIP_RETURN_CODE 77)

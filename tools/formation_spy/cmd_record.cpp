@@ -1,0 +1,194 @@
+// formation_spy record DIR: every project topic of a run to JSON lines.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+
+#include "commands.hpp"
+#include "formation_io/run_directory.hpp"
+#include "formation_transport/topics.hpp"
+#include "project_topics.hpp"
+#include "recording.hpp"
+
+namespace formation::spy {
+namespace tp = formation::transport;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+void AddRecordOptions(CLI::App& app, RecordOptions& o) {
+  app.add_option("dir", o.dir, "recording directory to write (created if missing)")->required();
+  AddDdsOptions(app, o.dds);
+  app.add_option("--duration", o.duration_s, "stop after this long [s] (default: until Ctrl-C)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--until-done", o.until_done,
+               "stop when the world has finished: its formation/world_tick writer was matched and is "
+               "gone (a whole run, started before the run)");
+  app.add_option("--topics", o.topics, "only these topics (default: all five project topics)")->delimiter(',');
+  app.add_flag("--force", o.force, "replace an existing recording in DIR");
+  app.add_flag("-q,--quiet", o.quiet, "no summary on stderr");
+}
+
+namespace {
+
+std::string IsoTime(long long ns) {
+  const std::time_t secs = static_cast<std::time_t>(ns / 1'000'000'000LL);
+  std::tm tm{};
+  gmtime_r(&secs, &tm);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  char out[80];
+  std::snprintf(out, sizeof out, "%s.%03lldZ", buf, (ns / 1'000'000LL) % 1000);
+  return out;
+}
+
+std::string HostName() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "";
+  return buf;
+}
+
+struct Channel {
+  std::unique_ptr<Tap> tap;
+  std::unique_ptr<tp::ReadCondition> condition;
+  std::unique_ptr<LineFile> file;
+  long long samples = 0;
+  long long state_changes = 0;
+};
+
+}  // namespace
+
+int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
+  const std::vector<const TopicSpec*> specs = SelectTopics(o.topics);
+  bool has_tick = false;
+  for (const TopicSpec* s : specs) has_tick = has_tick || s->name == tp::kWorldTickTopic;
+  if (o.until_done && !has_tick) throw SpyError(kUsage, "--until-done needs formation/world_tick in --topics");
+
+  const fs::path dir(o.dir);
+  std::error_code ec;
+  if (fs::exists(dir / kRecordingIndex) && !o.force) {
+    throw SpyError(kUsage, dir.string() + " already holds a recording (use --force to replace it)");
+  }
+  if (fs::exists(dir) && !fs::is_directory(dir)) throw SpyError(kUsage, dir.string() + " is not a directory");
+  fs::create_directories(dir, ec);
+  if (ec) throw SpyError(kFailure, "cannot create " + dir.string() + ": " + ec.message());
+  if (o.force) {
+    for (const TopicSpec& t : ProjectTopics()) fs::remove(dir / RecordingFileName(t.name), ec);
+  }
+
+  Session session(o.dds, signals);
+  std::vector<Channel> channels;
+  for (const TopicSpec* spec : specs) {
+    Channel c;
+    c.tap = MakeTap(session.participant(), *spec, /*best_effort=*/false);
+    c.condition = std::make_unique<tp::ReadCondition>(c.tap->reader(), DDS_ANY_STATE);
+    c.file = std::make_unique<LineFile>(dir / RecordingFileName(spec->name));
+    session.waitset().Attach(*c.condition, static_cast<dds_attach_t>(channels.size() + 1));
+    channels.push_back(std::move(c));
+  }
+
+  const long long start_ns = NowNs();
+  const Clock::time_point start = Clock::now();
+  auto index = [&](bool complete, const std::string& stopped_by) {
+    Json j;
+    j["format"] = kRecordingFormat;
+    j["version"] = kRecordingVersion;
+    j["domain"] = o.dds.domain;
+    j["start_time_ns"] = start_ns;
+    j["start_time"] = IsoTime(start_ns);
+    j["duration_s"] = std::chrono::duration<double>(Clock::now() - start).count();
+    j["complete"] = complete;
+    j["stopped_by"] = stopped_by.empty() ? Json(nullptr) : Json(stopped_by);
+    j["host"] = HostName();
+    j["recorder_pid"] = static_cast<long long>(getpid());
+    Json topics = Json::array();
+    for (const Channel& c : channels) {
+      Json t;
+      t["name"] = c.tap->spec().name;
+      t["type"] = c.tap->spec().type_name;
+      t["file"] = RecordingFileName(c.tap->spec().name);
+      t["samples"] = c.samples;
+      t["state_changes"] = c.state_changes;
+      topics.push_back(t);
+    }
+    j["topics"] = topics;
+    io::WriteFileAtomically(dir / kRecordingIndex, j.dump(2) + "\n");
+  };
+  index(false, "");  // a recording that never gets its final index was cut short
+
+  auto drain = [&] {
+    for (Channel& c : channels) {
+      c.tap->Take([&](const Json& data, bool valid, const dds_sample_info_t& info) {
+        Json line;
+        line["t_s"] = std::chrono::duration<double>(Clock::now() - start).count();
+        line["source_timestamp_ns"] = info.source_timestamp;
+        if (valid) {
+          line["sample"] = data;
+          ++c.samples;
+        } else {
+          line["instance_state"] = info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? "disposed" : "no_writers";
+          line["key"] = data;
+          ++c.state_changes;
+        }
+        c.file->Append(line.dump());
+      });
+    }
+  };
+
+  const Clock::time_point until = o.duration_s > 0 ? start + Seconds(o.duration_s) : Clock::time_point::max();
+  Clock::time_point next_flush = start + std::chrono::milliseconds(500);
+  Channel* tick = nullptr;
+  for (Channel& c : channels) {
+    if (c.tap->spec().name == tp::kWorldTickTopic) tick = &c;
+  }
+  bool world_seen = false;
+  std::string stopped_by;
+  if (!o.quiet) {
+    std::fprintf(stderr, "formation_spy record: recording %zu topic%s of domain %d into %s%s\n", channels.size(),
+                 channels.size() == 1 ? "" : "s", o.dds.domain, dir.c_str(),
+                 o.until_done ? " until the world has finished" : (o.duration_s > 0 ? "" : " until Ctrl-C"));
+  }
+  for (;;) {
+    drain();
+    const Clock::time_point now = Clock::now();
+    if (now >= next_flush) {
+      for (Channel& c : channels) c.file->Flush();
+      next_flush = now + std::chrono::milliseconds(500);
+    }
+    if (session.Stopped()) {
+      stopped_by = "signal";
+      break;
+    }
+    if (now >= until) {
+      stopped_by = "duration";
+      break;
+    }
+    if (o.until_done && tick != nullptr) {
+      const uint32_t writers = tick->tap->MatchedWriters();
+      if (writers > 0) world_seen = true;
+      if (world_seen && writers == 0) {
+        stopped_by = "world_finished";
+        break;
+      }
+    }
+    const auto left = until - now;
+    session.Wait(std::min<tp::Duration>(std::chrono::milliseconds(100),
+                                        std::chrono::duration_cast<tp::Duration>(left)));
+  }
+  drain();
+  for (Channel& c : channels) c.file->Close();
+  index(true, stopped_by);
+  if (!o.quiet) {
+    std::string counts;
+    for (const Channel& c : channels) {
+      counts += "\n  " + std::string(c.tap->spec().name) + ": " + std::to_string(c.samples) + " samples" +
+                (c.state_changes ? ", " + std::to_string(c.state_changes) + " state changes" : "");
+    }
+    std::fprintf(stderr, "formation_spy record: stopped (%s) after %.2f s:%s\n", stopped_by.c_str(),
+                 std::chrono::duration<double>(Clock::now() - start).count(), counts.c_str());
+  }
+  return kOk;
+}
+
+}  // namespace formation::spy

@@ -1,0 +1,240 @@
+#include "codec.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <type_traits>
+
+namespace formation::spy {
+namespace {
+
+// Field lists, in IDL order: one place for both directions.
+#define FS_ROBOT_POSE(X) X(robot_id) X(active) X(x_m) X(y_m) X(theta_rad) X(v_mps) X(omega_radps)
+#define FS_WORLD_TICK_SCALARS(X) X(step) X(time_s)
+#define FS_ROBOT_OUTPUT(X)                                                                      \
+  X(robot_id) X(step) X(time_s) X(nav_x_m) X(nav_y_m) X(nav_vx_mps) X(nav_vy_mps) X(centre_x_m) \
+  X(centre_y_m) X(centre_vx_mps) X(centre_vy_mps) X(waypoint_index) X(zone_phase) X(mode)       \
+  X(ref_x_m) X(ref_y_m) X(ref_theta_rad) X(rho_e_m) X(phi_e_rad) X(theta_e_rad) X(tau_left_Nm)  \
+  X(tau_right_Nm) X(inside_mask) X(batch_started)
+#define FS_OBSTACLE(X) \
+  X(id) X(shape) X(centre_x_m) X(centre_y_m) X(half_x_m) X(half_y_m) X(radius_m) X(influence_m)
+#define FS_WAYPOINT(X) X(x_m) X(y_m)
+#define FS_MISSION_HEAD(X)                                                                     \
+  X(valid_from_step) X(alpha_m) X(k_sk) X(k_r) X(law_kind) X(force_x_N) X(force_y_N)          \
+  X(amplitude_N) X(length_m) X(waypoint_gain_Npm) X(max_force_N) X(waypoint_tolerance_m)
+#define FS_MISSION_TAIL(X) X(centre_x0_m) X(centre_y0_m)
+#define FS_READY(X) X(node) X(robot_id) X(pid) X(role)
+
+// ---- writing ----------------------------------------------------------------
+
+template <class V>
+Json Value(const V& v) {
+  if constexpr (std::is_same_v<V, double>) {
+    if (!std::isfinite(v)) return nullptr;
+    return v;
+  } else if constexpr (std::is_same_v<V, bool>) {
+    return v;
+  } else if constexpr (std::is_array_v<V>) {  // bounded string: char[N+1]
+    return std::string(v, strnlen(v, sizeof v));
+  } else if constexpr (std::is_same_v<V, uint8_t> || std::is_same_v<V, uint16_t>) {
+    return static_cast<unsigned>(v);
+  } else {
+    return v;
+  }
+}
+
+#define FS_PUT(f) j[#f] = Value(s.f);
+
+template <class Elem, class Seq>
+Json Array(const Seq& seq) {
+  Json a = Json::array();
+  for (uint32_t i = 0; i < seq._length; ++i) a.push_back(ToJson(static_cast<const Elem&>(seq._buffer[i])));
+  return a;
+}
+
+// ---- reading ----------------------------------------------------------------
+
+[[noreturn]] void Bad(const char* field, const std::string& why) {
+  throw std::runtime_error(std::string("field '") + field + "': " + why);
+}
+
+const Json& Field(const Json& j, const char* name) {
+  if (!j.is_object()) throw std::runtime_error("sample is not a JSON object");
+  auto it = j.find(name);
+  if (it == j.end()) Bad(name, "missing");
+  return *it;
+}
+
+template <class V>
+void Get(const Json& j, const char* name, V& out) {
+  const Json& v = Field(j, name);
+  if constexpr (std::is_same_v<V, double>) {
+    if (v.is_null()) {
+      out = std::numeric_limits<double>::quiet_NaN();
+    } else if (v.is_number()) {
+      out = v.get<double>();
+    } else {
+      Bad(name, "not a number");
+    }
+  } else if constexpr (std::is_same_v<V, bool>) {
+    if (!v.is_boolean()) Bad(name, "not a boolean");
+    out = v.get<bool>();
+  } else if constexpr (std::is_array_v<V>) {
+    if (!v.is_string()) Bad(name, "not a string");
+    const std::string s = v.get<std::string>();
+    if (s.size() >= sizeof out) Bad(name, "longer than " + std::to_string(sizeof out - 1) + " characters");
+    std::memset(out, 0, sizeof out);
+    std::memcpy(out, s.data(), s.size());
+  } else {
+    static_assert(std::is_integral_v<V>);
+    if (!v.is_number_integer()) Bad(name, "not an integer");
+    if constexpr (std::is_signed_v<V>) {
+      const long long x = v.get<long long>();
+      if (x < std::numeric_limits<V>::min() || x > std::numeric_limits<V>::max()) Bad(name, "out of range");
+      out = static_cast<V>(x);
+    } else {
+      if (v.is_number_unsigned() || v.get<long long>() >= 0) {
+        const unsigned long long x = v.get<unsigned long long>();
+        if (x > std::numeric_limits<V>::max()) Bad(name, "out of range");
+        out = static_cast<V>(x);
+      } else {
+        Bad(name, "out of range");
+      }
+    }
+  }
+}
+
+#define FS_GET(f) Get(j, #f, s.f);
+
+const Json& ArrayField(const Json& j, const char* name, std::size_t bound) {
+  const Json& a = Field(j, name);
+  if (!a.is_array()) Bad(name, "not an array");
+  if (a.size() > bound) Bad(name, "more than " + std::to_string(bound) + " elements");
+  return a;
+}
+
+void PoseFromJson(const Json& j, formation_msgs_RobotPose& s) { FS_ROBOT_POSE(FS_GET) }
+void ObstacleFromJson(const Json& j, formation_msgs_Obstacle& s) { FS_OBSTACLE(FS_GET) }
+void WaypointFromJson(const Json& j, formation_msgs_Waypoint& s) { FS_WAYPOINT(FS_GET) }
+
+template <class Seq, class Elem>
+void PointSequence(Seq& seq, std::vector<Elem>& storage) {
+  seq._maximum = static_cast<uint32_t>(storage.size());
+  seq._length = static_cast<uint32_t>(storage.size());
+  seq._buffer = storage.empty() ? nullptr : storage.data();
+  seq._release = false;
+}
+
+}  // namespace
+
+Json ToJson(const formation_msgs_RobotPose& s) {
+  Json j;
+  FS_ROBOT_POSE(FS_PUT)
+  return j;
+}
+
+Json ToJson(const formation_msgs_WorldTick& s) {
+  Json j;
+  FS_WORLD_TICK_SCALARS(FS_PUT)
+  j["robots"] = Array<formation_msgs_RobotPose>(s.robots);
+  return j;
+}
+
+Json ToJson(const formation_msgs_RobotOutput& s) {
+  Json j;
+  FS_ROBOT_OUTPUT(FS_PUT)
+  return j;
+}
+
+Json ToJson(const formation_msgs_Obstacle& s) {
+  Json j;
+  FS_OBSTACLE(FS_PUT)
+  return j;
+}
+
+Json ToJson(const formation_msgs_ObstacleSet& s) {
+  Json j;
+  j["obstacles"] = Array<formation_msgs_Obstacle>(s.obstacles);
+  return j;
+}
+
+Json ToJson(const formation_msgs_Waypoint& s) {
+  Json j;
+  FS_WAYPOINT(FS_PUT)
+  return j;
+}
+
+Json ToJson(const formation_msgs_Mission& s) {
+  Json j;
+  FS_MISSION_HEAD(FS_PUT)
+  j["waypoints"] = Array<formation_msgs_Waypoint>(s.waypoints);
+  FS_MISSION_TAIL(FS_PUT)
+  return j;
+}
+
+Json ToJson(const formation_msgs_Ready& s) {
+  Json j;
+  FS_READY(FS_PUT)
+  return j;
+}
+
+Json KeyJson(const formation_msgs_WorldTick&) { return Json::object(); }
+Json KeyJson(const formation_msgs_RobotOutput& o) { return Json{{"robot_id", o.robot_id}}; }
+Json KeyJson(const formation_msgs_ObstacleSet&) { return Json::object(); }
+Json KeyJson(const formation_msgs_Mission&) { return Json::object(); }
+Json KeyJson(const formation_msgs_Ready& r) { return Json{{"node", Value(r.node)}}; }
+
+void FromJson(const Json& j, Owned<formation_msgs_WorldTick>& out, bool key_only) {
+  out = {};
+  if (key_only) return;
+  auto& s = out.sample;
+  FS_WORLD_TICK_SCALARS(FS_GET)
+  const Json& a = ArrayField(j, "robots", 1024);
+  out.robots.resize(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) PoseFromJson(a[i], out.robots[i]);
+  PointSequence(s.robots, out.robots);
+}
+
+void FromJson(const Json& j, Owned<formation_msgs_RobotOutput>& out, bool key_only) {
+  out = {};
+  auto& s = out.sample;
+  if (key_only) {
+    Get(j, "robot_id", s.robot_id);
+    return;
+  }
+  FS_ROBOT_OUTPUT(FS_GET)
+}
+
+void FromJson(const Json& j, Owned<formation_msgs_ObstacleSet>& out, bool key_only) {
+  out = {};
+  if (key_only) return;
+  const Json& a = ArrayField(j, "obstacles", 16);
+  out.obstacles.resize(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ObstacleFromJson(a[i], out.obstacles[i]);
+  PointSequence(out.sample.obstacles, out.obstacles);
+}
+
+void FromJson(const Json& j, Owned<formation_msgs_Mission>& out, bool key_only) {
+  out = {};
+  if (key_only) return;
+  auto& s = out.sample;
+  FS_MISSION_HEAD(FS_GET)
+  const Json& a = ArrayField(j, "waypoints", 256);
+  out.waypoints.resize(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) WaypointFromJson(a[i], out.waypoints[i]);
+  PointSequence(s.waypoints, out.waypoints);
+  FS_MISSION_TAIL(FS_GET)
+}
+
+void FromJson(const Json& j, Owned<formation_msgs_Ready>& out, bool key_only) {
+  out = {};
+  auto& s = out.sample;
+  if (key_only) {
+    Get(j, "node", s.node);
+    return;
+  }
+  FS_READY(FS_GET)
+}
+
+}  // namespace formation::spy

@@ -1,0 +1,121 @@
+// The subcommands of formation_spy: options (filled by CLI11 in main.cpp) and
+// entry points. Each Run* returns an exit code (common.hpp) or throws
+// SpyError / transport::DdsError.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "common.hpp"
+#include "formation_transport/node_runtime.hpp"
+#include "formation_transport/participant.hpp"
+#include "formation_transport/waitset.hpp"
+
+namespace formation::spy {
+
+/// A participant on the run's domain, a guard condition triggered by
+/// SIGINT/SIGTERM and a waitset with that guard attached (tag kStopTag).
+class Session {
+ public:
+  static constexpr dds_attach_t kStopTag = 0;
+  Session(const DdsOptions& options, transport::ShutdownSignals& signals);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  transport::Participant& participant() { return participant_; }
+  transport::WaitSet& waitset() { return waitset_; }
+  bool Stopped() const { return signals_.Requested(); }
+  int domain() const { return domain_; }
+
+  /// Waits until something attached triggers, the stop guard fires or
+  /// `timeout` passes.
+  void Wait(transport::Duration timeout);
+
+ private:
+  transport::ShutdownSignals& signals_;
+  int domain_;
+  transport::Participant participant_;
+  transport::GuardCondition stop_;
+  transport::WaitSet waitset_;
+};
+
+struct ListOptions {
+  DdsOptions dds;
+  double timeout_s = 1.0;
+  bool json = false;
+  bool include_self = false;
+};
+void AddListOptions(CLI::App& app, ListOptions& o);
+int RunList(const ListOptions& o, transport::ShutdownSignals& signals);
+
+struct EchoOptions {
+  DdsOptions dds;
+  std::string topic;
+  int robot = -1;
+  bool robot_set = false;
+  double rate_hz = 0.0;
+  long long count = 0;
+  double timeout_s = 10.0;
+  bool best_effort = false;
+  bool states = false;
+};
+void AddEchoOptions(CLI::App& app, EchoOptions& o);
+int RunEcho(const EchoOptions& o, transport::ShutdownSignals& signals);
+
+struct WaitForOptions {
+  DdsOptions dds;
+  int count = 0;
+  double timeout_s = 30.0;
+  std::string by = "ready";
+  bool quiet = false;
+};
+void AddWaitForOptions(CLI::App& app, WaitForOptions& o);
+int RunWaitFor(const WaitForOptions& o, transport::ShutdownSignals& signals);
+
+struct RecordOptions {
+  DdsOptions dds;
+  std::string dir;
+  double duration_s = 0.0;
+  bool until_done = false;
+  std::vector<std::string> topics;
+  bool force = false;
+  bool quiet = false;
+};
+void AddRecordOptions(CLI::App& app, RecordOptions& o);
+int RunRecord(const RecordOptions& o, transport::ShutdownSignals& signals);
+
+struct RebuildOptions {
+  std::string recording;
+  std::string scenario;
+  std::string out;
+  bool no_plots = false;
+  bool realtime = false;
+};
+void AddRebuildOptions(CLI::App& app, RebuildOptions& o);
+int RunRebuild(const RebuildOptions& o);
+
+struct ReplayOptions {
+  DdsOptions dds;
+  std::string recording;
+  double rate = 1.0;
+  std::string clock = "source";
+  double lease_s = 1.0;
+  std::vector<std::string> topics;
+  std::vector<int> skip_robots;
+  bool lockstep = false;
+  int min_readers = 0;
+  double timeout_s = 10.0;
+  double linger_s = 1.0;
+  bool quiet = false;
+};
+void AddReplayOptions(CLI::App& app, ReplayOptions& o);
+int RunReplay(const ReplayOptions& o, transport::ShutdownSignals& signals);
+
+/// Checks a --topics list against the project topics (throws SpyError
+/// kUsage); empty means all.
+std::vector<const struct TopicSpec*> SelectTopics(const std::vector<std::string>& names);
+
+}  // namespace formation::spy
