@@ -15,6 +15,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools        # DDS C API, idlc, ddsperf
   python3 python3-matplotlib python3-numpy python3-yaml  # plots, scenario peeks in scripts
   iproute2 openssl procps                # namespaces, certificates, process tools
+  clang libclang-rt-14-dev               # fuzzers: libFuzzer, ASan, UBSan (tests/fuzz)
 )
 
 missing=()

@@ -140,6 +140,10 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
       break;
     }
     case OnboardPhase::kGenerate: {
+      // A robot whose first sample falls inside a batch (it started late or
+      // missed the reset) has no batch to extend: it holds until the next
+      // reset re-initialises its agent.
+      if (state.waypoint_count == 0) break;
       StepNavigation(model.navigation, self_id, input.team, state.agent, state.centre);
       if (at.j % steps.waypoint == 0 && state.waypoint_count <= kMaxWaypointsPerBatch) {
         state.waypoints[state.waypoint_count++] = {state.agent.p_m, state.agent.v_mps};
@@ -151,7 +155,8 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
   // Stage 3: reference. During generation and catch-up it runs one waypoint
   // period behind the navigation layer; once past the last waypoint it stops
   // there (stationary, enabling the heading mode).
-  if (at.phase == OnboardPhase::kGenerate || at.phase == OnboardPhase::kCatchUp) {
+  if ((at.phase == OnboardPhase::kGenerate || at.phase == OnboardPhase::kCatchUp) &&
+      state.waypoint_count > 0) {
     const double tau = static_cast<double>(at.j - steps.waypoint) * dt;
     const double end =
         static_cast<double>(state.waypoint_count - 1) * model.schedule.waypoint_period_s;

@@ -136,7 +136,10 @@ class Fields {
   /// Rejects every key that was not consumed.
   void Finish() const {
     for (const auto& kv : node_) {
-      const std::string name = kv.first.as<std::string>();
+      // A key must be a plain name; a list or mapping as a key ({a: b}: 1)
+      // is reported like any other unknown key, with its position.
+      if (!kv.first.IsScalar()) Fail(kv.first, Key("?"), "a key must be a plain name");
+      const std::string name = kv.first.Scalar();
       if (!used_.count(name)) Fail(kv.first, Key(name), "unknown key");
     }
   }
@@ -263,7 +266,7 @@ void ParseRobots(Fields& top, Scenario& s) {
   for (size_t i = 0; i < list.size(); ++i) {
     Fields f(list[i], "robots[" + std::to_string(i) + "]", top.source());
     RobotSpec r;
-    r.id = f.Int("id", static_cast<int>(i) + 1, 0, kMaxRobots * 1000);
+    r.id = f.Int("id", static_cast<int>(i) + 1, 0, kMaxRobotId);
     if (!ids.insert(r.id).second) f.Fail(f.node()["id"] ? f.node()["id"] : f.node(), f.Key("id"), "duplicate robot id " + std::to_string(r.id));
     if (!f.Has("position_m")) f.Fail(f.node(), f.Key("position_m"), "missing (initial position)");
     r.position_m = f.Vector("position_m", r.position_m);
@@ -294,7 +297,7 @@ void ParseFaults(Fields& top, Scenario& s) {
     Fields f(list[i], "faults[" + std::to_string(i) + "]", top.source());
     FaultSpec fault;
     if (!f.Has("robot_id")) f.Fail(f.node(), f.Key("robot_id"), "missing");
-    fault.robot_id = f.Int("robot_id", 0, 0, kMaxRobots * 1000);
+    fault.robot_id = f.Int("robot_id", 0, 0, kMaxRobotId);
     const bool known = std::any_of(s.robots.begin(), s.robots.end(),
                                    [&](const RobotSpec& r) { return r.id == fault.robot_id; });
     if (!known) f.Fail(f.node()["robot_id"], f.Key("robot_id"), "no robot with id " + std::to_string(fault.robot_id));
@@ -364,6 +367,19 @@ void ParseSchedule(Fields f, Scenario& s) {
   c.generation_s = f.Double("generation_s", c.generation_s, dt, c.batch_s);
   c.waypoint_period_s = f.Double("waypoint_period_s", c.waypoint_period_s, dt, c.generation_s);
   const ScheduleSteps st = ToSteps(c, dt);
+  // Only present keys are range-checked above, so a default can still be
+  // shorter than a sample (waypoint_period_s = 0.1 s with sample_time_s =
+  // 0.5 s): every period must be at least one sample, whatever the kind.
+  const std::pair<const char*, long long> periods[] = {
+      {"batch_s", st.batch}, {"generation_s", st.generation}, {"waypoint_period_s", st.waypoint}};
+  for (const auto& [name, steps] : periods) {
+    if (steps < 1) {
+      std::ostringstream problem;
+      problem << "shorter than one sample (sample_time_s = " << dt
+              << " s); set it to a multiple of sample_time_s";
+      f.Fail(f.Has(name) ? f.node()[name] : f.node(), f.Key(name), problem.str());
+    }
+  }
   if (st.generation / st.waypoint > kMaxWaypointsPerBatch) {
     f.Fail(f.node(), f.Key("waypoint_period_s"),
            "more than " + std::to_string(kMaxWaypointsPerBatch) + " waypoints per batch");

@@ -64,6 +64,32 @@ TEST(WaypointReference, TurnRateIsBoundedByTheRobotLimit) {
   }
 }
 
+// Fuzz finding F2: a robot whose first sample falls inside a batch (late
+// start, missed reset) holds still until the next reset instead of reading
+// a waypoint it never generated; from that reset on it runs normally.
+TEST(Onboard, FirstSampleInsideABatchHoldsUntilTheNextReset) {
+  const Scenario s = io::LoadScenario(test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml"));
+  const OnboardModel model = s.Onboard();
+  const ScheduleSteps steps = ToSteps(s.schedule, s.navigation.sample_time_s);
+  const RobotSpec& r = s.robots[0];
+  const RobotState pose{r.position_m.x(), r.position_m.y(), r.heading_rad, 0.0, 0.0};
+  std::vector<PeerState> team;
+  for (const RobotSpec& q : s.robots) team.push_back({q.id, q.position_m, Vec2::Zero()});
+  OnboardState state = MakeOnboardState(pose, s.centre_initial);
+  for (long long j : {steps.waypoint + 3, steps.generation + 5}) {  // generation, catch-up
+    const long long step = steps.hold + j;
+    ASSERT_NE(LocateStep(steps, step).phase, OnboardPhase::kReset);
+    const OnboardOutput out = StepOnboard(model, r.id, state, {step, pose, team});
+    EXPECT_EQ(state.waypoint_count, 0);
+    EXPECT_EQ(state.agent.p_m, r.position_m) << "the agent must not move before a reset";
+    EXPECT_TRUE(out.reference.stationary);
+    EXPECT_TRUE(std::isfinite(out.tracking.torques.left_Nm));
+  }
+  const OnboardOutput reset = StepOnboard(model, r.id, state, {steps.hold + steps.batch, pose, team});
+  EXPECT_TRUE(reset.batch_started);
+  EXPECT_EQ(state.waypoint_count, 1);
+}
+
 /// Runs an integrated scenario, checking properties at every sample.
 struct IntegratedRun {
   RobotTeamState end;

@@ -108,8 +108,25 @@ INSTANTIATE_TEST_SUITE_P(
                 {":12:", "faults[0].time_s", "out of range"}},
         BadCase{"syntax", Edit("robots:", "robots: [unclosed"), {"bad.yaml:"}},
         BadCase{"zero_sample_time", Edit("duration_s: 2.0", "duration_s: 2.0\nsample_time_s: 0"),
-                {":3:", "sample_time_s", "out of range"}}),
+                {":3:", "sample_time_s", "out of range"}},
+        // Fuzz findings (tests/fuzz/README.md): F1, F3, F4.
+        BadCase{"robot_id_past_the_bound", Edit("{id: 2,", "{id: 1024000,"),
+                {":10:", "robots[1].id", "out of range"}},
+        BadCase{"fault_robot_id_past_the_bound",
+                std::string(kValid) + "faults:\n  - {robot_id: 1024000, time_s: 1}\n",
+                {":12:", "faults[0].robot_id", "out of range"}},
+        BadCase{"non_scalar_key", Edit("{alpha_m: 1.0}", "{alpha_m: 1.0, {a: b}: 1}"),
+                {":3:", "formation.?", "plain name"}},
+        BadCase{"default_waypoint_period_below_one_sample",
+                Edit("duration_s: 2.0", "duration_s: 2.0\nsample_time_s: 0.5"),
+                {"schedule.waypoint_period_s", "shorter than one sample"}}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
+
+TEST(ScenarioFile, LargestRobotIdIsAcceptedByLoaderAndReceivers) {
+  // The loader's bound is the one the receivers check (kMaxRobotId).
+  const Scenario s = ParseScenario(Edit("{id: 2,", "{id: " + std::to_string(kMaxRobotId) + ","), "ok.yaml");
+  EXPECT_EQ(s.robots.back().id, kMaxRobotId);
+}
 
 TEST(ScenarioFile, MissingFileIsAClearError) {
   try {

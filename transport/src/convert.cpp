@@ -134,7 +134,7 @@ formation_msgs_RobotOutput MakeRobotOutput(int robot_id, long long step, double 
 }
 
 std::string CheckRobotOutput(const formation_msgs_RobotOutput& o) {
-  if (o.robot_id < 0 || o.robot_id >= kMaxRobots * 1000) return "robot id out of range";
+  if (o.robot_id < 0 || o.robot_id > kMaxRobotId) return "robot id out of range";
   if (!AllFinite({o.time_s, o.nav_x_m, o.nav_y_m, o.nav_vx_mps, o.nav_vy_mps, o.centre_x_m,
                   o.centre_y_m, o.centre_vx_mps, o.centre_vy_mps, o.ref_x_m, o.ref_y_m,
                   o.ref_theta_rad, o.rho_e_m, o.phi_e_rad, o.theta_e_rad, o.tau_left_Nm,

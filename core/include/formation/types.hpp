@@ -19,6 +19,10 @@ inline constexpr int kMaxObstacles = 16;
 /// Upper bound on robots per scenario (DDS sequences and arrays are sized by it).
 inline constexpr int kMaxRobots = 1024;
 
+/// Largest robot id: ids are in [0, kMaxRobotId]. The scenario loader and
+/// every receiver of a robot's messages check against this one bound.
+inline constexpr int kMaxRobotId = kMaxRobots * 1000 - 1;
+
 /// 2-D cross product (z component of a x b).
 inline double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 

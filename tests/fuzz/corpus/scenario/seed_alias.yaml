@@ -1,0 +1,3 @@
+kind: navigation
+robots: &a
+  - {position_m: *a}
