@@ -13,16 +13,22 @@ FormationShape MeasureShape(const FormationParams& formation, double charge_C,
   const int n = static_cast<int>(team.size());
   shape.predicted_radius_m = EquilibriumRadius(formation, charge_C, n);
   scratch.clear();
+  // Closest pair by squared distance, one square root at the end: sqrt is
+  // correctly rounded and monotonic, so sqrt(min d^2) == min sqrt(d^2), the
+  // same bits as taking the norm of every pair.
+  double min_d2 = std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) {
     const Vec2 d = team[i].p_m - c_m;
     shape.max_radius_error_m =
         std::max(shape.max_radius_error_m, std::abs(d.norm() - shape.predicted_radius_m));
     scratch.push_back(std::atan2(d.y(), d.x()));
+    const double xi = team[i].p_m.x(), yi = team[i].p_m.y();
     for (int j = i + 1; j < n; ++j) {
-      shape.min_pair_distance_m =
-          std::min(shape.min_pair_distance_m, (team[i].p_m - team[j].p_m).norm());
+      const double dx = xi - team[j].p_m.x(), dy = yi - team[j].p_m.y();
+      min_d2 = std::min(min_d2, dx * dx + dy * dy);
     }
   }
+  if (n >= 2) shape.min_pair_distance_m = std::min(shape.min_pair_distance_m, std::sqrt(min_d2));
   if (n >= 2) {
     std::sort(scratch.begin(), scratch.end());
     const double ideal = 2.0 * std::numbers::pi / n;

@@ -14,15 +14,7 @@ namespace formation {
 Vec2 RepulsionForce(const FormationParams& formation, double charge_C, int self_id, const Vec2& p_m,
                     std::span<const PeerState> team) {
   // Eq. 3, with q_ki read as q_i: k_r q_k q_i (p_k - p_i) / |p_k - p_i|^3.
-  Vec2 sum = Vec2::Zero();
-  for (const PeerState& peer : team) {
-    if (peer.robot_id == self_id) continue;
-    const Vec2 d = p_m - peer.p_m;
-    const double r2 = d.squaredNorm();
-    if (r2 <= 0.0) continue;  // coincident agents: no defined direction
-    sum += d / (r2 * std::sqrt(r2));
-  }
-  return formation.k_r * charge_C * charge_C * sum;
+  return formation.k_r * charge_C * charge_C * repulsion::Sum(team, self_id, p_m);
 }
 
 Vec2 AttractionForce(const FormationParams& formation, const Vec2& p_m, const Vec2& c_m) {
@@ -31,10 +23,20 @@ Vec2 AttractionForce(const FormationParams& formation, const Vec2& p_m, const Ve
   return -formation.k_sk * (d.squaredNorm() - formation.alpha_m * formation.alpha_m) * d;
 }
 
+namespace {
+
+/// f^FC from the peer sum of Eq. 3 (RepulsionForce's sum, before the gain).
+Vec2 FormationForceFromSum(const FormationParams& formation, double charge_C, const Vec2& p_m,
+                           const Vec2& c_m, const Vec2& repulsion_sum) {
+  const Vec2 repulsion = formation.k_r * charge_C * charge_C * repulsion_sum;
+  return repulsion + AttractionForce(formation, p_m, c_m);
+}
+
+}  // namespace
+
 Vec2 FormationForce(const FormationParams& formation, double charge_C, int self_id, const Vec2& p_m,
                     const Vec2& c_m, std::span<const PeerState> team) {
-  return RepulsionForce(formation, charge_C, self_id, p_m, team) +
-         AttractionForce(formation, p_m, c_m);
+  return FormationForceFromSum(formation, charge_C, p_m, c_m, repulsion::Sum(team, self_id, p_m));
 }
 
 // ---------------------------------------------------------------------------
@@ -87,13 +89,36 @@ TeamObstacleSummary SummariseTeam(const NavigationModel& model, std::span<const 
   return s;
 }
 
+namespace {
+
+/// The correction of Eq. 7 is on when the closest agent is within the
+/// influence zone, with weight 1 - e^(-tau r_m). A function of the summary
+/// alone, hence constant over a sample: StepNavigation evaluates it once
+/// instead of at every RK4 stage (same bits).
+struct CentreCorrection {
+  bool active = false;
+  double weight = 0.0;
+};
+
+CentreCorrection MakeCentreCorrection(const NavigationModel& model,
+                                      const TeamObstacleSummary& summary) {
+  if (!(summary.min_distance_m <= summary.influence_m)) return {};
+  return {true, 1.0 - std::exp(-model.avoidance.tau_per_m * summary.min_distance_m)};
+}
+
+Vec2 CorrectedCentreForce(const NavigationModel& model, const CentreState& centre,
+                          const TeamObstacleSummary& summary, const CentreCorrection& correction) {
+  const Vec2 desired = DesiredCentreForce(model.centre_law, centre);
+  if (!correction.active) return desired;
+  // Eq. 7: f_cvdes + k_p (x_m - c)(1 - e^(-tau r_m)).
+  return desired + model.avoidance.k_p * correction.weight * (summary.mean_position_m - centre.p_m);
+}
+
+}  // namespace
+
 Vec2 CentreForce(const NavigationModel& model, const CentreState& centre,
                  const TeamObstacleSummary& summary) {
-  const Vec2 desired = DesiredCentreForce(model.centre_law, centre);
-  if (!(summary.min_distance_m <= summary.influence_m)) return desired;
-  // Eq. 7: f_cvdes + k_p (x_m - c)(1 - e^(-tau r_m)).
-  const double w = 1.0 - std::exp(-model.avoidance.tau_per_m * summary.min_distance_m);
-  return desired + model.avoidance.k_p * w * (summary.mean_position_m - centre.p_m);
+  return CorrectedCentreForce(model, centre, summary, MakeCentreCorrection(model, summary));
 }
 
 // ---------------------------------------------------------------------------
@@ -115,10 +140,11 @@ Joint Add(const Joint& x, const JointRate& k, double h) {
   return {x.p + h * k.dp, x.v + h * k.dv, x.c + h * k.dc, x.cv + h * k.dcv};
 }
 
-/// Net force on the agent: f^FC passed through each obstacle's law in turn.
-Vec2 AgentForce(const NavigationModel& model, int self_id, std::span<const PeerState> team,
-                const AgentState& agent, const Vec2& p, const Vec2& c) {
-  Vec2 f = FormationForce(model.formation, model.agent.charge_C, self_id, p, c, team);
+/// Net force on the agent: f^FC (from the peer sum) passed through each
+/// obstacle's law in turn.
+Vec2 AgentForce(const NavigationModel& model, const AgentState& agent, const Vec2& p,
+                const Vec2& c, const Vec2& repulsion_sum) {
+  Vec2 f = FormationForceFromSum(model.formation, model.agent.charge_C, p, c, repulsion_sum);
   for (size_t j = 0; j < model.obstacles.size(); ++j) {
     const ObstacleContact& contact = agent.contacts[j];
     if (contact.phase == ZonePhase::kNeverInside) continue;
@@ -129,14 +155,14 @@ Vec2 AgentForce(const NavigationModel& model, int self_id, std::span<const PeerS
   return f;
 }
 
-JointRate Rate(const NavigationModel& model, int self_id, std::span<const PeerState> team,
-               const TeamObstacleSummary& summary, const AgentState& agent,
-               const CentreState& centre_held, const Joint& x) {
+JointRate Rate(const NavigationModel& model, const TeamObstacleSummary& summary,
+               const CentreCorrection& correction, const AgentState& agent,
+               const CentreState& centre_held, const Joint& x, const Vec2& repulsion_sum) {
   CentreState centre = centre_held;
   centre.p_m = x.c;
   centre.v_mps = x.cv;
-  const Vec2 f_agent = AgentForce(model, self_id, team, agent, x.p, x.c);
-  const Vec2 f_centre = CentreForce(model, centre, summary);
+  const Vec2 f_agent = AgentForce(model, agent, x.p, x.c, repulsion_sum);
+  const Vec2 f_centre = CorrectedCentreForce(model, centre, summary, correction);
   return {x.v, PointMassAcceleration(model.agent, f_agent, x.v), x.cv,
           PointMassAcceleration(model.agent, f_centre, x.cv)};
 }
@@ -166,34 +192,164 @@ void UpdateContacts(const NavigationModel& model, int self_id, std::span<const P
   }
 }
 
+// ---------------------------------------------------------------------------
+// The stepper, for one agent (robot_node) or many (simulator): the same
+// per-agent code in the same order, with the peer sums of all the agents of
+// a stage evaluated together by `sums` (scalar loop, SIMD lanes or the
+// far-field approximation). Each agent's arithmetic is the same whichever
+// `sums` is used for the exact evaluation, so its bits are too.
+// ---------------------------------------------------------------------------
+
+/// One agent advanced by StepLanes.
+struct Lane {
+  int self_id = 0;
+  AgentState* agent = nullptr;
+  CentreState* centre = nullptr;
+  Joint x{};            ///< state at the start of the substep
+  Joint y{};            ///< state at the current stage
+  JointRate k[4]{};     ///< RK4 rates
+};
+
+/// `sums(lanes, count, out)` writes the peer sum at lanes[l].y.p to out[l].
+template <typename Sums>
+void StepLanes(const NavigationModel& model, std::span<const PeerState> team,
+               const TeamObstacleSummary& summary, const CentreCorrection& correction, Lane* lanes,
+               int count, Sums&& sums) {
+  const double h = model.sample_time_s / model.substeps;
+  Vec2 repulsion_sum[repulsion::kLanes];
+  for (int i = 0; i < model.substeps; ++i) {
+    for (int l = 0; l < count; ++l) {
+      Lane& a = lanes[l];
+      // Stage 1: discrete updates at the substep boundary.
+      UpdateContacts(model, a.self_id, team, *a.agent, a.centre->p_m);
+      AdvanceWaypoint(model.centre_law, *a.centre);
+      a.x = {a.agent->p_m, a.agent->v_mps, a.centre->p_m, a.centre->v_mps};
+    }
+    // Stage 2: classical RK4 on (agent, centre) with the peers held.
+    for (int stage = 0; stage < 4; ++stage) {
+      for (int l = 0; l < count; ++l) {
+        Lane& a = lanes[l];
+        a.y = stage == 0 ? a.x : Add(a.x, a.k[stage - 1], stage == 3 ? h : h / 2);
+      }
+      sums(lanes, count, repulsion_sum);
+      for (int l = 0; l < count; ++l) {
+        Lane& a = lanes[l];
+        a.k[stage] = Rate(model, summary, correction, *a.agent, *a.centre, a.y, repulsion_sum[l]);
+      }
+    }
+    for (int l = 0; l < count; ++l) {
+      Lane& a = lanes[l];
+      const JointRate &k1 = a.k[0], &k2 = a.k[1], &k3 = a.k[2], &k4 = a.k[3];
+      const Joint& x = a.x;
+      AgentState& agent = *a.agent;
+      CentreState& centre = *a.centre;
+      agent.p_m = x.p + h / 6 * (k1.dp + 2 * k2.dp + 2 * k3.dp + k4.dp);
+      agent.v_mps = x.v + h / 6 * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
+      centre.p_m = x.c + h / 6 * (k1.dc + 2 * k2.dc + 2 * k3.dc + k4.dc);
+      centre.v_mps = x.cv + h / 6 * (k1.dcv + 2 * k2.dcv + 2 * k3.dcv + k4.dcv);
+
+      // Stage 3: optional speed limit of the navigation agent (model notes 5).
+      const double max_speed = model.agent.max_speed_mps;
+      if (max_speed > 0.0) {
+        const double speed = agent.v_mps.norm();
+        if (speed > max_speed) agent.v_mps *= max_speed / speed;
+      }
+    }
+  }
+}
+
+/// One group of at most kLanes agents, exact (SIMD lanes) or with the
+/// far-field option.
+void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
+               const TeamObstacleSummary& summary, const CentreCorrection& correction,
+               NavigationScratch& scratch, Lane* lanes, int count) {
+  constexpr int kLanes = repulsion::kLanes;
+  double self_id[kLanes];
+  for (int l = 0; l < kLanes; ++l) {
+    // Unused lanes repeat the last agent; their results are dropped.
+    self_id[l] = static_cast<double>(lanes[std::min(l, count - 1)].self_id);
+  }
+  auto positions = [&](const Lane* ls, double* px, double* py) {
+    for (int l = 0; l < kLanes; ++l) {
+      const Vec2& p = ls[std::min(l, count - 1)].y.p;
+      px[l] = p.x();
+      py[l] = p.y();
+    }
+  };
+  const double far = model.repulsion.far_field_m;
+  if (far > 0.0 && scratch.near.index.capacity() < team.size()) {
+    // At most every peer is near: grow once, never during later samples.
+    scratch.near.index.reserve(team.size());
+    scratch.near.lanes.reserve(team.size());
+  }
+  if (!(far > 0.0)) {
+    StepLanes(model, team, summary, correction, lanes, count, [&](const Lane* ls, int n, Vec2* out) {
+      alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
+      positions(ls, px, py);
+      repulsion::SumLanes(scratch.columns, px, py, self_id, sx, sy);
+      for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
+    });
+    return;
+  }
+  // Far-field option: expansion about the agents' positions at the start of
+  // the sample.
+  repulsion::FarField expansion;
+  {
+    alignas(64) double p0x[kLanes], p0y[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      const Vec2& p = lanes[std::min(l, count - 1)].agent->p_m;
+      p0x[l] = p.x();
+      p0y[l] = p.y();
+    }
+    repulsion::ExpandLanes(scratch.columns, p0x, p0y, self_id, far * far, expansion, scratch.near);
+  }
+  StepLanes(model, team, summary, correction, lanes, count, [&](const Lane* ls, int n, Vec2* out) {
+    alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
+    positions(ls, px, py);
+    repulsion::ApproximateSumLanes(scratch.columns, expansion, scratch.near, px, py, sx, sy);
+    for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
+  });
+}
+
 }  // namespace
 
 void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
                     AgentState& agent, CentreState& centre) {
   const TeamObstacleSummary summary = SummariseTeam(model, team);
-  const double h = model.sample_time_s / model.substeps;
-  for (int i = 0; i < model.substeps; ++i) {
-    // Stage 1: discrete updates at the substep boundary.
-    UpdateContacts(model, self_id, team, agent, centre.p_m);
-    AdvanceWaypoint(model.centre_law, centre);
+  const CentreCorrection correction = MakeCentreCorrection(model, summary);
+  Lane lane;
+  lane.self_id = self_id;
+  lane.agent = &agent;
+  lane.centre = &centre;
+  if (model.repulsion.far_field_m > 0.0) {
+    // The far-field option runs on the lane functions, as in the team step.
+    thread_local NavigationScratch scratch;
+    scratch.columns.Assign(team);
+    StepGroup(model, team, summary, correction, scratch, &lane, 1);
+    return;
+  }
+  StepLanes(model, team, summary, correction, &lane, 1, [&](const Lane* lanes, int, Vec2* out) {
+    out[0] = repulsion::Sum(team, lanes[0].self_id, lanes[0].y.p);
+  });
+}
 
-    // Stage 2: classical RK4 on (agent, centre) with the peers held.
-    const Joint x{agent.p_m, agent.v_mps, centre.p_m, centre.v_mps};
-    const JointRate k1 = Rate(model, self_id, team, summary, agent, centre, x);
-    const JointRate k2 = Rate(model, self_id, team, summary, agent, centre, Add(x, k1, h / 2));
-    const JointRate k3 = Rate(model, self_id, team, summary, agent, centre, Add(x, k2, h / 2));
-    const JointRate k4 = Rate(model, self_id, team, summary, agent, centre, Add(x, k3, h));
-    agent.p_m = x.p + h / 6 * (k1.dp + 2 * k2.dp + 2 * k3.dp + k4.dp);
-    agent.v_mps = x.v + h / 6 * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
-    centre.p_m = x.c + h / 6 * (k1.dc + 2 * k2.dc + 2 * k3.dc + k4.dc);
-    centre.v_mps = x.cv + h / 6 * (k1.dcv + 2 * k2.dcv + 2 * k3.dcv + k4.dcv);
-
-    // Stage 3: optional speed limit of the navigation agent (model notes 5).
-    const double max_speed = model.agent.max_speed_mps;
-    if (max_speed > 0.0) {
-      const double speed = agent.v_mps.norm();
-      if (speed > max_speed) agent.v_mps *= max_speed / speed;
+void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState> team,
+                        std::span<const AgentSlot> agents, NavigationScratch& scratch) {
+  if (agents.empty()) return;
+  const TeamObstacleSummary summary = SummariseTeam(model, team);
+  const CentreCorrection correction = MakeCentreCorrection(model, summary);
+  scratch.columns.Assign(team);
+  constexpr int kLanes = repulsion::kLanes;
+  for (size_t first = 0; first < agents.size(); first += kLanes) {
+    const int count = static_cast<int>(std::min<size_t>(kLanes, agents.size() - first));
+    Lane lanes[kLanes];
+    for (int l = 0; l < count; ++l) {
+      const AgentSlot& slot = agents[first + static_cast<size_t>(l)];
+      lanes[l].self_id = slot.robot_id;
+      lanes[l].agent = slot.agent;
+      lanes[l].centre = slot.centre;
     }
+    StepGroup(model, team, summary, correction, scratch, lanes, count);
   }
 }
 
@@ -204,8 +360,9 @@ AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps) {
   return s;
 }
 
-double EquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents) {
-  if (n_agents < 2) return formation.alpha_m;
+namespace {
+
+double SolveEquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents) {
   double csc_sum = 0.0;
   for (int j = 1; j < n_agents; ++j) csc_sum += 1.0 / std::sin(std::numbers::pi * j / n_agents);
   const double rhs = formation.k_r * charge_C * charge_C * csc_sum / 4.0;
@@ -219,6 +376,27 @@ double EquilibriumRadius(const FormationParams& formation, double charge_C, int 
     (g(mid) < 0.0 ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+double EquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents) {
+  if (n_agents < 2) return formation.alpha_m;
+  // The metrics ask for it at every sample with the same arguments: keep the
+  // last answer (per thread, so that parallel sweeps do not share it). The
+  // bisection is deterministic, so the cached value is the same bits.
+  struct Entry {
+    double alpha_m = 0, k_sk = 0, k_r = 0, charge_C = 0;
+    int n_agents = -1;
+    double radius_m = 0;
+  };
+  thread_local Entry last;
+  if (last.n_agents != n_agents || last.alpha_m != formation.alpha_m ||
+      last.k_sk != formation.k_sk || last.k_r != formation.k_r || last.charge_C != charge_C) {
+    last = {formation.alpha_m, formation.k_sk, formation.k_r, charge_C, n_agents,
+            SolveEquilibriumRadius(formation, charge_C, n_agents)};
+  }
+  return last.radius_m;
 }
 
 }  // namespace formation

@@ -27,10 +27,10 @@ bool ApplyFaults(const Scenario& scenario, long long step, std::vector<Member>& 
 
 /// Appends zone entered/left events of one agent between two contact states.
 void ZoneEvents(const NavigationModel& model, long long step, int robot_id,
-                const std::array<ObstacleContact, kMaxObstacles>& before, const AgentState& after,
+                const std::array<ZonePhase, kMaxObstacles>& before, const AgentState& after,
                 std::vector<TeamEvent>& events) {
   for (size_t j = 0; j < model.obstacles.size(); ++j) {
-    const ZonePhase was = before[j].phase, now = after.contacts[j].phase;
+    const ZonePhase was = before[j], now = after.contacts[j].phase;
     if (was != ZonePhase::kInside && now == ZonePhase::kInside) {
       events.push_back({TeamEvent::Kind::kZoneEntered, step, robot_id, model.obstacles[j].id});
     } else if (was == ZonePhase::kInside && now != ZonePhase::kInside) {
@@ -46,6 +46,12 @@ void Publish(const std::vector<Member>& members, std::vector<PeerState>& exchang
   for (const Member& m : members) {
     if (m.active) exchange.push_back({m.robot_id, agent_of(m).p_m, agent_of(m).v_mps});
   }
+}
+
+std::array<ZonePhase, kMaxObstacles> Phases(const NavigationModel& model, const AgentState& agent) {
+  std::array<ZonePhase, kMaxObstacles> phases{};
+  for (size_t j = 0; j < model.obstacles.size(); ++j) phases[j] = agent.contacts[j].phase;
+  return phases;
 }
 
 }  // namespace
@@ -67,6 +73,8 @@ TeamState MakeTeamState(const Scenario& scenario) {
     state.members.push_back(m);
   }
   state.exchange.reserve(scenario.robots.size());
+  state.scratch.slots.reserve(scenario.robots.size());
+  state.scratch.phases.reserve(scenario.robots.size());
   PublishExchange(state);
   return state;
 }
@@ -92,20 +100,42 @@ const char* EventName(TeamEvent::Kind kind) {
   return "?";
 }
 
+namespace {
+
+/// Most events one sample can produce: every robot leaves, enters or leaves
+/// every zone, switches mode, and one batch start. Reserved on the first
+/// call so that later samples never allocate.
+void ReserveEvents(const Scenario& scenario, std::vector<TeamEvent>& events) {
+  const size_t n = scenario.robots.size();
+  const size_t bound = n * (2 + scenario.navigation.obstacles.size()) + 1;
+  if (events.capacity() < bound) events.reserve(bound);
+}
+
+}  // namespace
+
 void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>& events) {
   events.clear();
+  ReserveEvents(scenario, events);
   const NavigationModel& model = scenario.navigation;
 
   // Stage 1: scheduled faults. A robot that leaves stops publishing, so it
   // drops out of this sample's exchange.
   if (ApplyFaults(scenario, state.step, state.members, events)) PublishExchange(state);
 
-  // Stage 2: every active robot steps on the exchange of this sample.
+  // Stage 2: every active robot steps on the exchange of this sample (all
+  // together: StepNavigationTeam gives each the bits of StepNavigation).
+  TeamState::Scratch& scratch = state.scratch;
+  scratch.slots.clear();
+  scratch.phases.clear();
   for (TeamMember& m : state.members) {
     if (!m.active) continue;
-    const auto before = m.agent.contacts;
-    StepNavigation(model, m.robot_id, state.exchange, m.agent, m.centre);
-    ZoneEvents(model, state.step, m.robot_id, before, m.agent, events);
+    scratch.slots.push_back({m.robot_id, &m.agent, &m.centre});
+    scratch.phases.push_back(Phases(model, m.agent));
+  }
+  StepNavigationTeam(model, state.exchange, scratch.slots, scratch.navigation);
+  for (size_t i = 0; i < scratch.slots.size(); ++i) {
+    ZoneEvents(model, state.step, scratch.slots[i].robot_id, scratch.phases[i],
+               *scratch.slots[i].agent, events);
   }
 
   // Stage 3: the exchange at the start of the next sample.
@@ -156,6 +186,8 @@ void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotT
                    std::vector<TeamEvent>& events, std::vector<MemberSample>& samples) {
   events.clear();
   samples.clear();
+  ReserveEvents(scenario, events);
+  if (samples.capacity() < state.members.size()) samples.reserve(state.members.size());
   const NavigationModel& model = scenario.navigation;
   const double dt = model.sample_time_s;
   const double t = static_cast<double>(state.step) * dt;
@@ -176,7 +208,7 @@ void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotT
     sample.nav = {m.robot_id, m.onboard.agent.p_m, m.onboard.agent.v_mps};
     sample.centre_m = m.onboard.centre.p_m;
     sample.zone_phase = HighestZonePhase(model, m.onboard.agent);
-    const auto contacts_before = m.onboard.agent.contacts;
+    const auto contacts_before = Phases(model, m.onboard.agent);
     const TrackingMode mode_before = m.onboard.tracker.mode;
     const bool had_mode = m.onboard.tracker.initialised;
     sample.out =

@@ -182,6 +182,10 @@ Surface EvaluateSurface(const TrackingParams& p, const RobotState& r, const Refe
 }  // namespace
 
 double WrapToPi(double angle_rad) {
+  // Most angles are already in (-pi, pi], where remainder(a, 2 pi) is a
+  // itself (2 pi is exactly twice kPi, so |a / 2pi| <= 1/2 rounds to 0, a
+  // tie at +pi going to the even 0): skip the library call.
+  if (angle_rad > -kPi && angle_rad <= kPi) return angle_rad;
   double a = std::remainder(angle_rad, 2.0 * kPi);  // [-pi, pi]
   if (a <= -kPi) a += 2.0 * kPi;
   return a;

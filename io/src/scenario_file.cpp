@@ -174,12 +174,14 @@ double Gain(Fields& f, const std::string& name, double scaled) {
   return f.Double(name, scaled, 0.0, kBig);
 }
 
-void ParseFormation(Fields f, FormationParams& p) {
+void ParseFormation(Fields f, FormationParams& p, RepulsionEvaluation& repulsion) {
   p.alpha_m = f.Double("alpha_m", p.alpha_m, 0.0, kBig, true);
   // Default "auto": the paper's scaling with alpha (model notes 1).
   p.k_sk = Gain(f, "k_sk", ScaledAttractionGain(p.alpha_m));
   p.k_r = Gain(f, "k_r", ScaledRepulsionGain(p.alpha_m));
   if (p.k_sk <= 0.0) f.Fail(f.node()["k_sk"], f.Key("k_sk"), "must be > 0");
+  // Approximation of the peer sum for large teams; 0 (default) = exact.
+  repulsion.far_field_m = f.Double("far_field_m", repulsion.far_field_m, 0.0, kBig);
   f.Finish();
 }
 
@@ -438,7 +440,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
     top.Fail(root["duration_s"], "duration_s", "more than 1e8 samples");
   }
   ParseAgent(top.Sub("agent"), s.navigation.agent);
-  ParseFormation(top.Sub("formation"), s.navigation.formation);
+  ParseFormation(top.Sub("formation"), s.navigation.formation, s.navigation.repulsion);
   ParseAvoidance(top.Sub("avoidance"), s.navigation.avoidance);
   ParseCentre(top.Sub("centre"), s);
   ParseObstacles(top, s);

@@ -9,6 +9,7 @@
 
 #include "formation/centre_law.hpp"
 #include "formation/obstacle.hpp"
+#include "formation/repulsion.hpp"
 #include "formation/types.hpp"
 
 namespace formation {
@@ -53,6 +54,17 @@ struct AvoidanceParams {
   EntryForce entry_force = EntryForce::kFormation;
 };
 
+/// How the peer sum of Eq. 3 is evaluated inside a sample.
+struct RepulsionEvaluation {
+  /// 0 (default): exact, every peer at every RK4 stage. > 0: APPROXIMATION
+  /// (off unless a scenario asks for it): peers farther than this from the
+  /// agent's position at the start of the sample contribute their field
+  /// linearised about that position (value and Jacobian computed once per
+  /// sample); nearer peers stay exact. The error is second order in the
+  /// agent's displacement over a sample (docs/benchmarks.md measures it).
+  double far_field_m = 0.0;
+};
+
 /// Everything the navigation layer of one robot needs; identical on every robot.
 struct NavigationModel {
   AgentParams agent;
@@ -62,6 +74,7 @@ struct NavigationModel {
   std::vector<Obstacle> obstacles;  ///< at most kMaxObstacles
   double sample_time_s = 0.01;      ///< exchange period between agents [s]
   int substeps = 5;                 ///< RK4 substeps per sample time
+  RepulsionEvaluation repulsion;    ///< exact unless a scenario asks otherwise
 };
 
 // ---------------------------------------------------------------------------
@@ -154,6 +167,28 @@ inline Vec2 PointMassAcceleration(const AgentParams& agent, const Vec2& force_N,
 /// position.
 void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
                     AgentState& agent, CentreState& centre);
+
+/// One agent stepped by StepNavigationTeam.
+struct AgentSlot {
+  int robot_id = 0;
+  AgentState* agent = nullptr;
+  CentreState* centre = nullptr;
+};
+
+/// Buffers StepNavigationTeam reuses from sample to sample (no allocation
+/// once they have grown to the team size).
+struct NavigationScratch {
+  repulsion::TeamColumns columns;  ///< the exchange in columns
+  repulsion::NearList near;        ///< far-field option: near peers of a group of agents
+};
+
+/// StepNavigation for several agents of one team on the same exchange. The
+/// O(N) peer sums of groups of agents run in SIMD lanes (one agent per lane),
+/// and the team summary is computed once; every agent gets exactly the bits
+/// StepNavigation would give it (a unit test checks this), so the
+/// single-process simulator and one robot_node per robot still agree.
+void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState> team,
+                        std::span<const AgentSlot> agents, NavigationScratch& scratch);
 
 /// Initial navigation state of an agent at rest at p_m.
 AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps = Vec2::Zero());

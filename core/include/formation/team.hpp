@@ -5,6 +5,7 @@
 // same per-robot functions (StepNavigation) on what DDS delivers.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "formation/scenario.hpp"
@@ -40,6 +41,13 @@ struct TeamState {
   long long step = 0;               ///< index of the next sample to take
   std::vector<TeamMember> members;  ///< all robots, active or not
   std::vector<PeerState> exchange;  ///< what the active robots published at `step`
+
+  /// Buffers StepTeam reuses (sized once; no allocation per step).
+  struct Scratch {
+    std::vector<AgentSlot> slots;  ///< the active members, for StepNavigationTeam
+    std::vector<std::array<ZonePhase, kMaxObstacles>> phases;  ///< zone phases before the step
+    NavigationScratch navigation;
+  } scratch;
 };
 
 /// Initial state: every robot at rest at its initial position, each with the

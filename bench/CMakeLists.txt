@@ -1,0 +1,35 @@
+# Benchmarks and the tests of issue 6 (speed without changing a bit).
+#   formation_bench_tests  the formatter is snprintf's %.10g, the team step is
+#                          the single-agent step bit for bit, far-field error
+#   formation_alloc_tests  no operator new per step (core and recorder)
+#   formation_sim_bench    throughput of the simulator core for N robots
+#   formation_dds_floor    the DDS part of a lockstep step alone (needs DDS)
+# bench/run_all.sh runs everything and writes docs/benchmarks.md.
+if(FORMATION_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+
+add_executable(formation_sim_bench sim_bench.cpp)
+target_link_libraries(formation_sim_bench PRIVATE formation_io formation_core CLI11::CLI11)
+
+if(FORMATION_BUILD_DDS)
+  add_executable(formation_dds_floor dds_floor.cpp)
+  target_link_libraries(formation_dds_floor PRIVATE formation_transport)
+endif()
+
+if(NOT FORMATION_BUILD_TESTS)
+  return()
+endif()
+
+add_executable(formation_bench_tests core_equivalence_test.cpp)
+target_link_libraries(formation_bench_tests PRIVATE formation_io formation_core GTest::gtest_main)
+
+add_executable(formation_alloc_tests alloc_test.cpp)
+target_link_libraries(formation_alloc_tests PRIVATE formation_io formation_core GTest::gtest_main)
+target_compile_definitions(formation_alloc_tests PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# This directory is added before the top level enables testing.
+enable_testing()
+include(GoogleTest)
+gtest_discover_tests(formation_bench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+gtest_discover_tests(formation_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)

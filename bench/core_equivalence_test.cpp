@@ -1,0 +1,256 @@
+// The speed-ups of issue 6 must not change a single bit:
+//   - the fast number formatter prints exactly what snprintf("%.10g") prints;
+//   - StepTeam (all agents at once, SIMD lanes) gives every agent exactly the
+//     state StepNavigation (one agent, what a robot_node runs) gives it, on
+//     every instruction set, with and without the far-field option;
+//   - the far-field option is close to the exact sums (its error is small).
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "formation/navigation.hpp"
+#include "formation/repulsion.hpp"
+#include "formation/team.hpp"
+#include "formation_io/run_directory.hpp"
+#include "formation_io/scenario_file.hpp"
+
+namespace formation {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Number formatting (through the public EventLine, which uses the formatter).
+// ---------------------------------------------------------------------------
+
+std::string Reference(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g,7,e,d", x);
+  return buf;
+}
+
+void ExpectSameAsPrintf(const std::vector<double>& xs) {
+  long bad = 0;
+  for (double x : xs) {
+    const std::string got = io::EventLine(x, 7, "e", "d");
+    const std::string want = Reference(x);
+    if (got != want) {
+      if (++bad <= 10) ADD_FAILURE() << std::hexfloat << x << ": got " << got << ", want " << want;
+    }
+  }
+  EXPECT_EQ(bad, 0) << "of " << xs.size();
+}
+
+TEST(NumberFormat, SpecialValuesAndBoundaries) {
+  std::vector<double> xs = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-5, 1e-4, 9.9999999995e-5, 1e10,
+                            9999999999.5, 9999999999.7, 1e15, 1e16, 1e-300, 5e-324,
+                            2.2250738585072014e-308, std::numeric_limits<double>::max(),
+                            std::numeric_limits<double>::infinity(),
+                            -std::numeric_limits<double>::infinity(),
+                            std::numeric_limits<double>::quiet_NaN(), 0.5, 2.5, 0.125,
+                            123456789.05, 0.30000000000000004, 1234567890.5, 1234567891.5,
+                            12345678905.0, 99999999995.0};
+  // Powers of ten, 9.9999999995 times them, and their neighbours.
+  for (int e = -320; e <= 308; ++e) {
+    for (double base : {std::pow(10.0, e), 9.9999999995 * std::pow(10.0, e)}) {
+      double lo = base, hi = base;
+      for (int k = 0; k < 3; ++k) {
+        xs.push_back(lo);
+        xs.push_back(-hi);
+        lo = std::nextafter(lo, 0.0);
+        hi = std::nextafter(hi, std::numeric_limits<double>::infinity());
+      }
+    }
+  }
+  ExpectSameAsPrintf(xs);
+}
+
+TEST(NumberFormat, RandomDoublesTiesAndDecimals) {
+  std::mt19937_64 rng(20240611);
+  std::uniform_real_distribution<double> u(-100.0, 100.0);
+  std::vector<double> xs;
+  for (int i = 0; i < 400000; ++i) xs.push_back(std::bit_cast<double>(rng()));  // any bits
+  for (int i = 0; i < 400000; ++i) xs.push_back(u(rng));
+  for (int i = 0; i < 200000; ++i) {  // exact ties at the 11th digit, scaled by powers of two
+    std::uint64_t n = 10000000000ull + rng() % 90000000000ull;
+    n = n - n % 10 + 5;
+    const int j = static_cast<int>(rng() % 40);
+    xs.push_back(std::ldexp(static_cast<double>(n), -j));
+    xs.push_back(std::ldexp(static_cast<double>(n), j));
+  }
+  for (int i = 0; i < 200000; ++i) {  // short decimals (times, gains)
+    xs.push_back(static_cast<double>(rng() % 10000000) * 0.01);
+    xs.push_back(static_cast<double>(rng() % 10000000) / 1000.0 * std::pow(10.0, int(rng() % 30) - 15));
+  }
+  ExpectSameAsPrintf(xs);
+}
+
+// ---------------------------------------------------------------------------
+// Team step == single-agent step, bit for bit.
+// ---------------------------------------------------------------------------
+
+/// A navigation scenario with n robots scattered around a moving centre,
+/// an obstacle in the way, a speed limit, a waypoint law and two faults.
+Scenario MakeScenario(int n, double far_field_m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
+  std::ostringstream y;
+  y << "name: eq\nkind: navigation\nduration_s: 4.0\nsample_time_s: 0.01\nsubsteps: 5\n"
+    << "formation: {alpha_m: 2.0, far_field_m: " << far_field_m << "}\n"
+    << "agent: {max_speed_mps: 3.0}\n"
+    << "centre: {position_m: [0.0, 0.0], law: {kind: waypoints, waypoints_m: [[6.0, 0.0], [6.0, 6.0]], "
+       "max_force_N: 8.0}}\n"
+    << "obstacles:\n  - {id: 4, shape: rectangle, centre_m: [5.0, 1.5], half_extent_m: [0.5, 0.5], "
+       "influence_m: 1.5}\n"
+    << "  - {id: 9, shape: circle, centre_m: [-1.0, 5.5], radius_m: 0.5, influence_m: 1.0}\n"
+    << "robots:\n";
+  for (int i = 0; i < n; ++i) {
+    // ids not contiguous, positions random (never inside an obstacle).
+    double px, py;
+    do {
+      px = u(rng);
+      py = u(rng);
+    } while (std::abs(px - 5.0) < 0.6 && std::abs(py - 1.5) < 0.6);
+    y << "  - {id: " << 3 * i + 2 << ", position_m: [" << px << ", " << py << "]}\n";
+  }
+  if (n >= 3) y << "faults:\n  - {robot_id: 2, time_s: 1.0}\n  - {robot_id: " << 3 * (n - 1) + 2 << ", time_s: 2.5}\n";
+  return io::ParseScenario(y.str(), "eq.yaml");
+}
+
+bool SameBits(const Vec2& a, const Vec2& b) {
+  return std::memcmp(a.data(), b.data(), sizeof(double) * 2) == 0;
+}
+
+/// Runs the team with StepTeam and, side by side, each robot with
+/// StepNavigation on the same exchange; every state must match bit for bit.
+void ExpectTeamEqualsSingles(const Scenario& s) {
+  TeamState team = MakeTeamState(s);
+  TeamState single = MakeTeamState(s);
+  std::vector<TeamEvent> events;
+  const long long steps = s.StepCount();
+  for (long long k = 0; k < steps; ++k) {
+    StepTeam(s, team, events);
+    // Reference: the same faults, then one StepNavigation per robot.
+    for (const FaultSpec& f : s.faults) {
+      if (FaultStep(f, s.navigation.sample_time_s) != single.step) continue;
+      for (TeamMember& m : single.members) {
+        if (m.robot_id == f.robot_id) m.active = false;
+      }
+      PublishExchange(single);
+    }
+    for (TeamMember& m : single.members) {
+      if (m.active) StepNavigation(s.navigation, m.robot_id, single.exchange, m.agent, m.centre);
+    }
+    ++single.step;
+    PublishExchange(single);
+    for (size_t i = 0; i < team.members.size(); ++i) {
+      const TeamMember &a = team.members[i], &b = single.members[i];
+      ASSERT_EQ(a.active, b.active);
+      ASSERT_TRUE(SameBits(a.agent.p_m, b.agent.p_m) && SameBits(a.agent.v_mps, b.agent.v_mps) &&
+                  SameBits(a.centre.p_m, b.centre.p_m) && SameBits(a.centre.v_mps, b.centre.v_mps))
+          << "robot " << a.robot_id << " differs at step " << k << " ("
+          << repulsion::InstructionSet() << ", far_field " << s.navigation.repulsion.far_field_m
+          << ")";
+      for (size_t j = 0; j < s.navigation.obstacles.size(); ++j) {
+        ASSERT_EQ(a.agent.contacts[j].phase, b.agent.contacts[j].phase);
+      }
+    }
+  }
+}
+
+class EveryInstructionSet : public ::testing::TestWithParam<const char*> {
+ protected:
+  void SetUp() override {
+    if (!repulsion::UseInstructionSet(GetParam())) GTEST_SKIP() << GetParam() << " not on this CPU";
+  }
+  void TearDown() override { repulsion::UseInstructionSet("best"); }
+};
+
+TEST_P(EveryInstructionSet, TeamStepEqualsSingleAgentSteps) {
+  for (int n : {2, 3, 5, 8, 9, 17, 40}) ExpectTeamEqualsSingles(MakeScenario(n, 0.0, 7u + n));
+}
+
+TEST_P(EveryInstructionSet, TeamStepEqualsSingleAgentStepsWithFarField) {
+  for (int n : {2, 9, 40}) ExpectTeamEqualsSingles(MakeScenario(n, 1.5, 11u + n));
+}
+
+INSTANTIATE_TEST_SUITE_P(Isa, EveryInstructionSet,
+                         ::testing::Values("scalar", "sse2", "avx2", "avx512"),
+                         [](const auto& info) { return std::string(info.param); });
+
+TEST(InstructionSets, AllGiveTheSameLaneSums) {
+  // Random agents against a random team (with coincident and self entries).
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  std::vector<PeerState> team;
+  for (int j = 0; j < 300; ++j) team.push_back({j, Vec2(u(rng), u(rng)), Vec2::Zero()});
+  team[7].p_m = team[3].p_m;  // coincident peers
+  repulsion::TeamColumns columns;
+  columns.Assign(team);
+  double px[8], py[8], id[8];
+  for (int l = 0; l < 8; ++l) {
+    const int self = l * 37 % 300;
+    px[l] = l == 2 ? team[3].p_m.x() : team[self].p_m.x() + 1e-3 * l;
+    py[l] = l == 2 ? team[3].p_m.y() : team[self].p_m.y();
+    id[l] = self;
+  }
+  std::vector<std::vector<double>> results;
+  for (const char* isa : {"scalar", "sse2", "avx2", "avx512"}) {
+    if (!repulsion::UseInstructionSet(isa)) continue;
+    double sx[8], sy[8];
+    repulsion::SumLanes(columns, px, py, id, sx, sy);
+    results.push_back(std::vector<double>(sx, sx + 8));
+    results.back().insert(results.back().end(), sy, sy + 8);
+    for (int l = 0; l < 8; ++l) {
+      const Vec2 ref = repulsion::Sum(team, static_cast<int>(id[l]), Vec2(px[l], py[l]));
+      EXPECT_TRUE(SameBits(ref, Vec2(sx[l], sy[l]))) << isa << " lane " << l;
+    }
+  }
+  repulsion::UseInstructionSet("best");
+  for (const auto& r : results) EXPECT_EQ(std::memcmp(r.data(), results[0].data(), 16 * sizeof(double)), 0);
+}
+
+// ---------------------------------------------------------------------------
+// The far-field option approximates the exact sums closely.
+// ---------------------------------------------------------------------------
+
+TEST(FarField, IsCloseToTheExactSum) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-10.0, 10.0);
+  std::vector<PeerState> team;
+  for (int j = 0; j < 400; ++j) team.push_back({j, Vec2(u(rng), u(rng)), Vec2::Zero()});
+  repulsion::TeamColumns columns;
+  columns.Assign(team);
+  repulsion::FarField far;
+  repulsion::NearList near;
+  double p0x[8], p0y[8], id[8];
+  for (int l = 0; l < 8; ++l) {
+    id[l] = l * 50;
+    p0x[l] = team[l * 50].p_m.x();
+    p0y[l] = team[l * 50].p_m.y();
+  }
+  const double radius = 2.0;
+  repulsion::ExpandLanes(columns, p0x, p0y, id, radius * radius, far, near);
+  // Displace by 1.5 cm (a fast agent over a sample): error relative to the
+  // far-field magnitude ~ (delta / radius)^2.
+  double px[8], py[8], sx[8], sy[8];
+  for (int l = 0; l < 8; ++l) {
+    px[l] = p0x[l] + 0.015 * std::cos(l);
+    py[l] = p0y[l] + 0.015 * std::sin(l);
+  }
+  repulsion::ApproximateSumLanes(columns, far, near, px, py, sx, sy);
+  for (int l = 0; l < 8; ++l) {
+    const Vec2 exact = repulsion::Sum(team, static_cast<int>(id[l]), Vec2(px[l], py[l]));
+    const double far_scale = std::hypot(far.fx[l], far.fy[l]) + 1.0;
+    EXPECT_LT((exact - Vec2(sx[l], sy[l])).norm(), 1e-3 * far_scale) << "lane " << l;
+  }
+}
+
+}  // namespace
+}  // namespace formation

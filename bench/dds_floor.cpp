@@ -1,0 +1,300 @@
+// formation_dds_floor: the DDS part of a lockstep step and nothing else,
+// with the project's topics, message types and QoS profiles
+// (transport/include/formation_transport/qos.hpp):
+//   world  -> WorldTick{k, N poses}
+//   robot i: takes tick k, waits for every peer's RobotOutput k-1 (as
+//            robot_node does), publishes RobotOutput k
+//   world waits for all N outputs k, then publishes tick k+1.
+// No navigation, no tracking, no recording: the steps per second it reaches
+// are the "speed of light" the real nodes are compared with.
+//
+//   formation_dds_floor --robots 8 --steps 2000 [--domain D] [--runs 3]
+//
+// The world forks and execs one process per robot (this same binary with
+// --role robot) on its own DDS domain with the loopback configuration, and
+// prints one line of JSON per run.
+#include <CLI/CLI.hpp>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "formation_transport/transport.hpp"
+
+namespace {
+
+namespace tp = formation::transport;
+using Clock = std::chrono::steady_clock;
+
+struct Options {
+  std::string role = "world";
+  int robots = 4;
+  int id = 0;
+  long long steps = 2000;
+  long long warmup = 200;
+  int domain = 0;
+  int runs = 1;
+  double lease_s = 1.0;
+  double timeout_s = 60.0;
+  bool no_peers = false;  ///< robots do not read each other's outputs (world <-> robots only)
+};
+
+tp::Duration Seconds(double s) {
+  return std::chrono::duration_cast<tp::Duration>(std::chrono::duration<double>(s));
+}
+
+/// One robot: answers every tick once it holds every peer's previous output.
+int RunRobot(const Options& o) {
+  tp::Participant participant(o.domain);
+  const tp::Duration lease = Seconds(o.lease_s);
+  auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
+  auto out_topic = tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
+  tp::Reader<formation_msgs_WorldTick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
+  // Without the peer exchange there is no output reader at all (a reader
+  // that is never read would still receive every peer's samples).
+  std::optional<tp::Reader<formation_msgs_RobotOutput>> outputs;
+  if (!o.no_peers) outputs.emplace(participant, out_topic, tp::qos::RobotOutput(lease), 64);
+  tp::Writer<formation_msgs_RobotOutput> writer(participant, out_topic, tp::qos::RobotOutput(lease));
+  tp::ReadCondition tick_cond(ticks);
+  std::optional<tp::ReadCondition> out_cond;
+  if (outputs) out_cond.emplace(*outputs);
+  tp::WaitSet waitset(participant);
+  waitset.Attach(tick_cond, 1);
+  if (out_cond) waitset.Attach(*out_cond, 2);
+  tp::Barrier barrier(participant, tp::Barrier::RobotNodeName(o.id), "robot", o.id);
+  const auto n_peers = static_cast<uint32_t>(o.no_peers ? 0 : o.robots - 1);
+  if (!ticks.WaitForMatched(1, Seconds(o.timeout_s)) ||
+      !writer.WaitForMatched(n_peers + 1, Seconds(o.timeout_s)) ||
+      (outputs && !outputs->WaitForMatched(n_peers, Seconds(o.timeout_s)))) {
+    std::fprintf(stderr, "robot %d: not matched\n", o.id);
+    return 1;
+  }
+  barrier.Announce();
+  // Latest step received from each peer (robot ids 0..N-1).
+  std::vector<long long> peer_step(static_cast<size_t>(o.robots), -1);
+  long long last = -1;
+  formation_msgs_RobotOutput last_out{};
+  dds_attach_t triggered[4];
+  const long long total = o.warmup + o.steps;
+  Clock::time_point idle_since = Clock::now();
+  while (last + 1 < total) {
+    if (Clock::now() - idle_since > Seconds(o.timeout_s)) {
+      std::fprintf(stderr, "robot %d: no tick after step %lld\n", o.id, last);
+      return 1;
+    }
+    long long tick = -1;
+    bool repeated = false;
+    ticks.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+      if (info.valid_data && t.step == last + 1) tick = t.step;
+      if (info.valid_data && t.step == last && last >= 0) repeated = true;
+    });
+    // A repeated tick: someone missed our last output (a sample written just
+    // after matching can be lost, dds_notes.md): send it again.
+    if (repeated && tick < 0) writer.Write(last_out);
+    auto drain = [&] {
+      if (!outputs) return;
+      outputs->Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+        if (info.valid_data && out.robot_id >= 0 && out.robot_id < o.robots) {
+          peer_step[static_cast<size_t>(out.robot_id)] =
+              std::max<long long>(peer_step[static_cast<size_t>(out.robot_id)], out.step);
+        }
+      });
+    };
+    drain();
+    if (tick < 0) {
+      waitset.Wait(triggered, std::chrono::milliseconds(100));
+      continue;
+    }
+    // Every peer's output of the previous step (the exchange of this one).
+    auto have_peers = [&] {
+      for (int j = 0; j < o.robots && !o.no_peers; ++j) {
+        if (j != o.id && peer_step[static_cast<size_t>(j)] < tick - 1) return false;
+      }
+      return true;
+    };
+    const Clock::time_point give_up = Clock::now() + Seconds(o.timeout_s);
+    Clock::time_point resend = Clock::now() + std::chrono::milliseconds(500);
+    while (!have_peers()) {
+      if (last >= 0 && Clock::now() > resend) {  // a peer may have missed it
+        writer.Write(last_out);
+        resend = Clock::now() + std::chrono::milliseconds(500);
+      }
+      if (Clock::now() > give_up) {
+        std::fprintf(stderr, "robot %d: no peer outputs for step %lld\n", o.id, tick - 1);
+        return 1;
+      }
+      waitset.Wait(triggered, std::chrono::milliseconds(100));
+      drain();
+    }
+    formation_msgs_RobotOutput out{};
+    out.robot_id = o.id;
+    out.step = tick;
+    out.time_s = 0.01 * static_cast<double>(tick);
+    out.nav_x_m = o.id;
+    writer.Write(out);
+    last_out = out;
+    last = tick;
+    idle_since = Clock::now();
+  }
+  writer.WaitForAcks(std::chrono::seconds(2));
+  return 0;
+}
+
+/// CPU seconds of the terminated children so far.
+double ChildrenCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_CHILDREN, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+double SelfCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+int RunWorld(const Options& o) {
+  const Clock::time_point launch = Clock::now();
+  const double children_cpu0 = ChildrenCpuSeconds();
+  const double self_cpu0 = SelfCpuSeconds();
+  // Children first, so that discovery runs while the world starts.
+  std::vector<pid_t> pids;
+  for (int i = 0; i < o.robots; ++i) {
+    const pid_t pid = fork();
+    if (pid < 0) {
+      std::perror("fork");
+      return 1;
+    }
+    if (pid == 0) {
+      const std::string n = std::to_string(o.robots), id = std::to_string(i),
+                        steps = std::to_string(o.steps), warmup = std::to_string(o.warmup),
+                        domain = std::to_string(o.domain), lease = std::to_string(o.lease_s);
+      execl("/proc/self/exe", "formation_dds_floor", "--role", "robot", "--robots", n.c_str(),
+            "--id", id.c_str(), "--steps", steps.c_str(), "--warmup", warmup.c_str(), "--domain",
+            domain.c_str(), "--lease", lease.c_str(), o.no_peers ? "--no-peers" : "--peers",
+            static_cast<char*>(nullptr));
+      std::perror("execl");
+      _exit(127);
+    }
+    pids.push_back(pid);
+  }
+  int rc = 0;
+  double rate = 0.0, startup_s = 0.0;
+  {
+    tp::Participant participant(o.domain);
+    const tp::Duration lease = Seconds(o.lease_s);
+    auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
+    auto out_topic = tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
+    tp::Writer<formation_msgs_WorldTick> writer(participant, tick_topic, tp::qos::WorldTick(lease));
+    tp::Reader<formation_msgs_RobotOutput> outputs(participant, out_topic, tp::qos::RobotOutput(lease), 64);
+    tp::ReadCondition out_cond(outputs);
+    tp::WaitSet waitset(participant);
+    waitset.Attach(out_cond, 1);
+    tp::Barrier barrier(participant, "world", "world");
+    const auto n = static_cast<uint32_t>(o.robots);
+    std::set<std::string> expected;
+    for (int i = 0; i < o.robots; ++i) expected.insert(tp::Barrier::RobotNodeName(i));
+    if (!outputs.WaitForMatched(n, Seconds(o.timeout_s)) || !writer.WaitForMatched(n, Seconds(o.timeout_s)) ||
+        !barrier.WaitForReady(expected, Seconds(o.timeout_s)).empty()) {
+      std::fprintf(stderr, "world: robots not ready\n");
+      rc = 1;
+    } else {
+      std::vector<formation_msgs_RobotPose> poses(static_cast<size_t>(o.robots));
+      for (int i = 0; i < o.robots; ++i) poses[static_cast<size_t>(i)] = {i, true, 0, 0, 0, 0, 0};
+      std::vector<char> answered(static_cast<size_t>(o.robots));
+      dds_attach_t triggered[4];
+      Clock::time_point start{};
+      const long long total = o.warmup + o.steps;
+      long long repeats = 0;
+      for (long long k = 0; k < total && rc == 0; ++k) {
+        // Start-up: launch to the first step answered by every robot.
+        if (k == 1) startup_s = std::chrono::duration<double>(Clock::now() - launch).count();
+        if (k == o.warmup) start = Clock::now();
+        formation_msgs_WorldTick tick{};
+        tick.step = k;
+        tick.time_s = 0.01 * static_cast<double>(k);
+        tick.robots._maximum = tick.robots._length = n;
+        tick.robots._buffer = poses.data();
+        tick.robots._release = false;
+        writer.Write(tick);
+        std::fill(answered.begin(), answered.end(), 0);
+        int missing = o.robots;
+        const Clock::time_point give_up = Clock::now() + Seconds(o.timeout_s);
+        Clock::time_point repeat = Clock::now() + std::chrono::milliseconds(500);
+        while (missing > 0) {
+          if (Clock::now() > repeat) {  // a lost sample (see the robots): ask again
+            writer.Write(tick);
+            ++repeats;
+            repeat = Clock::now() + std::chrono::milliseconds(500);
+          }
+          outputs.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+            if (!info.valid_data || out.step != k || out.robot_id < 0 || out.robot_id >= o.robots) return;
+            char& a = answered[static_cast<size_t>(out.robot_id)];
+            if (!a) {
+              a = 1;
+              --missing;
+            }
+          });
+          if (missing == 0) break;
+          if (Clock::now() > give_up) {
+            std::fprintf(stderr, "world: step %lld: %d robots silent\n", k, missing);
+            rc = 1;
+            break;
+          }
+          waitset.Wait(triggered, std::chrono::milliseconds(100));
+        }
+      }
+      const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+      rate = static_cast<double>(o.steps) / wall;
+      if (repeats > 0) std::fprintf(stderr, "world: %lld ticks repeated (lost samples)\n", repeats);
+    }
+  }
+  for (pid_t pid : pids) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) rc = rc == 0 ? 1 : rc;
+  }
+  const double cpu = ChildrenCpuSeconds() - children_cpu0 + SelfCpuSeconds() - self_cpu0;
+  std::printf(
+      "{\"robots\": %d, \"steps\": %lld, \"steps_per_s\": %.1f, \"startup_s\": %.3f, "
+      "\"cpu_s_total\": %.3f, \"peers\": %s, \"ok\": %s}\n",
+      o.robots, o.steps, rate, startup_s, cpu, o.no_peers ? "false" : "true", rc == 0 ? "true" : "false");
+  std::fflush(stdout);
+  return rc;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  if (const char* env = std::getenv("FORMATION_DDS_DOMAIN")) o.domain = std::atoi(env);
+  CLI::App app{"formation_dds_floor: lockstep DDS exchange alone (world + N robot processes)"};
+  app.add_option("--role", o.role, "world (default; starts the robots) or robot")
+      ->check(CLI::IsMember({"world", "robot"}));
+  app.add_option("--robots", o.robots, "number of robot processes")->check(CLI::Range(1, 110));
+  app.add_option("--id", o.id, "robot id (role robot)");
+  app.add_option("--steps", o.steps, "measured steps");
+  app.add_option("--warmup", o.warmup, "steps before the measurement");
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
+  app.add_option("--runs", o.runs, "launches (one JSON line each)");
+  app.add_option("--lease", o.lease_s, "liveliness lease [s]");
+  app.add_flag("--no-peers,!--peers", o.no_peers,
+               "robots do not read each other's outputs (the world <-> robots exchange alone)");
+  CLI11_PARSE(app, argc, argv);
+  tp::ConfigureLoopbackIfUnset(std::min(o.robots + 8, tp::kMaxLoopbackParticipants));
+  if (o.role == "robot") return RunRobot(o);
+  int rc = 0;
+  for (int r = 0; r < o.runs; ++r) rc |= RunWorld(o);
+  return rc;
+}

@@ -1,0 +1,155 @@
+#!/usr/bin/env bash
+# Runs every benchmark of docs/benchmarks.md and rewrites it (tables, plots in
+# docs/img/). Takes about 7.5 minutes on the 2-core reference machine (most
+# of it the 33- and 65-process runs); needs a
+# Release build with DDS and the benchmarks:
+#
+#   cmake -S . -B /tmp/build-perf -DFORMATION_BUILD_DDS=ON -DFORMATION_BUILD_TESTS=ON
+#   cmake --build /tmp/build-perf -j2
+#   BUILD_DIR=/tmp/build-perf bench/run_all.sh
+#
+# Environment: BUILD_DIR (default build/), QUICK=1 (fewer steps and
+# repetitions, no 32/64-robot runs: a smoke test of the scripts in ~2 minutes).
+# Results go to $RESULTS (default /tmp/formation_bench_results) as JSON lines,
+# then bench/report.py writes docs/benchmarks.md from them.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build=${BUILD_DIR:-$root/build}
+results=${RESULTS:-/tmp/formation_bench_results}
+quick=${QUICK:-0}
+py=/usr/bin/python3
+for b in sim/formation_sim bench/formation_sim_bench bench/formation_dds_floor sweep/formation_sweep \
+         world_node/world_node robot_node/robot_node planner_node/planner_node; do
+  [ -x "$build/$b" ] || { echo "run_all: missing $build/$b (build with -DFORMATION_BUILD_DDS=ON)" >&2; exit 2; }
+done
+rm -rf "$results"
+mkdir -p "$results"
+start=$(date +%s)
+log() { echo "[run_all $(( $(date +%s) - start ))s] $*"; }
+
+# Machine.
+{
+  echo "{\"nproc\": $(nproc), \"cpu\": \"$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')\","
+  echo " \"date\": \"$(date -u +%Y-%m-%dT%H:%M:%SZ)\", \"kernel\": \"$(uname -r)\","
+  echo " \"commit\": \"$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$root" diff --quiet 2>/dev/null || echo +changes)\","
+  echo " \"load_at_start\": \"$(cut -d' ' -f1-3 /proc/loadavg)\","
+  echo " \"isa\": \"$("$build/bench/formation_sim_bench" --robots 2 --seconds 0.01 | sed 's/.*"isa": "\([a-z0-9]*\)".*/\1/')\"}"
+} >"$results/machine.json"
+
+# A private DDS domain for the floor benchmark: the first free one from 230
+# down, locked as run_scenario.sh locks its domains (held until we exit).
+lockdir=${TMPDIR:-/tmp}/formation_dds_domains
+mkdir -p "$lockdir"
+domain=""
+for d in $(seq 230 -1 120); do
+  exec {lockfd}>"$lockdir/$d.lock"
+  if flock -n "$lockfd"; then domain=$d; break; fi
+  exec {lockfd}>&-
+done
+[ -n "$domain" ] || { echo "run_all: no free DDS domain" >&2; exit 2; }
+
+# 1. DDS floor: lockstep exchange alone, N = 1..64, median of 3 launches.
+log "DDS floor"
+runs=3; [ "$quick" = 1 ] && runs=1
+floor_sizes="1:6000 2:5000 4:3000 8:1500 16:600 32:200 64:60"
+[ "$quick" = 1 ] && floor_sizes="1:6000 2:5000 4:3000 8:1500 16:600"
+for spec in $floor_sizes; do
+  n=${spec%%:*} steps=${spec##*:}
+  [ "$quick" = 1 ] && steps=$(( steps / 5 + 20 ))
+  r=$runs; [ "$n" -ge 32 ] && r=1  # 33 and 65 processes on 2 cores: one launch is enough
+  "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
+    --runs "$r" --domain "$domain" >>"$results/dds_floor.jsonl" || log "floor N=$n failed"
+done
+
+# The same without the peer exchange (robots read only the ticks): what
+# relaying the peers' states through the world would give (docs: proposals).
+for spec in 4:3000 8:1500 16:600 32:200; do
+  n=${spec%%:*} steps=${spec##*:}
+  [ "$quick" = 1 ] && steps=$(( steps / 5 + 20 ))
+  "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
+    --runs 1 --domain "$domain" --no-peers >>"$results/dds_floor_no_peers.jsonl" || log "floor N=$n (no peers) failed"
+done
+
+# 2. The real nodes (run_scenario.sh, lockstep) on the same team sizes.
+log "real nodes"
+repeat=2; [ "$quick" = 1 ] && repeat=1
+sizes=2,4,8,16 secs=30,20,10,5
+[ "$quick" = 1 ] && secs=5,4,2,1
+"$py" "$root/bench/node_bench.py" --build-dir "$build" --robots "$sizes" --seconds "$secs" \
+  --repeat "$repeat" --out "$results/nodes.jsonl" >/dev/null || log "node bench failed"
+if [ "$quick" != 1 ]; then
+  "$py" "$root/bench/node_bench.py" --build-dir "$build" --robots 32,64 --seconds 2,1 \
+    --repeat 1 --out "$results/nodes.jsonl" >/dev/null || log "node bench (32, 64) failed"
+fi
+# N = 1: a navigation scenario needs two robots; one robot tracking a reference.
+"$py" "$root/bench/node_bench.py" --build-dir "$build" --scenario "$root/scenarios/forward_tracking.yaml" \
+  --label tracking_n1 --repeat "$repeat" --out "$results/nodes.jsonl" >/dev/null || log "N=1 failed"
+
+# 3. The integrated paper scenario in lockstep (target: real-time factor >= 25).
+log "integrated scenario, lockstep"
+"$py" "$root/bench/node_bench.py" --build-dir "$build" --scenario "$root/scenarios/integrated_alpha3_obstacle.yaml" \
+  --label integrated_alpha3_obstacle --repeat "$repeat" --out "$results/integrated_nodes.jsonl" >/dev/null ||
+  log "integrated lockstep failed"
+
+# 4. The single-process simulator: the integrated scenario with its default
+#    output (target >= 2000x real time), and navigation teams N = 4..1000.
+log "formation_sim"
+tmp=$(mktemp -d /tmp/formation_bench_sim.XXXXXX)
+trap 'rm -rf "$tmp"' EXIT
+reps=7; [ "$quick" = 1 ] && reps=2
+for r in $(seq 1 $reps); do
+  t0=$(date +%s.%N)
+  "$build/sim/formation_sim" "$root/scenarios/integrated_alpha3_obstacle.yaml" --out "$tmp/int" --no-plots -q
+  t1=$(date +%s.%N)
+  "$py" - "$tmp/int/metrics.json" "$t0" "$t1" >>"$results/sim_integrated.jsonl" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+print(json.dumps({"wall_s": m["timing"]["wall_s"], "real_time_factor": m["timing"]["real_time_factor"],
+                  "process_s": float(sys.argv[3]) - float(sys.argv[2])}))
+PY
+done
+for spec in 4:60 16:30 64:10 250:2 1000:1; do
+  n=${spec%%:*} s=${spec##*:}
+  [ "$quick" = 1 ] && s=$("$py" -c "print(max(0.2, $s / 10))")
+  for far in 0 3; do
+    [ "$far" = 3 ] && [ "$n" -lt 250 ] && continue
+    "$build/bench/formation_sim_bench" --robots "$n" --seconds "$s" --far-field "$far" --write-scenario "$tmp/c.yaml"
+    "$build/sim/formation_sim" "$tmp/c.yaml" --out "$tmp/c" --no-plots -q
+    "$py" - "$tmp/c/metrics.json" "$n" "$far" "$(stat -c %s "$tmp/c/trajectory.csv")" >>"$results/sim_teams.jsonl" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+n, far, size = int(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
+steps = round(m["duration_s"] / 0.01)
+print(json.dumps({"robots": n, "far_field_m": far, "steps": steps, "wall_s": m["timing"]["wall_s"],
+                  "real_time_factor": m["timing"]["real_time_factor"],
+                  "robot_steps_per_s": n * steps / m["timing"]["wall_s"], "trajectory_bytes": size}))
+PY
+  done
+done
+# Core alone (no output), and the far-field option's error against the exact sums.
+"$build/bench/formation_sim_bench" --robots 4,8,16,32,64,125,250,500,1000 --seconds $([ "$quick" = 1 ] && echo 0.2 || echo 1) \
+  >"$results/core_teams.jsonl"
+"$build/bench/formation_sim_bench" --robots 250,1000 --seconds $([ "$quick" = 1 ] && echo 0.5 || echo 5) --far-field 3 --compare \
+  >"$results/far_field.jsonl"
+"$build/bench/formation_sim_bench" --robots 1000 --seconds $([ "$quick" = 1 ] && echo 0.5 || echo 5) --far-field 1 --compare \
+  >>"$results/far_field.jsonl"
+# Larger motion: start 0.2 m inside r* (agents reach ~4 m/s).
+"$build/bench/formation_sim_bench" --robots 250,1000 --seconds $([ "$quick" = 1 ] && echo 0.5 || echo 5) --far-field 3 --compare \
+  --offset 0.2 >>"$results/far_field.jsonl"
+
+# 5. The paper's alpha = 1 tuning search (Section III.B) as a sweep.
+log "sweep"
+sweep_cmd=("$build/sweep/formation_sweep" "$root/scenarios/fig2_n4_alpha1.yaml"
+           --grid formation.k_sk=0.1:50:1 --grid formation.k_r=1:500:10 --set duration_s=5
+           --out "$results/sweep_alpha1")
+t0=$(date +%s.%N)
+"${sweep_cmd[@]}" >"$results/sweep.txt"
+t1=$(date +%s.%N)
+echo "{\"wall_s\": $("$py" -c "print($t1 - $t0)")}" >"$results/sweep.json"
+
+# 6. The report.
+log "report"
+mkdir -p "$root/docs/img"
+cp "$results/sweep_alpha1/heatmap.png" "$root/docs/img/sweep_alpha1.png"
+"$py" "$root/bench/report.py" "$results" "$root/docs/benchmarks.md" "$root/docs/img"
+log "done: docs/benchmarks.md"

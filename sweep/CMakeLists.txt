@@ -1,0 +1,13 @@
+# formation_sweep: parameter sweeps over the simulator core (docs/benchmarks.md).
+add_executable(formation_sweep formation_sweep.cpp)
+target_link_libraries(formation_sweep PRIVATE formation_io formation_core yaml-cpp CLI11::CLI11)
+target_compile_definitions(formation_sweep PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(FORMATION_BUILD_TESTS)
+  # This directory is added before the top level enables testing.
+  enable_testing()
+  add_test(NAME formation_sweep_grid
+           COMMAND ${CMAKE_COMMAND} -E env /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_sweep.py
+                   $<TARGET_FILE:formation_sweep> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(formation_sweep_grid PROPERTIES TIMEOUT 60)
+endif()

@@ -1,0 +1,493 @@
+// formation_sweep: runs the single-process simulator core over a grid, or
+// seeded random samples, of numeric scenario parameters addressed by their
+// YAML key path, on all cores, and writes one CSV row per run (plus a heat
+// map for two-parameter grids). See --help and docs/benchmarks.md.
+//
+// Each run edits the parsed YAML of the scenario and re-parses it with
+// io::ParseScenario, so every value goes through the scenario validation
+// (an out-of-range gain is reported, not simulated). Runs are independent
+// and deterministic: the same command gives the same CSV whatever --jobs.
+#include <CLI/CLI.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <mutex>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "formation/metrics.hpp"
+#include "formation/team.hpp"
+#include "formation_io/scenario_file.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace formation;
+
+/// A usage error: printed as "formation_sweep: ..." with exit code 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// ---------------------------------------------------------------------------
+// Key paths: "formation.k_sk", "centre.law.force_N[0]", "robots[2].position_m[1]".
+// ---------------------------------------------------------------------------
+
+struct PathPart {
+  std::string key;  ///< map key (empty for a pure index)
+  int index = -1;   ///< sequence index after the key, or -1
+};
+
+std::vector<PathPart> ParsePath(const std::string& path) {
+  std::vector<PathPart> parts;
+  std::stringstream in(path);
+  std::string piece;
+  while (std::getline(in, piece, '.')) {
+    if (piece.empty()) throw UsageError("bad key path '" + path + "': empty component");
+    std::string key = piece;
+    std::vector<int> indices;
+    const size_t bracket = piece.find('[');
+    if (bracket != std::string::npos) {
+      key = piece.substr(0, bracket);
+      size_t pos = bracket;
+      while (pos < piece.size()) {
+        const size_t close = piece.find(']', pos);
+        if (piece[pos] != '[' || close == std::string::npos) {
+          throw UsageError("bad key path '" + path + "': expected KEY[INDEX]");
+        }
+        const std::string digits = piece.substr(pos + 1, close - pos - 1);
+        if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) {
+          throw UsageError("bad key path '" + path + "': index '" + digits + "' is not a number");
+        }
+        indices.push_back(std::stoi(digits));
+        pos = close + 1;
+      }
+    }
+    if (key.empty() && parts.empty()) throw UsageError("bad key path '" + path + "'");
+    if (indices.empty()) {
+      parts.push_back({key, -1});
+    } else {
+      parts.push_back({key, indices[0]});
+      for (size_t i = 1; i < indices.size(); ++i) parts.push_back({"", indices[i]});
+    }
+  }
+  if (parts.empty()) throw UsageError("empty key path");
+  return parts;
+}
+
+std::string FormatNumber(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+/// Sets the scalar at `path` in `root` (creating missing mappings). Throws
+/// UsageError when the path runs through something that is not a mapping or
+/// a long enough list, or ends on something that is not a number.
+void SetNumber(YAML::Node root, const std::string& path, double value) {
+  const std::vector<PathPart> parts = ParsePath(path);
+  YAML::Node node = root;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const PathPart& p = parts[i];
+    const bool last = i + 1 == parts.size();
+    if (!p.key.empty()) {
+      if (!node.IsMap() && !node.IsNull()) throw UsageError(path + ": '" + p.key + "' is not inside a mapping");
+      if (!node[p.key]) {
+        if (p.index >= 0) throw UsageError(path + ": '" + p.key + "' is not in the scenario (a list is needed)");
+        node[p.key] = last ? YAML::Node() : YAML::Node(YAML::NodeType::Map);
+      }
+      YAML::Node child = node[p.key];
+      node.reset(child);
+    }
+    if (p.index >= 0) {
+      if (!node.IsSequence() || static_cast<size_t>(p.index) >= node.size()) {
+        throw UsageError(path + ": index " + std::to_string(p.index) + " is out of range");
+      }
+      YAML::Node child = node[static_cast<size_t>(p.index)];
+      node.reset(child);
+    }
+  }
+  if (node.IsDefined() && !node.IsNull() && !node.IsScalar()) {
+    throw UsageError(path + ": is a " + std::string(node.IsMap() ? "mapping" : "list") + ", not a number");
+  }
+  if (node.IsScalar()) {
+    double current = 0.0;
+    if (!YAML::convert<double>::decode(node, current) && node.Scalar() != "auto") {
+      throw UsageError(path + ": is '" + node.Scalar() + "', not a number");
+    }
+  }
+  node = FormatNumber(value);
+}
+
+// ---------------------------------------------------------------------------
+// Parameter ranges.
+// ---------------------------------------------------------------------------
+
+struct Axis {
+  std::string key;
+  double lo = 0, hi = 0, step = 0;  ///< grid: step > 0; random: step = 0
+  std::vector<double> values;       ///< grid values
+};
+
+double ParseDouble(const std::string& text, const std::string& what) {
+  size_t used = 0;
+  double x = 0;
+  try {
+    x = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(x)) throw UsageError(what + ": '" + text + "' is not a number");
+  return x;
+}
+
+Axis ParseAxis(const std::string& spec, bool grid) {
+  const size_t eq = spec.find('=');
+  const std::string form = grid ? "KEY=LO:HI:STEP" : "KEY=LO:HI";
+  if (eq == std::string::npos || eq == 0) throw UsageError("'" + spec + "': expected " + form);
+  Axis a;
+  a.key = spec.substr(0, eq);
+  std::vector<std::string> fields;
+  std::stringstream in(spec.substr(eq + 1));
+  std::string f;
+  while (std::getline(in, f, ':')) fields.push_back(f);
+  if (fields.size() != (grid ? 3u : 2u)) throw UsageError("'" + spec + "': expected " + form);
+  a.lo = ParseDouble(fields[0], a.key + " LO");
+  a.hi = ParseDouble(fields[1], a.key + " HI");
+  if (a.hi < a.lo) throw UsageError("'" + spec + "': HI (" + fields[1] + ") is below LO (" + fields[0] + ")");
+  if (grid) {
+    a.step = ParseDouble(fields[2], a.key + " STEP");
+    if (!(a.step > 0)) throw UsageError("'" + spec + "': STEP must be > 0");
+    const double n = std::floor((a.hi - a.lo) / a.step + 1e-9) + 1;
+    if (n > 100000) throw UsageError("'" + spec + "': more than 100000 values");
+    for (int i = 0; i < static_cast<int>(n); ++i) a.values.push_back(a.lo + i * a.step);
+  }
+  ParsePath(a.key);  // syntax check now
+  return a;
+}
+
+// ---------------------------------------------------------------------------
+// One run: the simulator core with the simulator's metrics.
+// ---------------------------------------------------------------------------
+
+struct Result {
+  bool ok = false;
+  std::string error;
+  double converged_since_s = std::numeric_limits<double>::quiet_NaN();
+  double predicted_radius_m = 0, final_mean_radius_m = 0, max_radius_error_m = 0;
+  double max_gap_error_deg = 0, min_pair_distance_m = 0, min_obstacle_clearance_m = 0;
+  int active_robots = 0;
+  double alpha_m = 0;
+  bool tracking = false;
+  double rms_rho_e_m = 0, rms_phi_e_rad = 0, rms_theta_e_rad = 0, max_rho_e_m = 0;
+  double min_robot_distance_m = 0, min_robot_clearance_m = 0;
+  double wall_s = 0;
+};
+
+double FinalMeanRadius(std::span<const PeerState> team, const Vec2& c) {
+  double sum = 0;
+  for (const PeerState& p : team) sum += (p.p_m - c).norm();
+  return team.empty() ? 0.0 : sum / static_cast<double>(team.size());
+}
+
+void FillFormation(Result& r, const RunMetrics& m, std::span<const PeerState> team, const Vec2& c) {
+  r.converged_since_s = m.converged_since_s() >= 0 ? m.converged_since_s()
+                                                   : std::numeric_limits<double>::quiet_NaN();
+  r.predicted_radius_m = m.last_shape().predicted_radius_m;
+  r.max_radius_error_m = m.last_shape().max_radius_error_m;
+  r.max_gap_error_deg = m.last_shape().max_gap_error_rad * 180.0 / std::numbers::pi;
+  r.min_pair_distance_m = m.min_pair_distance_m();
+  r.min_obstacle_clearance_m = m.min_obstacle_clearance_m();
+  r.final_mean_radius_m = FinalMeanRadius(team, c);
+  r.active_robots = m.last_team_size();
+}
+
+Result RunOne(const Scenario& s) {
+  Result r;
+  r.alpha_m = s.navigation.formation.alpha_m;
+  const auto t0 = std::chrono::steady_clock::now();
+  const double dt = s.navigation.sample_time_s;
+  RunMetrics metrics;
+  if (s.kind == ScenarioKind::kNavigation) {
+    // As formation_sim: samples 0..K, metrics about the first active
+    // robot's centre copy.
+    TeamState state = MakeTeamState(s);
+    std::vector<TeamEvent> events;
+    Vec2 c = Vec2::Zero();
+    auto record = [&] {
+      for (const TeamMember& m : state.members) {
+        if (m.active) {
+          c = m.centre.p_m;
+          break;
+        }
+      }
+      metrics.Add(s.navigation, static_cast<double>(state.step) * dt, state.exchange, c);
+    };
+    record();
+    while (state.step < s.StepCount()) {
+      StepTeam(s, state, events);
+      record();
+    }
+    FillFormation(r, metrics, state.exchange, c);
+  } else {
+    r.tracking = true;
+    const OnboardModel onboard = s.Onboard();
+    RobotTeamState state = MakeRobotTeamState(s);
+    std::vector<TeamEvent> events;
+    std::vector<MemberSample> samples;
+    std::vector<PeerState> team;
+    std::vector<Vec2> positions;
+    std::vector<int> ids;
+    for (const RobotSpec& rb : s.robots) ids.push_back(rb.id);
+    TrackingMetrics tracking(ids);
+    Vec2 c = Vec2::Zero();
+    double sq[3] = {0, 0, 0};
+    long long n = 0;
+    while (state.step < s.StepCount()) {
+      const long long step = state.step;
+      StepRobotTeam(s, onboard, state, events, samples);
+      team.clear();
+      positions.clear();
+      for (const MemberSample& m : samples) {
+        team.push_back(m.nav);
+        positions.push_back(Vec2(m.pose.x_m, m.pose.y_m));
+        const TrackingOutput& o = m.out.tracking;
+        sq[0] += o.rho_e_m * o.rho_e_m;
+        sq[1] += o.phi_e_rad * o.phi_e_rad;
+        sq[2] += o.theta_e_rad * o.theta_e_rad;
+        r.max_rho_e_m = std::max(r.max_rho_e_m, std::abs(o.rho_e_m));
+        ++n;
+      }
+      tracking.AddTeam(positions, s.navigation.obstacles);
+      if (!samples.empty()) c = samples.front().centre_m;
+      metrics.Add(s.navigation, static_cast<double>(step) * dt, team, c);
+    }
+    FillFormation(r, metrics, team, c);
+    if (n > 0) {
+      r.rms_rho_e_m = std::sqrt(sq[0] / static_cast<double>(n));
+      r.rms_phi_e_rad = std::sqrt(sq[1] / static_cast<double>(n));
+      r.rms_theta_e_rad = std::sqrt(sq[2] / static_cast<double>(n));
+    }
+    r.min_robot_distance_m = tracking.min_robot_distance_m();
+    r.min_robot_clearance_m = tracking.min_robot_clearance_m();
+  }
+  r.ok = true;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+std::string Csv(double x) {
+  if (std::isnan(x)) return "";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  return buf;
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "\"";
+  for (char ch : s) out += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return out + "\"";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scenario_path, out_dir = "sweep_out";
+  std::vector<std::string> grid_specs, random_specs, set_specs;
+  int samples = 0, jobs = 0;
+  unsigned long long seed = 1;
+  bool no_plot = false;
+  CLI::App app{
+      "formation_sweep: runs the simulator core over a grid or random samples of scenario\n"
+      "parameters (any numeric key, by its YAML path) on all cores; one CSV row per run.\n\n"
+      "  formation_sweep scenarios/fig2_n4_alpha1.yaml \\\n"
+      "      --grid formation.k_sk=0.1:50:2.5 --grid formation.k_r=1:500:25 --out runs/sweep\n"
+      "  formation_sweep scenarios/integrated_alpha3_obstacle.yaml \\\n"
+      "      --random tracking.k0=0.5:2 --random avoidance.k_p=1:6 --samples 40 --seed 3\n\n"
+      "Keys: formation.k_sk, formation.k_r, avoidance.k_p, tracking.k0,\n"
+      "centre.law.force_N[0], robots[2].position_m[1], duration_s, ... (docs/scenarios.md).\n"
+      "Every value is validated as in a scenario file. Writes DIR/results.csv and, for two\n"
+      "--grid keys, DIR/heatmap.png (/usr/bin/python3 with matplotlib)."};
+  app.add_option("scenario", scenario_path, "base scenario YAML file")->required()->check(CLI::ExistingFile);
+  app.add_option("--grid", grid_specs, "KEY=LO:HI:STEP: every value LO, LO+STEP, ... <= HI (repeatable)");
+  app.add_option("--random", random_specs, "KEY=LO:HI: uniform random values (repeatable; needs --samples)");
+  app.add_option("--samples", samples, "number of random samples")->check(CLI::PositiveNumber);
+  app.add_option("--seed", seed, "seed of the random samples (default 1)");
+  app.add_option("--set", set_specs, "KEY=VALUE fixed for every run (repeatable), e.g. duration_s=5");
+  app.add_option("--jobs,-j", jobs, "parallel runs (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--out,-o", out_dir, "output directory (default sweep_out)");
+  app.add_flag("--no-plot", no_plot, "skip the heat map");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (grid_specs.empty() == random_specs.empty()) {
+      throw UsageError("give --grid KEY=LO:HI:STEP ... or --random KEY=LO:HI ... --samples N (not both)");
+    }
+    if (!random_specs.empty() && samples <= 0) throw UsageError("--random needs --samples N");
+    if (!grid_specs.empty() && samples > 0) throw UsageError("--samples goes with --random, not --grid");
+    std::vector<Axis> axes;
+    for (const std::string& s : grid_specs) axes.push_back(ParseAxis(s, true));
+    for (const std::string& s : random_specs) axes.push_back(ParseAxis(s, false));
+    for (size_t i = 0; i < axes.size(); ++i) {
+      for (size_t j = 0; j < i; ++j) {
+        if (axes[i].key == axes[j].key) throw UsageError(axes[i].key + " is given twice");
+      }
+    }
+
+    std::ifstream in(scenario_path);
+    std::stringstream text;
+    text << in.rdbuf();
+    YAML::Node base;
+    try {
+      base = YAML::Load(text.str());
+      io::ParseScenario(text.str(), scenario_path);  // the base itself must be valid
+    } catch (const YAML::Exception& e) {
+      throw io::ScenarioError(scenario_path + ": " + e.what());
+    }
+    for (const std::string& spec : set_specs) {
+      const size_t eq = spec.find('=');
+      if (eq == std::string::npos || eq == 0) throw UsageError("--set '" + spec + "': expected KEY=VALUE");
+      SetNumber(base, spec.substr(0, eq), ParseDouble(spec.substr(eq + 1), spec.substr(0, eq)));
+    }
+
+    // The runs: a full grid, or `samples` random points.
+    std::vector<std::vector<double>> points;
+    if (!grid_specs.empty()) {
+      size_t total = 1;
+      for (const Axis& a : axes) total *= a.values.size();
+      if (total > 1000000) throw UsageError("more than 1e6 runs in the grid");
+      for (size_t r = 0; r < total; ++r) {
+        std::vector<double> p(axes.size());
+        size_t rest = r;
+        for (size_t i = axes.size(); i-- > 0;) {
+          p[i] = axes[i].values[rest % axes[i].values.size()];
+          rest /= axes[i].values.size();
+        }
+        points.push_back(p);
+      }
+    } else {
+      std::mt19937_64 rng(seed);
+      for (int r = 0; r < samples; ++r) {
+        std::vector<double> p;
+        for (const Axis& a : axes) p.push_back(std::uniform_real_distribution<double>(a.lo, a.hi)(rng));
+        points.push_back(p);
+      }
+    }
+
+    // Every key must be a scenario key: check each with its first value, so
+    // that a typo stops the sweep before it runs.
+    for (size_t i = 0; i < axes.size(); ++i) {
+      YAML::Node probe = YAML::Clone(base);
+      SetNumber(probe, axes[i].key, points.front()[i]);
+      try {
+        io::ParseScenario(YAML::Dump(probe), "--" + std::string(grid_specs.empty() ? "random " : "grid ") + axes[i].key);
+      } catch (const io::ScenarioError& e) {
+        const std::string what = e.what();
+        if (what.find("unknown key") != std::string::npos) {
+          throw UsageError(axes[i].key + ": not a scenario key (" + what + ")");
+        }
+        // Other errors are range errors of that value: reported per run.
+      }
+    }
+
+    const unsigned n_jobs = jobs > 0 ? static_cast<unsigned>(jobs)
+                                     : std::max(1u, std::thread::hardware_concurrency());
+    std::vector<Result> results(points.size());
+    std::atomic<size_t> next{0};
+    const auto t0 = std::chrono::steady_clock::now();
+    auto worker = [&] {
+      for (size_t r; (r = next.fetch_add(1)) < points.size();) {
+        Result& out = results[r];
+        try {
+          YAML::Node doc = YAML::Clone(base);
+          for (size_t i = 0; i < axes.size(); ++i) SetNumber(doc, axes[i].key, points[r][i]);
+          const Scenario s = io::ParseScenario(YAML::Dump(doc), "run " + std::to_string(r));
+          out = RunOne(s);
+        } catch (const std::exception& e) {
+          out.ok = false;
+          out.error = e.what();
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (unsigned j = 0; j < std::min<size_t>(n_jobs, points.size()); ++j) pool.emplace_back(worker);
+    for (std::thread& t : pool) t.join();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    fs::create_directories(out_dir);
+    const fs::path csv_path = fs::path(out_dir) / "results.csv";
+    std::ofstream csv(csv_path);
+    csv << "run";
+    for (const Axis& a : axes) csv << "," << a.key;
+    csv << ",status,converged_since_s,active_robots,predicted_radius_m,final_mean_radius_m,"
+           "radius_over_alpha,max_radius_error_m,relative_radius_error,max_gap_error_deg,min_inter_robot_distance_m,"
+           "min_obstacle_clearance_m,rms_rho_e_m,rms_phi_e_rad,rms_theta_e_rad,max_rho_e_m,"
+           "min_robot_distance_m,min_robot_clearance_m,wall_s,error\n";
+    size_t failed = 0;
+    for (size_t r = 0; r < points.size(); ++r) {
+      const Result& x = results[r];
+      csv << r;
+      for (double v : points[r]) csv << "," << Csv(v);
+      if (!x.ok) {
+        ++failed;
+        csv << ",invalid" << std::string(17, ',') << "," << Quote(x.error) << "\n";
+        continue;
+      }
+      const bool finite = std::isfinite(x.max_radius_error_m) && std::isfinite(x.final_mean_radius_m);
+      csv << "," << (finite ? "ok" : "diverged") << "," << Csv(x.converged_since_s) << ","
+          << x.active_robots << "," << Csv(x.predicted_radius_m) << "," << Csv(x.final_mean_radius_m)
+          << "," << Csv(x.final_mean_radius_m / x.alpha_m) << "," << Csv(x.max_radius_error_m) << ","
+          << Csv(x.predicted_radius_m > 0 ? x.max_radius_error_m / x.predicted_radius_m : NAN) << ","
+          << Csv(x.max_gap_error_deg) << "," << Csv(x.min_pair_distance_m) << ","
+          << Csv(x.min_obstacle_clearance_m);
+      if (x.tracking) {
+        csv << "," << Csv(x.rms_rho_e_m) << "," << Csv(x.rms_phi_e_rad) << "," << Csv(x.rms_theta_e_rad)
+            << "," << Csv(x.max_rho_e_m) << "," << Csv(x.min_robot_distance_m) << ","
+            << Csv(x.min_robot_clearance_m);
+      } else {
+        csv << ",,,,,,";
+      }
+      csv << "," << Csv(x.wall_s) << ",\n";
+    }
+    csv.close();
+    std::cout << "formation_sweep: " << points.size() << " runs (" << failed << " invalid) in " << wall
+              << " s on " << std::min<size_t>(n_jobs, points.size()) << " threads -> " << csv_path.string()
+              << "\n";
+    for (size_t r = 0; r < points.size() && failed > 0; ++r) {
+      if (!results[r].ok) {
+        std::cerr << "formation_sweep: run " << r << ": " << results[r].error << "\n";
+        break;  // one example; every message is in the CSV
+      }
+    }
+
+    if (grid_specs.size() == 2 && !no_plot) {
+      const fs::path script = fs::path(FORMATION_SOURCE_DIR) / "sweep" / "heatmap.py";
+      const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + csv_path.string() + "' '" +
+                              axes[0].key + "' '" + axes[1].key + "' '" +
+                              (fs::path(out_dir) / "heatmap.png").string() + "'";
+      if (std::system(cmd.c_str()) != 0) std::cerr << "formation_sweep: warning: heat map failed (" << cmd << ")\n";
+    }
+    return 0;
+  } catch (const UsageError& e) {
+    std::cerr << "formation_sweep: " << e.what() << "\n";
+    return 2;
+  } catch (const io::ScenarioError& e) {
+    std::cerr << "formation_sweep: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "formation_sweep: " << e.what() << "\n";
+    return 1;
+  }
+}

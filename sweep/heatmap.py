@@ -1,0 +1,67 @@
+#!/usr/bin/python3
+"""Heat maps of a two-parameter formation_sweep grid.
+
+usage: heatmap.py RESULTS.csv KEY_X KEY_Y OUT.png
+
+One panel per metric (time to converge, final radius over alpha, final
+radius error relative to the predicted radius r*, closest approach of two
+agents; tracking errors when the runs have them). Runs that did not converge, diverged or were invalid are
+grey.
+"""
+import csv
+import math
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def number(text):
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def main(argv):
+    if len(argv) != 5:
+        print(__doc__, file=sys.stderr)
+        return 2
+    path, kx, ky, out = argv[1:]
+    rows = list(csv.DictReader(open(path)))
+    xs = sorted({number(r[kx]) for r in rows})
+    ys = sorted({number(r[ky]) for r in rows})
+    metrics = [("converged_since_s", "time to converge [s]", "viridis"),
+               ("radius_over_alpha", "final radius / alpha", "inferno"),
+               ("relative_radius_error", "final |r - r*| / r*", "magma"),
+               ("min_inter_robot_distance_m", "closest approach [m]", "cividis")]
+    if any(r.get("rms_rho_e_m") for r in rows):
+        metrics.append(("rms_rho_e_m", "RMS rho_e [m]", "plasma"))
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.8 * len(metrics), 4.2), squeeze=False)
+    for ax, (key, label, cmap) in zip(axes[0], metrics):
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for r in rows:
+            if r["status"] != "ok":
+                continue
+            grid[ys.index(number(r[ky])), xs.index(number(r[kx]))] = number(r[key])
+        masked = np.ma.masked_invalid(grid)
+        cm = plt.get_cmap(cmap).copy()
+        cm.set_bad("#cccccc")
+        dx = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.5
+        dy = (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.5
+        im = ax.imshow(masked, origin="lower", aspect="auto", cmap=cm,
+                       extent=[xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy])
+        fig.colorbar(im, ax=ax, label=label)
+        ax.set_xlabel(kx)
+        ax.set_ylabel(ky)
+        ax.set_title(label + " (grey: not converged / diverged)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
