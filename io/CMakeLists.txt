@@ -3,4 +3,7 @@
 file(GLOB FORMATION_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(formation_io STATIC ${FORMATION_IO_SOURCES})
 target_include_directories(formation_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(formation_io PUBLIC formation_core PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+find_package(Threads REQUIRED)
+# Threads: trajectory.csv is formatted on a writer thread (trajectory_writer.hpp).
+target_link_libraries(formation_io PUBLIC formation_core Threads::Threads
+                      PRIVATE yaml-cpp nlohmann_json::nlohmann_json)

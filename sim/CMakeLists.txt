@@ -1,3 +1,9 @@
+# The worker pool that runs the core's parallel jobs (large teams).
+find_package(Threads REQUIRED)
+add_library(formation_worker_pool STATIC worker_pool.cpp)
+target_include_directories(formation_worker_pool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(formation_worker_pool PUBLIC formation_core Threads::Threads)
+
 add_executable(formation_sim formation_sim.cpp)
-target_link_libraries(formation_sim PRIVATE formation_io formation_core CLI11::CLI11)
+target_link_libraries(formation_sim PRIVATE formation_io formation_core formation_worker_pool CLI11::CLI11)
 target_compile_definitions(formation_sim PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -12,6 +12,7 @@
 #include "formation/team.hpp"
 #include "formation_io/run_recorder.hpp"
 #include "formation_io/scenario_file.hpp"
+#include "worker_pool.hpp"
 
 namespace {
 
@@ -21,6 +22,7 @@ struct SimOptions {
   bool no_plots = false;      ///< skip the plots even if the scenario asks for them
   bool quiet = false;         ///< no progress or summary on stderr/stdout
   std::string plotter;        ///< plotting command; default: the project's tools/plot_run.py
+  int threads = 0;            ///< threads for large navigation teams (0: one per core)
 };
 
 std::string DefaultPlotter() {
@@ -52,7 +54,7 @@ class Progress {
 
 /// Navigation-only run (paper Section III): point-mass agents.
 void RunNavigation(const formation::Scenario& scenario, formation::io::RunRecorder& recorder,
-                   Progress& progress) {
+                   Progress& progress, formation::ParallelJobs& parallel) {
   using namespace formation;
   const double dt = scenario.navigation.sample_time_s;
   TeamState state = MakeTeamState(scenario);
@@ -68,7 +70,7 @@ void RunNavigation(const formation::Scenario& scenario, formation::io::RunRecord
   };
   record();
   while (state.step < scenario.StepCount()) {
-    StepTeam(scenario, state, events);
+    StepTeam(scenario, state, events, &parallel);
     for (const TeamEvent& e : events) recorder.AddEvent(e);
     record();
     progress.Update(state.step);
@@ -119,15 +121,21 @@ int Run(const SimOptions& options) {
   const std::string out = options.out_dir.empty() ? "runs/" + scenario.name : options.out_dir;
   io::RunRecorder recorder(scenario, options.scenario_path, out);
 
+  // Threads take part only in navigation teams of ParallelJobs::min_agents
+  // or more (the result is the same bits with any number of threads).
+  const bool large_team = scenario.kind == ScenarioKind::kNavigation &&
+                          scenario.robots.size() >= ParallelJobs::kDefaultMinAgents;
+  sim::WorkerPool pool(large_team ? sim::ResolveThreads(options.threads) : 1);
   const auto wall_start = std::chrono::steady_clock::now();
   {
     Progress progress(scenario.name, scenario.StepCount(), !options.quiet && isatty(STDERR_FILENO));
     if (scenario.kind == ScenarioKind::kNavigation) {
-      RunNavigation(scenario, recorder, progress);
+      RunNavigation(scenario, recorder, progress, pool);
     } else {
       RunRobots(scenario, recorder, progress);
     }
   }
+  recorder.DrainTrajectory();  // the output is part of the run's time
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
@@ -157,6 +165,10 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", options.quiet, "print nothing but errors");
   app.add_option("--plotter", options.plotter,
                  "command that makes plots, given the run directory (default: tools/plot_run.py)");
+  app.add_option("--threads", options.threads,
+                 "threads for navigation teams of 256 robots or more (default 0: one per core;\n"
+                 "the trajectory is the same bits with any number)")
+      ->check(CLI::Range(0, 256));
   CLI11_PARSE(app, argc, argv);
   try {
     return Run(options);

@@ -1,7 +1,7 @@
 # Unit tests of the core and the I/O layer (GoogleTest), one binary.
 file(GLOB FORMATION_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(formation_unit_tests ${FORMATION_UNIT_TESTS})
-target_link_libraries(formation_unit_tests PRIVATE formation_io formation_core GTest::gtest_main)
+target_link_libraries(formation_unit_tests PRIVATE formation_io formation_core formation_worker_pool GTest::gtest_main)
 target_compile_definitions(formation_unit_tests PRIVATE
   FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)

@@ -262,7 +262,8 @@ void StepLanes(const NavigationModel& model, std::span<const PeerState> team,
 /// far-field option.
 void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
                const TeamObstacleSummary& summary, const CentreCorrection& correction,
-               NavigationScratch& scratch, Lane* lanes, int count) {
+               const repulsion::TeamColumns& columns, repulsion::NearList& near, Lane* lanes,
+               int count) {
   constexpr int kLanes = repulsion::kLanes;
   double self_id[kLanes];
   for (int l = 0; l < kLanes; ++l) {
@@ -277,16 +278,16 @@ void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
     }
   };
   const double far = model.repulsion.far_field_m;
-  if (far > 0.0 && scratch.near.index.capacity() < team.size()) {
+  if (far > 0.0 && near.index.capacity() < team.size()) {
     // At most every peer is near: grow once, never during later samples.
-    scratch.near.index.reserve(team.size());
-    scratch.near.lanes.reserve(team.size());
+    near.index.reserve(team.size());
+    near.lanes.reserve(team.size());
   }
   if (!(far > 0.0)) {
     StepLanes(model, team, summary, correction, lanes, count, [&](const Lane* ls, int n, Vec2* out) {
       alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
       positions(ls, px, py);
-      repulsion::SumLanes(scratch.columns, px, py, self_id, sx, sy);
+      repulsion::SumLanes(columns, px, py, self_id, sx, sy);
       for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
     });
     return;
@@ -301,12 +302,12 @@ void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
       p0x[l] = p.x();
       p0y[l] = p.y();
     }
-    repulsion::ExpandLanes(scratch.columns, p0x, p0y, self_id, far * far, expansion, scratch.near);
+    repulsion::ExpandLanes(columns, p0x, p0y, self_id, far * far, expansion, near);
   }
   StepLanes(model, team, summary, correction, lanes, count, [&](const Lane* ls, int n, Vec2* out) {
     alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
     positions(ls, px, py);
-    repulsion::ApproximateSumLanes(scratch.columns, expansion, scratch.near, px, py, sx, sy);
+    repulsion::ApproximateSumLanes(columns, expansion, near, px, py, sx, sy);
     for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
   });
 }
@@ -325,7 +326,7 @@ void StepNavigation(const NavigationModel& model, int self_id, std::span<const P
     // The far-field option runs on the lane functions, as in the team step.
     thread_local NavigationScratch scratch;
     scratch.columns.Assign(team);
-    StepGroup(model, team, summary, correction, scratch, &lane, 1);
+    StepGroup(model, team, summary, correction, scratch.columns, scratch.near, &lane, 1);
     return;
   }
   StepLanes(model, team, summary, correction, &lane, 1, [&](const Lane* lanes, int, Vec2* out) {
@@ -334,23 +335,42 @@ void StepNavigation(const NavigationModel& model, int self_id, std::span<const P
 }
 
 void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState> team,
-                        std::span<const AgentSlot> agents, NavigationScratch& scratch) {
+                        std::span<const AgentSlot> agents, NavigationScratch& scratch,
+                        ParallelJobs* parallel) {
   if (agents.empty()) return;
   const TeamObstacleSummary summary = SummariseTeam(model, team);
   const CentreCorrection correction = MakeCentreCorrection(model, summary);
   scratch.columns.Assign(team);
   constexpr int kLanes = repulsion::kLanes;
-  for (size_t first = 0; first < agents.size(); first += kLanes) {
-    const int count = static_cast<int>(std::min<size_t>(kLanes, agents.size() - first));
-    Lane lanes[kLanes];
-    for (int l = 0; l < count; ++l) {
-      const AgentSlot& slot = agents[first + static_cast<size_t>(l)];
-      lanes[l].self_id = slot.robot_id;
-      lanes[l].agent = slot.agent;
-      lanes[l].centre = slot.centre;
+  const int groups = static_cast<int>((agents.size() + kLanes - 1) / kLanes);
+  // Groups are independent given the exchange: each job takes a contiguous
+  // range of them with its own near list, so any split gives the same bits.
+  const int jobs = parallel && static_cast<int>(agents.size()) >= parallel->min_agents
+                       ? std::min(parallel->Concurrency(), groups)
+                       : 1;
+  if (scratch.job_near.size() < static_cast<size_t>(jobs)) scratch.job_near.resize(jobs);
+  auto run_job = [&](int job) {
+    const int first_group = groups * job / jobs, end_group = groups * (job + 1) / jobs;
+    for (int g = first_group; g < end_group; ++g) {
+      const size_t first = static_cast<size_t>(g) * kLanes;
+      const int count = static_cast<int>(std::min<size_t>(kLanes, agents.size() - first));
+      Lane lanes[kLanes];
+      for (int l = 0; l < count; ++l) {
+        const AgentSlot& slot = agents[first + static_cast<size_t>(l)];
+        lanes[l].self_id = slot.robot_id;
+        lanes[l].agent = slot.agent;
+        lanes[l].centre = slot.centre;
+      }
+      StepGroup(model, team, summary, correction, scratch.columns,
+                scratch.job_near[static_cast<size_t>(job)], lanes, count);
     }
-    StepGroup(model, team, summary, correction, scratch, lanes, count);
+  };
+  if (jobs == 1) {
+    run_job(0);
+    return;
   }
+  parallel->Run(jobs, [](void* context, int job) { (*static_cast<decltype(run_job)*>(context))(job); },
+                &run_job);
 }
 
 AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps) {

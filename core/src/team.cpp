@@ -113,7 +113,8 @@ void ReserveEvents(const Scenario& scenario, std::vector<TeamEvent>& events) {
 
 }  // namespace
 
-void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>& events) {
+void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>& events,
+              ParallelJobs* parallel) {
   events.clear();
   ReserveEvents(scenario, events);
   const NavigationModel& model = scenario.navigation;
@@ -132,7 +133,7 @@ void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>
     scratch.slots.push_back({m.robot_id, &m.agent, &m.centre});
     scratch.phases.push_back(Phases(model, m.agent));
   }
-  StepNavigationTeam(model, state.exchange, scratch.slots, scratch.navigation);
+  StepNavigationTeam(model, state.exchange, scratch.slots, scratch.navigation, parallel);
   for (size_t i = 0; i < scratch.slots.size(); ++i) {
     ZoneEvents(model, state.step, scratch.slots[i].robot_id, scratch.phases[i],
                *scratch.slots[i].agent, events);

@@ -96,7 +96,7 @@ void RunRecorder::AddSample(long long step, std::span<const TrajectoryRow> rows,
                             std::span<const PeerState> team) {
   const double t = static_cast<double>(step) * scenario_.navigation.sample_time_s;
   if (step % scenario_.output.every_n_steps == 0) {
-    for (const TrajectoryRow& row : rows) trajectory_.WriteRow(row);
+    for (const TrajectoryRow& row : rows) trajectory_.Write(row);
   }
   const Vec2 c = rows.empty() ? last_centre_m_ : rows.front().centre_p_m;
   metrics_.Add(scenario_.navigation, t, team, c);
@@ -192,6 +192,16 @@ void RunRecorder::Finish(const std::string& plotter) {
   dir_.Commit();
 }
 
-void RunRecorder::Fail(const std::string& reason) { dir_.Fail(reason); }
+void RunRecorder::Fail(const std::string& reason) {
+  // Write out what was recorded before the directory gets its final name,
+  // so that a failed run's files stop changing once status.json is there.
+  try {
+    trajectory_.Close();
+    events_.Close();
+  } catch (const std::exception&) {
+    // The run fails anyway; status.json gives the reason that counts.
+  }
+  dir_.Fail(reason);
+}
 
 }  // namespace formation::io

@@ -180,6 +180,25 @@ struct AgentSlot {
 struct NavigationScratch {
   repulsion::TeamColumns columns;  ///< the exchange in columns
   repulsion::NearList near;        ///< far-field option: near peers of a group of agents
+  std::vector<repulsion::NearList> job_near;  ///< the same, one per parallel job
+};
+
+/// Someone who can run independent jobs at once. The core has no threads:
+/// a program that has them (formation_sim) passes an implementation to the
+/// team steps, which split the agents of a sample into jobs that write
+/// disjoint agents, so the result is the same bits with or without it.
+class ParallelJobs {
+ public:
+  virtual ~ParallelJobs() = default;
+  /// Jobs that can run at once (>= 1).
+  virtual int Concurrency() const = 0;
+  /// Runs body(context, job) for job = 0 .. jobs-1, possibly concurrently,
+  /// and returns when all have returned. Must not allocate.
+  virtual void Run(int jobs, void (*body)(void* context, int job), void* context) = 0;
+  /// Teams smaller than min_agents are stepped on the caller's thread (the
+  /// hand-over costs more than it saves).
+  static constexpr int kDefaultMinAgents = 256;
+  int min_agents = kDefaultMinAgents;
 };
 
 /// StepNavigation for several agents of one team on the same exchange. The
@@ -188,7 +207,8 @@ struct NavigationScratch {
 /// StepNavigation would give it (a unit test checks this), so the
 /// single-process simulator and one robot_node per robot still agree.
 void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState> team,
-                        std::span<const AgentSlot> agents, NavigationScratch& scratch);
+                        std::span<const AgentSlot> agents, NavigationScratch& scratch,
+                        ParallelJobs* parallel = nullptr);
 
 /// Initial navigation state of an agent at rest at p_m.
 AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps = Vec2::Zero());

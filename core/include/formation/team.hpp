@@ -56,8 +56,10 @@ TeamState MakeTeamState(const Scenario& scenario);
 
 /// Advances every active robot by one sample. Faults due at this sample are
 /// applied first (the robot leaves before the exchange is read). Events are
-/// appended to `events` (cleared first; its capacity is reused).
-void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>& events);
+/// appended to `events` (cleared first; its capacity is reused). With
+/// `parallel`, large teams are stepped in concurrent jobs (same bits).
+void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>& events,
+              ParallelJobs* parallel = nullptr);
 
 /// Rebuilds `state.exchange` from the active members (ascending id).
 void PublishExchange(TeamState& state);

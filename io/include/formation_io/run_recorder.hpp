@@ -12,6 +12,7 @@
 #include "formation/scenario.hpp"
 #include "formation/team.hpp"
 #include "formation_io/run_directory.hpp"
+#include "formation_io/trajectory_writer.hpp"
 
 namespace formation::io {
 
@@ -39,6 +40,10 @@ class RunRecorder {
   void AddSample(long long step, std::span<const TrajectoryRow> rows,
                  std::span<const PeerState> team);
 
+  /// Waits until the trajectory rows recorded so far are written out (they
+  /// are formatted on a thread of their own); a run's timing ends after it.
+  void DrainTrajectory() { trajectory_.Drain(); }
+
   /// Records an event (robot left, zone entered or left, mode switch, ...).
   void AddEvent(double time_s, int robot_id, const std::string& event, const std::string& detail);
   /// Records a core event with its standard name and detail.
@@ -63,7 +68,7 @@ class RunRecorder {
  private:
   const Scenario& scenario_;
   RunDirectory dir_;
-  CsvFile trajectory_;
+  TrajectoryWriter trajectory_;  ///< on its own thread
   CsvFile events_;
   RunMetrics metrics_;
   std::vector<std::pair<std::string, std::string>> extra_metrics_;
