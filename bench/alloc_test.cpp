@@ -4,6 +4,7 @@
 // since it replaces the global operator new.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -11,7 +12,6 @@
 #include <new>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "formation/team.hpp"
@@ -27,21 +27,44 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new[](std::size_t n) {
+  return operator new(n);
+}
 void* operator new(std::size_t n, std::align_val_t a) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::aligned_alloc(static_cast<std::size_t>(a), (n + static_cast<std::size_t>(a) - 1) & ~(static_cast<std::size_t>(a) - 1))) return p;
+  if (void* p =
+          std::aligned_alloc(static_cast<std::size_t>(a), (n + static_cast<std::size_t>(a) - 1) &
+                                                              ~(static_cast<std::size_t>(a) - 1)))
+    return p;
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void* operator new[](std::size_t n, std::align_val_t a) {
+  return operator new(n, a);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
 
 namespace formation {
 namespace {
@@ -57,7 +80,8 @@ Scenario NavigationScenario(double far_field_m) {
   y << "name: alloc\nkind: navigation\nduration_s: 20.0\n"
     << "formation: {alpha_m: 1.0, far_field_m: " << far_field_m << "}\n"
     << "centre: {position_m: [0.0, 0.0], law: {kind: constant, force_N: [2.0, 2.0]}}\n"
-    << "obstacles:\n  - {id: 1, centre_m: [4.0, 4.0], half_extent_m: [0.5, 0.5], influence_m: 1.5}\n"
+    << "obstacles:\n  - {id: 1, centre_m: [4.0, 4.0], half_extent_m: [0.5, 0.5], influence_m: "
+       "1.5}\n"
     << "faults:\n  - {robot_id: 3, time_s: 5.0}\nrobots:\n";
   for (int i = 0; i < 12; ++i) {
     y << "  - {id: " << i + 1 << ", position_m: [" << 2.0 * std::cos(0.5 * i) << ", "
@@ -90,7 +114,8 @@ TEST(NoAllocationPerStep, StepNavigation) {
     TeamMember& m = state.members[0];
     StepNavigation(s.navigation, m.robot_id, state.exchange, m.agent, m.centre);  // warm-up
     const long before = g_allocations.load();
-    for (int k = 0; k < 500; ++k) StepNavigation(s.navigation, m.robot_id, state.exchange, m.agent, m.centre);
+    for (int k = 0; k < 500; ++k)
+      StepNavigation(s.navigation, m.robot_id, state.exchange, m.agent, m.centre);
     EXPECT_EQ(g_allocations.load() - before, 0) << "far_field " << far;
   }
 }

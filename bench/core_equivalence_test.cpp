@@ -48,14 +48,35 @@ void ExpectSameAsPrintf(const std::vector<double>& xs) {
 }
 
 TEST(NumberFormat, SpecialValuesAndBoundaries) {
-  std::vector<double> xs = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-5, 1e-4, 9.9999999995e-5, 1e10,
-                            9999999999.5, 9999999999.7, 1e15, 1e16, 1e-300, 5e-324,
-                            2.2250738585072014e-308, std::numeric_limits<double>::max(),
+  std::vector<double> xs = {0.0,
+                            -0.0,
+                            1.0,
+                            -1.0,
+                            0.1,
+                            1e-5,
+                            1e-4,
+                            9.9999999995e-5,
+                            1e10,
+                            9999999999.5,
+                            9999999999.7,
+                            1e15,
+                            1e16,
+                            1e-300,
+                            5e-324,
+                            2.2250738585072014e-308,
+                            std::numeric_limits<double>::max(),
                             std::numeric_limits<double>::infinity(),
                             -std::numeric_limits<double>::infinity(),
-                            std::numeric_limits<double>::quiet_NaN(), 0.5, 2.5, 0.125,
-                            123456789.05, 0.30000000000000004, 1234567890.5, 1234567891.5,
-                            12345678905.0, 99999999995.0};
+                            std::numeric_limits<double>::quiet_NaN(),
+                            0.5,
+                            2.5,
+                            0.125,
+                            123456789.05,
+                            0.30000000000000004,
+                            1234567890.5,
+                            1234567891.5,
+                            12345678905.0,
+                            99999999995.0};
   // Powers of ten, 9.9999999995 times them, and their neighbours.
   for (int e = -320; e <= 308; ++e) {
     for (double base : {std::pow(10.0, e), 9.9999999995 * std::pow(10.0, e)}) {
@@ -86,7 +107,8 @@ TEST(NumberFormat, RandomDoublesTiesAndDecimals) {
   }
   for (int i = 0; i < 200000; ++i) {  // short decimals (times, gains)
     xs.push_back(static_cast<double>(rng() % 10000000) * 0.01);
-    xs.push_back(static_cast<double>(rng() % 10000000) / 1000.0 * std::pow(10.0, int(rng() % 30) - 15));
+    xs.push_back(static_cast<double>(rng() % 10000000) / 1000.0 *
+                 std::pow(10.0, int(rng() % 30) - 15));
   }
   ExpectSameAsPrintf(xs);
 }
@@ -104,7 +126,8 @@ Scenario MakeScenario(int n, double far_field_m, unsigned seed) {
   y << "name: eq\nkind: navigation\nduration_s: 4.0\nsample_time_s: 0.01\nsubsteps: 5\n"
     << "formation: {alpha_m: 2.0, far_field_m: " << far_field_m << "}\n"
     << "agent: {max_speed_mps: 3.0}\n"
-    << "centre: {position_m: [0.0, 0.0], law: {kind: waypoints, waypoints_m: [[6.0, 0.0], [6.0, 6.0]], "
+    << "centre: {position_m: [0.0, 0.0], law: {kind: waypoints, waypoints_m: [[6.0, 0.0], [6.0, "
+       "6.0]], "
        "max_force_N: 8.0}}\n"
     << "obstacles:\n  - {id: 4, shape: rectangle, centre_m: [5.0, 1.5], half_extent_m: [0.5, 0.5], "
        "influence_m: 1.5}\n"
@@ -119,7 +142,9 @@ Scenario MakeScenario(int n, double far_field_m, unsigned seed) {
     } while (std::abs(px - 5.0) < 0.6 && std::abs(py - 1.5) < 0.6);
     y << "  - {id: " << 3 * i + 2 << ", position_m: [" << px << ", " << py << "]}\n";
   }
-  if (n >= 3) y << "faults:\n  - {robot_id: 2, time_s: 1.0}\n  - {robot_id: " << 3 * (n - 1) + 2 << ", time_s: 2.5}\n";
+  if (n >= 3)
+    y << "faults:\n  - {robot_id: 2, time_s: 1.0}\n  - {robot_id: " << 3 * (n - 1) + 2
+      << ", time_s: 2.5}\n";
   return io::ParseScenario(y.str(), "eq.yaml");
 }
 
@@ -213,7 +238,8 @@ TEST(InstructionSets, AllGiveTheSameLaneSums) {
     }
   }
   repulsion::UseInstructionSet("best");
-  for (const auto& r : results) EXPECT_EQ(std::memcmp(r.data(), results[0].data(), 16 * sizeof(double)), 0);
+  for (const auto& r : results)
+    EXPECT_EQ(std::memcmp(r.data(), results[0].data(), 16 * sizeof(double)), 0);
 }
 
 // ---------------------------------------------------------------------------

@@ -57,13 +57,15 @@ int RunRobot(const Options& o) {
   tp::Participant participant(o.domain);
   const tp::Duration lease = Seconds(o.lease_s);
   auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
-  auto out_topic = tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
+  auto out_topic =
+      tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
   tp::Reader<formation_msgs_WorldTick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
   // Without the peer exchange there is no output reader at all (a reader
   // that is never read would still receive every peer's samples).
   std::optional<tp::Reader<formation_msgs_RobotOutput>> outputs;
   if (!o.no_peers) outputs.emplace(participant, out_topic, tp::qos::RobotOutput(lease), 64);
-  tp::Writer<formation_msgs_RobotOutput> writer(participant, out_topic, tp::qos::RobotOutput(lease));
+  tp::Writer<formation_msgs_RobotOutput> writer(participant, out_topic,
+                                                tp::qos::RobotOutput(lease));
   tp::ReadCondition tick_cond(ticks);
   std::optional<tp::ReadCondition> out_cond;
   if (outputs) out_cond.emplace(*outputs);
@@ -194,10 +196,13 @@ int RunWorld(const Options& o) {
   {
     tp::Participant participant(o.domain);
     const tp::Duration lease = Seconds(o.lease_s);
-    auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
-    auto out_topic = tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
+    auto tick_topic =
+        tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
+    auto out_topic =
+        tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
     tp::Writer<formation_msgs_WorldTick> writer(participant, tick_topic, tp::qos::WorldTick(lease));
-    tp::Reader<formation_msgs_RobotOutput> outputs(participant, out_topic, tp::qos::RobotOutput(lease), 64);
+    tp::Reader<formation_msgs_RobotOutput> outputs(participant, out_topic,
+                                                   tp::qos::RobotOutput(lease), 64);
     tp::ReadCondition out_cond(outputs);
     tp::WaitSet waitset(participant);
     waitset.Attach(out_cond, 1);
@@ -205,7 +210,8 @@ int RunWorld(const Options& o) {
     const auto n = static_cast<uint32_t>(o.robots);
     std::set<std::string> expected;
     for (int i = 0; i < o.robots; ++i) expected.insert(tp::Barrier::RobotNodeName(i));
-    if (!outputs.WaitForMatched(n, Seconds(o.timeout_s)) || !writer.WaitForMatched(n, Seconds(o.timeout_s)) ||
+    if (!outputs.WaitForMatched(n, Seconds(o.timeout_s)) ||
+        !writer.WaitForMatched(n, Seconds(o.timeout_s)) ||
         !barrier.WaitForReady(expected, Seconds(o.timeout_s)).empty()) {
       std::fprintf(stderr, "world: robots not ready\n");
       rc = 1;
@@ -239,7 +245,8 @@ int RunWorld(const Options& o) {
             repeat = Clock::now() + std::chrono::milliseconds(500);
           }
           outputs.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
-            if (!info.valid_data || out.step != k || out.robot_id < 0 || out.robot_id >= o.robots) return;
+            if (!info.valid_data || out.step != k || out.robot_id < 0 || out.robot_id >= o.robots)
+              return;
             char& a = answered[static_cast<size_t>(out.robot_id)];
             if (!a) {
               a = 1;
@@ -269,7 +276,8 @@ int RunWorld(const Options& o) {
   std::printf(
       "{\"robots\": %d, \"steps\": %lld, \"steps_per_s\": %.1f, \"startup_s\": %.3f, "
       "\"cpu_s_total\": %.3f, \"peers\": %s, \"ok\": %s}\n",
-      o.robots, o.steps, rate, startup_s, cpu, o.no_peers ? "false" : "true", rc == 0 ? "true" : "false");
+      o.robots, o.steps, rate, startup_s, cpu, o.no_peers ? "false" : "true",
+      rc == 0 ? "true" : "false");
   std::fflush(stdout);
   return rc;
 }

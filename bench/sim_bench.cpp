@@ -75,10 +75,12 @@ int main(int argc, char** argv) {
   app.add_option("--robots", robots, "team sizes")->delimiter(',');
   app.add_option("--seconds", seconds, "simulated time per team size [s]");
   app.add_option("--far-field", far_field, "far-field radius [m] (0: exact, the default)");
-  app.add_option("--offset", g_offset_m, "start this far inside the predicted radius [m] (default 0.002)");
+  app.add_option("--offset", g_offset_m,
+                 "start this far inside the predicted radius [m] (default 0.002)");
   app.add_flag("--compare", compare,
                "also run the exact sums side by side and report the far-field error");
-  app.add_option("--isa", isa, "instruction set of the lane sums: best, avx512, avx2, sse2, scalar");
+  app.add_option("--isa", isa,
+                 "instruction set of the lane sums: best, avx512, avx2, sse2, scalar");
   app.add_option("--write-scenario", write_scenario,
                  "write the scenario of the (single) team size to this file and exit");
   CLI11_PARSE(app, argc, argv);
@@ -110,7 +112,8 @@ int main(int argc, char** argv) {
       if (compare) {
         StepTeam(exact_s, exact, events);
         for (size_t i = 0; i < state.members.size(); ++i) {
-          max_dev = std::max(max_dev, (state.members[i].agent.p_m - exact.members[i].agent.p_m).norm());
+          max_dev =
+              std::max(max_dev, (state.members[i].agent.p_m - exact.members[i].agent.p_m).norm());
           max_speed = std::max(max_speed, exact.members[i].agent.v_mps.norm());
         }
       }
@@ -128,9 +131,10 @@ int main(int argc, char** argv) {
         r_exact += exact.members[i].agent.p_m.norm() / n;
         r_approx += state.members[i].agent.p_m.norm() / n;
       }
-      std::printf(", \"max_position_error_m\": %.3e, \"mean_radius_exact_m\": %.9f, "
-                  "\"mean_radius_approx_m\": %.9f, \"max_speed_mps\": %.4g, \"offset_m\": %g",
-                  max_dev, r_exact, r_approx, max_speed, g_offset_m);
+      std::printf(
+          ", \"max_position_error_m\": %.3e, \"mean_radius_exact_m\": %.9f, "
+          "\"mean_radius_approx_m\": %.9f, \"max_speed_mps\": %.4g, \"offset_m\": %g",
+          max_dev, r_exact, r_approx, max_speed, g_offset_m);
     }
     std::printf("}\n");
     std::fflush(stdout);

@@ -3,11 +3,11 @@
 // a run directory (docs/run_directory.md).
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <string>
-#include <unistd.h>
 
 #include "formation/team.hpp"
 #include "formation_io/run_recorder.hpp"
@@ -27,7 +27,8 @@ struct SimOptions {
 
 std::string DefaultPlotter() {
   if (const char* env = std::getenv("FORMATION_PLOTTER")) return env;
-  const std::filesystem::path script = std::filesystem::path(FORMATION_SOURCE_DIR) / "tools/plot_run.py";
+  const std::filesystem::path script =
+      std::filesystem::path(FORMATION_SOURCE_DIR) / "tools/plot_run.py";
   if (std::filesystem::exists(script)) return "/usr/bin/python3 '" + script.string() + "'";
   return "";
 }
@@ -106,7 +107,8 @@ void RunRobots(const formation::Scenario& scenario, formation::io::RunRecorder& 
       rows.push_back(io::RobotRow(step * dt, s));
       team.push_back(s.nav);
       positions.push_back(Vec2(s.pose.x_m, s.pose.y_m));
-      tracking.Add(s.robot_id, s.pose, s.out.reference, s.out.tracking, scenario.robot, dt, batch_end);
+      tracking.Add(s.robot_id, s.pose, s.out.reference, s.out.tracking, scenario.robot, dt,
+                   batch_end);
     }
     tracking.AddTeam(positions, scenario.navigation.obstacles);
     recorder.AddSample(step, rows, team);
@@ -139,10 +141,11 @@ int Run(const SimOptions& options) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
-  recorder.AddMetrics("timing", "{\"wall_s\": " + std::to_string(wall_s) +
-                                    ", \"real_time_factor\": " +
-                                    std::to_string(scenario.duration_s / std::max(wall_s, 1e-9)) + "}");
-  recorder.Finish(options.no_plots ? "" : (options.plotter.empty() ? DefaultPlotter() : options.plotter));
+  recorder.AddMetrics("timing",
+                      "{\"wall_s\": " + std::to_string(wall_s) + ", \"real_time_factor\": " +
+                          std::to_string(scenario.duration_s / std::max(wall_s, 1e-9)) + "}");
+  recorder.Finish(
+      options.no_plots ? "" : (options.plotter.empty() ? DefaultPlotter() : options.plotter));
   if (!options.quiet) {
     std::cout << "run complete: " << out << " (" << scenario.StepCount() << " samples, " << wall_s
               << " s wall)\n";
@@ -160,7 +163,8 @@ int main(int argc, char** argv) {
   app.add_option("scenario", options.scenario_path, "scenario YAML file (see scenarios/)")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("-o,--out", options.out_dir, "run directory to write (default: runs/<scenario name>)");
+  app.add_option("-o,--out", options.out_dir,
+                 "run directory to write (default: runs/<scenario name>)");
   app.add_flag("--no-plots", options.no_plots, "do not make the PNG plots");
   app.add_flag("-q,--quiet", options.quiet, "print nothing but errors");
   app.add_option("--plotter", options.plotter,

@@ -7,8 +7,8 @@
 // io::ParseScenario, so every value goes through the scenario validation
 // (an out-of-range gain is reported, not simulated). Runs are independent
 // and deterministic: the same command gives the same CSV whatever --jobs.
-#include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -102,9 +102,11 @@ void SetNumber(YAML::Node root, const std::string& path, double value) {
     const PathPart& p = parts[i];
     const bool last = i + 1 == parts.size();
     if (!p.key.empty()) {
-      if (!node.IsMap() && !node.IsNull()) throw UsageError(path + ": '" + p.key + "' is not inside a mapping");
+      if (!node.IsMap() && !node.IsNull())
+        throw UsageError(path + ": '" + p.key + "' is not inside a mapping");
       if (!node[p.key]) {
-        if (p.index >= 0) throw UsageError(path + ": '" + p.key + "' is not in the scenario (a list is needed)");
+        if (p.index >= 0)
+          throw UsageError(path + ": '" + p.key + "' is not in the scenario (a list is needed)");
         node[p.key] = last ? YAML::Node() : YAML::Node(YAML::NodeType::Map);
       }
       YAML::Node child = node[p.key];
@@ -119,7 +121,8 @@ void SetNumber(YAML::Node root, const std::string& path, double value) {
     }
   }
   if (node.IsDefined() && !node.IsNull() && !node.IsScalar()) {
-    throw UsageError(path + ": is a " + std::string(node.IsMap() ? "mapping" : "list") + ", not a number");
+    throw UsageError(path + ": is a " + std::string(node.IsMap() ? "mapping" : "list") +
+                     ", not a number");
   }
   if (node.IsScalar()) {
     double current = 0.0;
@@ -148,7 +151,8 @@ double ParseDouble(const std::string& text, const std::string& what) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text.size() || !std::isfinite(x)) throw UsageError(what + ": '" + text + "' is not a number");
+  if (used != text.size() || !std::isfinite(x))
+    throw UsageError(what + ": '" + text + "' is not a number");
   return x;
 }
 
@@ -165,7 +169,8 @@ Axis ParseAxis(const std::string& spec, bool grid) {
   if (fields.size() != (grid ? 3u : 2u)) throw UsageError("'" + spec + "': expected " + form);
   a.lo = ParseDouble(fields[0], a.key + " LO");
   a.hi = ParseDouble(fields[1], a.key + " HI");
-  if (a.hi < a.lo) throw UsageError("'" + spec + "': HI (" + fields[1] + ") is below LO (" + fields[0] + ")");
+  if (a.hi < a.lo)
+    throw UsageError("'" + spec + "': HI (" + fields[1] + ") is below LO (" + fields[0] + ")");
   if (grid) {
     a.step = ParseDouble(fields[2], a.key + " STEP");
     if (!(a.step > 0)) throw UsageError("'" + spec + "': STEP must be > 0");
@@ -202,8 +207,8 @@ double FinalMeanRadius(std::span<const PeerState> team, const Vec2& c) {
 }
 
 void FillFormation(Result& r, const RunMetrics& m, std::span<const PeerState> team, const Vec2& c) {
-  r.converged_since_s = m.converged_since_s() >= 0 ? m.converged_since_s()
-                                                   : std::numeric_limits<double>::quiet_NaN();
+  r.converged_since_s =
+      m.converged_since_s() >= 0 ? m.converged_since_s() : std::numeric_limits<double>::quiet_NaN();
   r.predicted_radius_m = m.last_shape().predicted_radius_m;
   r.max_radius_error_m = m.last_shape().max_radius_error_m;
   r.max_gap_error_deg = m.last_shape().max_gap_error_rad * 180.0 / std::numbers::pi;
@@ -320,23 +325,31 @@ int main(int argc, char** argv) {
       "centre.law.force_N[0], robots[2].position_m[1], duration_s, ... (docs/scenarios.md).\n"
       "Every value is validated as in a scenario file. Writes DIR/results.csv and, for two\n"
       "--grid keys, DIR/heatmap.png (/usr/bin/python3 with matplotlib)."};
-  app.add_option("scenario", scenario_path, "base scenario YAML file")->required()->check(CLI::ExistingFile);
-  app.add_option("--grid", grid_specs, "KEY=LO:HI:STEP: every value LO, LO+STEP, ... <= HI (repeatable)");
-  app.add_option("--random", random_specs, "KEY=LO:HI: uniform random values (repeatable; needs --samples)");
+  app.add_option("scenario", scenario_path, "base scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--grid", grid_specs,
+                 "KEY=LO:HI:STEP: every value LO, LO+STEP, ... <= HI (repeatable)");
+  app.add_option("--random", random_specs,
+                 "KEY=LO:HI: uniform random values (repeatable; needs --samples)");
   app.add_option("--samples", samples, "number of random samples")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "seed of the random samples (default 1)");
-  app.add_option("--set", set_specs, "KEY=VALUE fixed for every run (repeatable), e.g. duration_s=5");
-  app.add_option("--jobs,-j", jobs, "parallel runs (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--set", set_specs,
+                 "KEY=VALUE fixed for every run (repeatable), e.g. duration_s=5");
+  app.add_option("--jobs,-j", jobs, "parallel runs (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--out,-o", out_dir, "output directory (default sweep_out)");
   app.add_flag("--no-plot", no_plot, "skip the heat map");
   CLI11_PARSE(app, argc, argv);
 
   try {
     if (grid_specs.empty() == random_specs.empty()) {
-      throw UsageError("give --grid KEY=LO:HI:STEP ... or --random KEY=LO:HI ... --samples N (not both)");
+      throw UsageError(
+          "give --grid KEY=LO:HI:STEP ... or --random KEY=LO:HI ... --samples N (not both)");
     }
     if (!random_specs.empty() && samples <= 0) throw UsageError("--random needs --samples N");
-    if (!grid_specs.empty() && samples > 0) throw UsageError("--samples goes with --random, not --grid");
+    if (!grid_specs.empty() && samples > 0)
+      throw UsageError("--samples goes with --random, not --grid");
     std::vector<Axis> axes;
     for (const std::string& s : grid_specs) axes.push_back(ParseAxis(s, true));
     for (const std::string& s : random_specs) axes.push_back(ParseAxis(s, false));
@@ -358,7 +371,8 @@ int main(int argc, char** argv) {
     }
     for (const std::string& spec : set_specs) {
       const size_t eq = spec.find('=');
-      if (eq == std::string::npos || eq == 0) throw UsageError("--set '" + spec + "': expected KEY=VALUE");
+      if (eq == std::string::npos || eq == 0)
+        throw UsageError("--set '" + spec + "': expected KEY=VALUE");
       SetNumber(base, spec.substr(0, eq), ParseDouble(spec.substr(eq + 1), spec.substr(0, eq)));
     }
 
@@ -381,7 +395,8 @@ int main(int argc, char** argv) {
       std::mt19937_64 rng(seed);
       for (int r = 0; r < samples; ++r) {
         std::vector<double> p;
-        for (const Axis& a : axes) p.push_back(std::uniform_real_distribution<double>(a.lo, a.hi)(rng));
+        for (const Axis& a : axes)
+          p.push_back(std::uniform_real_distribution<double>(a.lo, a.hi)(rng));
         points.push_back(p);
       }
     }
@@ -392,7 +407,9 @@ int main(int argc, char** argv) {
       YAML::Node probe = YAML::Clone(base);
       SetNumber(probe, axes[i].key, points.front()[i]);
       try {
-        io::ParseScenario(YAML::Dump(probe), "--" + std::string(grid_specs.empty() ? "random " : "grid ") + axes[i].key);
+        io::ParseScenario(
+            YAML::Dump(probe),
+            "--" + std::string(grid_specs.empty() ? "random " : "grid ") + axes[i].key);
       } catch (const io::ScenarioError& e) {
         const std::string what = e.what();
         if (what.find("unknown key") != std::string::npos) {
@@ -402,8 +419,8 @@ int main(int argc, char** argv) {
       }
     }
 
-    const unsigned n_jobs = jobs > 0 ? static_cast<unsigned>(jobs)
-                                     : std::max(1u, std::thread::hardware_concurrency());
+    const unsigned n_jobs =
+        jobs > 0 ? static_cast<unsigned>(jobs) : std::max(1u, std::thread::hardware_concurrency());
     std::vector<Result> results(points.size());
     std::atomic<size_t> next{0};
     const auto t0 = std::chrono::steady_clock::now();
@@ -422,9 +439,11 @@ int main(int argc, char** argv) {
       }
     };
     std::vector<std::thread> pool;
-    for (unsigned j = 0; j < std::min<size_t>(n_jobs, points.size()); ++j) pool.emplace_back(worker);
+    for (unsigned j = 0; j < std::min<size_t>(n_jobs, points.size()); ++j)
+      pool.emplace_back(worker);
     for (std::thread& t : pool) t.join();
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     fs::create_directories(out_dir);
     const fs::path csv_path = fs::path(out_dir) / "results.csv";
@@ -432,7 +451,8 @@ int main(int argc, char** argv) {
     csv << "run";
     for (const Axis& a : axes) csv << "," << a.key;
     csv << ",status,converged_since_s,active_robots,predicted_radius_m,final_mean_radius_m,"
-           "radius_over_alpha,max_radius_error_m,relative_radius_error,max_gap_error_deg,min_inter_robot_distance_m,"
+           "radius_over_alpha,max_radius_error_m,relative_radius_error,max_gap_error_deg,min_inter_"
+           "robot_distance_m,"
            "min_obstacle_clearance_m,rms_rho_e_m,rms_phi_e_rad,rms_theta_e_rad,max_rho_e_m,"
            "min_robot_distance_m,min_robot_clearance_m,wall_s,error\n";
     size_t failed = 0;
@@ -445,26 +465,28 @@ int main(int argc, char** argv) {
         csv << ",invalid" << std::string(17, ',') << "," << Quote(x.error) << "\n";
         continue;
       }
-      const bool finite = std::isfinite(x.max_radius_error_m) && std::isfinite(x.final_mean_radius_m);
+      const bool finite =
+          std::isfinite(x.max_radius_error_m) && std::isfinite(x.final_mean_radius_m);
       csv << "," << (finite ? "ok" : "diverged") << "," << Csv(x.converged_since_s) << ","
-          << x.active_robots << "," << Csv(x.predicted_radius_m) << "," << Csv(x.final_mean_radius_m)
-          << "," << Csv(x.final_mean_radius_m / x.alpha_m) << "," << Csv(x.max_radius_error_m) << ","
-          << Csv(x.predicted_radius_m > 0 ? x.max_radius_error_m / x.predicted_radius_m : NAN) << ","
-          << Csv(x.max_gap_error_deg) << "," << Csv(x.min_pair_distance_m) << ","
+          << x.active_robots << "," << Csv(x.predicted_radius_m) << ","
+          << Csv(x.final_mean_radius_m) << "," << Csv(x.final_mean_radius_m / x.alpha_m) << ","
+          << Csv(x.max_radius_error_m) << ","
+          << Csv(x.predicted_radius_m > 0 ? x.max_radius_error_m / x.predicted_radius_m : NAN)
+          << "," << Csv(x.max_gap_error_deg) << "," << Csv(x.min_pair_distance_m) << ","
           << Csv(x.min_obstacle_clearance_m);
       if (x.tracking) {
-        csv << "," << Csv(x.rms_rho_e_m) << "," << Csv(x.rms_phi_e_rad) << "," << Csv(x.rms_theta_e_rad)
-            << "," << Csv(x.max_rho_e_m) << "," << Csv(x.min_robot_distance_m) << ","
-            << Csv(x.min_robot_clearance_m);
+        csv << "," << Csv(x.rms_rho_e_m) << "," << Csv(x.rms_phi_e_rad) << ","
+            << Csv(x.rms_theta_e_rad) << "," << Csv(x.max_rho_e_m) << ","
+            << Csv(x.min_robot_distance_m) << "," << Csv(x.min_robot_clearance_m);
       } else {
         csv << ",,,,,,";
       }
       csv << "," << Csv(x.wall_s) << ",\n";
     }
     csv.close();
-    std::cout << "formation_sweep: " << points.size() << " runs (" << failed << " invalid) in " << wall
-              << " s on " << std::min<size_t>(n_jobs, points.size()) << " threads -> " << csv_path.string()
-              << "\n";
+    std::cout << "formation_sweep: " << points.size() << " runs (" << failed << " invalid) in "
+              << wall << " s on " << std::min<size_t>(n_jobs, points.size()) << " threads -> "
+              << csv_path.string() << "\n";
     for (size_t r = 0; r < points.size() && failed > 0; ++r) {
       if (!results[r].ok) {
         std::cerr << "formation_sweep: run " << r << ": " << results[r].error << "\n";
@@ -474,10 +496,11 @@ int main(int argc, char** argv) {
 
     if (grid_specs.size() == 2 && !no_plot) {
       const fs::path script = fs::path(FORMATION_SOURCE_DIR) / "sweep" / "heatmap.py";
-      const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + csv_path.string() + "' '" +
-                              axes[0].key + "' '" + axes[1].key + "' '" +
+      const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + csv_path.string() +
+                              "' '" + axes[0].key + "' '" + axes[1].key + "' '" +
                               (fs::path(out_dir) / "heatmap.png").string() + "'";
-      if (std::system(cmd.c_str()) != 0) std::cerr << "formation_sweep: warning: heat map failed (" << cmd << ")\n";
+      if (std::system(cmd.c_str()) != 0)
+        std::cerr << "formation_sweep: warning: heat map failed (" << cmd << ")\n";
     }
     return 0;
   } catch (const UsageError& e) {

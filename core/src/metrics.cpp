@@ -56,10 +56,9 @@ void RunMetrics::Add(const NavigationModel& model, double t_s, std::span<const P
   last_shape_ = MeasureShape(model.formation, model.agent.charge_C, team, c_m, scratch_);
   min_pair_distance_m_ = std::min(min_pair_distance_m_, last_shape_.min_pair_distance_m);
   min_clearance_m_ = std::min(min_clearance_m_, MinObstacleClearance(model.obstacles, team));
-  const bool ok =
-      last_shape_.max_radius_error_m <=
-          tolerance_.radius_fraction * last_shape_.predicted_radius_m &&
-      last_shape_.max_gap_error_rad <= tolerance_.gap_rad;
+  const bool ok = last_shape_.max_radius_error_m <=
+                      tolerance_.radius_fraction * last_shape_.predicted_radius_m &&
+                  last_shape_.max_gap_error_rad <= tolerance_.gap_rad;
   if (ok && !in_tolerance_) converged_since_s_ = t_s;
   in_tolerance_ = ok;
   last_team_size_ = static_cast<int>(team.size());

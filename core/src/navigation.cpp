@@ -142,8 +142,8 @@ Joint Add(const Joint& x, const JointRate& k, double h) {
 
 /// Net force on the agent: f^FC (from the peer sum) passed through each
 /// obstacle's law in turn.
-Vec2 AgentForce(const NavigationModel& model, const AgentState& agent, const Vec2& p,
-                const Vec2& c, const Vec2& repulsion_sum) {
+Vec2 AgentForce(const NavigationModel& model, const AgentState& agent, const Vec2& p, const Vec2& c,
+                const Vec2& repulsion_sum) {
   Vec2 f = FormationForceFromSum(model.formation, model.agent.charge_C, p, c, repulsion_sum);
   for (size_t j = 0; j < model.obstacles.size(); ++j) {
     const ObstacleContact& contact = agent.contacts[j];
@@ -186,7 +186,8 @@ void UpdateContacts(const NavigationModel& model, int self_id, std::span<const P
           model.avoidance.entry_force == EntryForce::kFormation
               ? FormationForce(model.formation, model.agent.charge_C, self_id, agent.p_m, c, team)
               : Vec2((model.agent.damping_Nspm + model.agent.extra_damping_Nspm) * agent.v_mps);
-      contact.sigma = Cross(agent.p_m - obstacle.centre_m, contact.entry_force_N) < 0.0 ? -1.0 : 1.0;
+      contact.sigma =
+          Cross(agent.p_m - obstacle.centre_m, contact.entry_force_N) < 0.0 ? -1.0 : 1.0;
     }
     contact.phase = ZonePhase::kInside;  // re-entry keeps entry force and sigma
   }
@@ -205,9 +206,9 @@ struct Lane {
   int self_id = 0;
   AgentState* agent = nullptr;
   CentreState* centre = nullptr;
-  Joint x{};            ///< state at the start of the substep
-  Joint y{};            ///< state at the current stage
-  JointRate k[4]{};     ///< RK4 rates
+  Joint x{};         ///< state at the start of the substep
+  Joint y{};         ///< state at the current stage
+  JointRate k[4]{};  ///< RK4 rates
 };
 
 /// `sums(lanes, count, out)` writes the peer sum at lanes[l].y.p to out[l].
@@ -284,12 +285,13 @@ void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
     near.lanes.reserve(team.size());
   }
   if (!(far > 0.0)) {
-    StepLanes(model, team, summary, correction, lanes, count, [&](const Lane* ls, int n, Vec2* out) {
-      alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
-      positions(ls, px, py);
-      repulsion::SumLanes(columns, px, py, self_id, sx, sy);
-      for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
-    });
+    StepLanes(model, team, summary, correction, lanes, count,
+              [&](const Lane* ls, int n, Vec2* out) {
+                alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
+                positions(ls, px, py);
+                repulsion::SumLanes(columns, px, py, self_id, sx, sy);
+                for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
+              });
     return;
   }
   // Far-field option: expansion about the agents' positions at the start of
@@ -369,8 +371,9 @@ void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState>
     run_job(0);
     return;
   }
-  parallel->Run(jobs, [](void* context, int job) { (*static_cast<decltype(run_job)*>(context))(job); },
-                &run_job);
+  parallel->Run(
+      jobs, [](void* context, int job) { (*static_cast<decltype(run_job)*>(context))(job); },
+      &run_job);
 }
 
 AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps) {
@@ -413,8 +416,9 @@ double EquilibriumRadius(const FormationParams& formation, double charge_C, int 
   thread_local Entry last;
   if (last.n_agents != n_agents || last.alpha_m != formation.alpha_m ||
       last.k_sk != formation.k_sk || last.k_r != formation.k_r || last.charge_C != charge_C) {
-    last = {formation.alpha_m, formation.k_sk, formation.k_r, charge_C, n_agents,
-            SolveEquilibriumRadius(formation, charge_C, n_agents)};
+    last = {formation.alpha_m, formation.k_sk,
+            formation.k_r,     charge_C,
+            n_agents,          SolveEquilibriumRadius(formation, charge_C, n_agents)};
   }
   return last.radius_m;
 }

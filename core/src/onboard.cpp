@@ -161,8 +161,9 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
     const double end =
         static_cast<double>(state.waypoint_count - 1) * model.schedule.waypoint_period_s;
     if (tau < end) {
-      state.reference = WaypointReference(state, model.schedule.waypoint_period_s, tau,
-                                          state.reference.theta_rad, model.robot.max_turn_rate_radps);
+      state.reference =
+          WaypointReference(state, model.schedule.waypoint_period_s, tau, state.reference.theta_rad,
+                            model.robot.max_turn_rate_radps);
     } else {
       const NavWaypoint& w = state.waypoints[state.waypoint_count - 1];
       state.reference = StationaryReference(w.p_m.x(), w.p_m.y(), state.reference.theta_rad);

@@ -206,9 +206,9 @@ __attribute__((target("avx512f"))) void LanesAvx512(const TeamColumns& team, con
     const __m512d dy = _mm512_sub_pd(Y, _mm512_set1_pd(team.y[j]));
     const __m512d r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
     const __m512d s = _mm512_mul_pd(r2, _mm512_sqrt_pd(r2));
-    const __mmask8 skip = static_cast<__mmask8>(
-        _mm512_cmp_pd_mask(r2, zero, _CMP_LE_OQ) |
-        _mm512_cmp_pd_mask(I, _mm512_set1_pd(team.id[j]), _CMP_EQ_OQ));
+    const __mmask8 skip =
+        static_cast<__mmask8>(_mm512_cmp_pd_mask(r2, zero, _CMP_LE_OQ) |
+                              _mm512_cmp_pd_mask(I, _mm512_set1_pd(team.id[j]), _CMP_EQ_OQ));
     const __mmask8 keep = static_cast<__mmask8>(~skip);
     SX = _mm512_mask_add_pd(SX, keep, SX, _mm512_div_pd(dx, s));
     SY = _mm512_mask_add_pd(SY, keep, SY, _mm512_div_pd(dy, s));
@@ -231,9 +231,9 @@ __attribute__((target("avx512f"))) void ExpandAvx512(const TeamColumns& team, co
     const __m512d dx = _mm512_sub_pd(X, _mm512_set1_pd(team.x[j]));
     const __m512d dy = _mm512_sub_pd(Y, _mm512_set1_pd(team.y[j]));
     const __m512d r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
-    const __mmask8 skip = static_cast<__mmask8>(
-        _mm512_cmp_pd_mask(r2, zero, _CMP_LE_OQ) |
-        _mm512_cmp_pd_mask(I, _mm512_set1_pd(team.id[j]), _CMP_EQ_OQ));
+    const __mmask8 skip =
+        static_cast<__mmask8>(_mm512_cmp_pd_mask(r2, zero, _CMP_LE_OQ) |
+                              _mm512_cmp_pd_mask(I, _mm512_set1_pd(team.id[j]), _CMP_EQ_OQ));
     const __mmask8 near_mask =
         static_cast<__mmask8>(_mm512_cmp_pd_mask(r2, R2, _CMP_NGT_UQ) & ~skip);
     const __mmask8 far_mask = static_cast<__mmask8>(~skip & ~near_mask);
@@ -264,10 +264,9 @@ __attribute__((target("avx512f"))) void ExpandAvx512(const TeamColumns& team, co
 }
 
 __attribute__((target("avx512f"))) void ApproximateAvx512(const TeamColumns& team,
-                                                          const FarField& far,
-                                                          const NearList& near, const double* px,
-                                                          const double* py, double* sum_x,
-                                                          double* sum_y) {
+                                                          const FarField& far, const NearList& near,
+                                                          const double* px, const double* py,
+                                                          double* sum_x, double* sum_y) {
   const __m512d X = _mm512_loadu_pd(px), Y = _mm512_loadu_pd(py);
   const __m512d zero = _mm512_setzero_pd();
   const __m512d ddx = _mm512_sub_pd(X, _mm512_loadu_pd(far.p0x));
@@ -286,8 +285,8 @@ __attribute__((target("avx512f"))) void ApproximateAvx512(const TeamColumns& tea
     const __m512d dy = _mm512_sub_pd(Y, _mm512_set1_pd(team.y[j]));
     const __m512d r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
     const __m512d s = _mm512_mul_pd(r2, _mm512_sqrt_pd(r2));
-    const __mmask8 keep = static_cast<__mmask8>(
-        near.lanes[k] & ~_mm512_cmp_pd_mask(r2, zero, _CMP_LE_OQ));
+    const __mmask8 keep =
+        static_cast<__mmask8>(near.lanes[k] & ~_mm512_cmp_pd_mask(r2, zero, _CMP_LE_OQ));
     NX = _mm512_mask_add_pd(NX, keep, NX, _mm512_div_pd(dx, s));
     NY = _mm512_mask_add_pd(NY, keep, NY, _mm512_div_pd(dy, s));
   }
@@ -319,7 +318,9 @@ struct Dispatch {
   ExpandFn expand = ExpandScalar;
   ApproximateFn approximate = ApproximateScalar;
 };
-Dispatch Choose() { return {LanesScalar, "scalar"}; }
+Dispatch Choose() {
+  return {LanesScalar, "scalar"};
+}
 
 #endif
 
@@ -345,7 +346,9 @@ void ApproximateSumLanes(const TeamColumns& team, const FarField& far, const Nea
   Chosen().approximate(team, far, near, px, py, sum_x, sum_y);
 }
 
-const char* InstructionSet() { return Chosen().name; }
+const char* InstructionSet() {
+  return Chosen().name;
+}
 
 bool UseInstructionSet(std::string_view name) {
   if (name == "scalar") {

@@ -1,5 +1,6 @@
 #include "formation_io/run_directory.hpp"
 
+#include <unistd.h>
 #include <bit>
 #include <cerrno>
 #include <charconv>
@@ -8,7 +9,6 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace formation::io {
 namespace fs = std::filesystem;
@@ -100,7 +100,9 @@ constexpr double kPow10d[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
 /// fl(|x| 10^k): one correctly rounded operation, since 10^|k| is exact.
-double Scaled(double ax, int k) { return k >= 0 ? ax * kPow10d[k] : ax / kPow10d[-k]; }
+double Scaled(double ax, int k) {
+  return k >= 0 ? ax * kPow10d[k] : ax / kPow10d[-k];
+}
 
 char* Fallback(char* out, double x) {
   // The standard defines to_chars(general, precision) as printf's %.*g.
@@ -253,7 +255,12 @@ std::string EventLine(double time_s, int robot_id, const std::string& event,
                       const std::string& detail) {
   std::string line;
   AppendNumber(line, time_s);
-  line.append(",").append(std::to_string(robot_id)).append(",").append(event).append(",").append(detail);
+  line.append(",")
+      .append(std::to_string(robot_id))
+      .append(",")
+      .append(event)
+      .append(",")
+      .append(detail);
   return line;
 }
 
@@ -304,8 +311,8 @@ void CsvFile::WriteRow(const TrajectoryRow& r) {
   };
   p = FormatG10(p, r.time_s);
   integer(r.robot_id);
-  for (double x : {r.nav_p_m.x(), r.nav_p_m.y(), r.nav_v_mps.x(), r.nav_v_mps.y(),
-                   r.centre_p_m.x(), r.centre_p_m.y()}) {
+  for (double x : {r.nav_p_m.x(), r.nav_p_m.y(), r.nav_v_mps.x(), r.nav_v_mps.y(), r.centre_p_m.x(),
+                   r.centre_p_m.y()}) {
     number(x);
   }
   integer(r.zone_phase);
@@ -326,7 +333,8 @@ void CsvFile::WriteRow(const TrajectoryRow& r) {
   *p++ = '\n';
   const size_t n = static_cast<size_t>(p - line);
   // Unlocked: a CsvFile is written by one thread.
-  if (fwrite_unlocked(line, 1, n, file_) != n) throw std::runtime_error(Errno("cannot write", path_));
+  if (fwrite_unlocked(line, 1, n, file_) != n)
+    throw std::runtime_error(Errno("cannot write", path_));
 }
 
 void CsvFile::Close() {
@@ -375,8 +383,12 @@ void RunDirectory::WriteJson(const std::string& name, const nlohmann::json& doc)
   WriteFileAtomically(File(name), doc.dump(2) + "\n");
 }
 
-void RunDirectory::Commit() { Finish("complete", ""); }
-void RunDirectory::Fail(const std::string& reason) { Finish("failed", reason); }
+void RunDirectory::Commit() {
+  Finish("complete", "");
+}
+void RunDirectory::Fail(const std::string& reason) {
+  Finish("failed", reason);
+}
 
 void RunDirectory::Finish(const std::string& status, const std::string& reason) {
   finished_ = true;

@@ -51,21 +51,27 @@ TrajectoryRow RobotRow(double t_s, const MemberSample& s) {
 
 const char* ModeName(int mode) {
   switch (mode) {
-    case 0: return "forward";
-    case 1: return "reverse";
-    case 2: return "heading";
+    case 0:
+      return "forward";
+    case 1:
+      return "reverse";
+    case 2:
+      return "heading";
   }
   return "?";
 }
 
 std::string EventDetail(const TeamEvent& e) {
   switch (e.kind) {
-    case TeamEvent::Kind::kRobotLeft: return "scheduled";
+    case TeamEvent::Kind::kRobotLeft:
+      return "scheduled";
     case TeamEvent::Kind::kZoneEntered:
-    case TeamEvent::Kind::kZoneLeft: return "obstacle " + std::to_string(e.obstacle_id);
+    case TeamEvent::Kind::kZoneLeft:
+      return "obstacle " + std::to_string(e.obstacle_id);
     case TeamEvent::Kind::kModeSwitch:
       return std::string(ModeName(e.from_mode)) + "->" + ModeName(e.to_mode);
-    case TeamEvent::Kind::kBatchStart: return "";
+    case TeamEvent::Kind::kBatchStart:
+      return "";
   }
   return "";
 }
@@ -117,7 +123,9 @@ void RunRecorder::AddEvent(const TeamEvent& e) {
 }
 
 void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
-  auto finite_or_null = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  auto finite_or_null = [](double x) {
+    return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
+  };
   nlohmann::json robots = nlohmann::json::array();
   for (const RobotTrackingStats& r : metrics.robots()) {
     nlohmann::json modes = nlohmann::json::object();
@@ -125,9 +133,9 @@ void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
       const ModeErrorStats& m = r.by_mode[static_cast<size_t>(mode)];
       if (m.samples == 0) continue;
       const Eigen::Vector3d rms = m.Rms();
-      modes[ModeName(mode)] = {{"samples", m.samples},
-                               {"rms_rho_e_m", rms[0]}, {"rms_phi_e_rad", rms[1]}, {"rms_theta_e_rad", rms[2]},
-                               {"max_rho_e_m", m.max_abs[0]}, {"max_phi_e_rad", m.max_abs[1]},
+      modes[ModeName(mode)] = {{"samples", m.samples},           {"rms_rho_e_m", rms[0]},
+                               {"rms_phi_e_rad", rms[1]},        {"rms_theta_e_rad", rms[2]},
+                               {"max_rho_e_m", m.max_abs[0]},    {"max_phi_e_rad", m.max_abs[1]},
                                {"max_theta_e_rad", m.max_abs[2]}};
     }
     robots.push_back({{"robot_id", r.robot_id},
@@ -140,9 +148,10 @@ void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
                       {"max_batch_end_position_error_m", r.max_batch_end_error_m},
                       {"final_position_error_m", r.final_position_error_m}});
   }
-  nlohmann::json doc = {{"robots", robots},
-                        {"min_robot_distance_m", finite_or_null(metrics.min_robot_distance_m())},
-                        {"min_robot_obstacle_clearance_m", finite_or_null(metrics.min_robot_clearance_m())}};
+  nlohmann::json doc = {
+      {"robots", robots},
+      {"min_robot_distance_m", finite_or_null(metrics.min_robot_distance_m())},
+      {"min_robot_obstacle_clearance_m", finite_or_null(metrics.min_robot_clearance_m())}};
   extra_metrics_.emplace_back("tracking", doc.dump());
 }
 
@@ -161,7 +170,9 @@ void RunRecorder::Finish(const std::string& plotter) {
                       {"final_radius_m", (p.p_m - last_centre_m_).norm()},
                       {"predicted_radius_m", shape.predicted_radius_m}});
   }
-  auto finite_or_null = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  auto finite_or_null = [](double x) {
+    return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
+  };
   nlohmann::json doc = {
       {"scenario", scenario_.name},
       {"kind", KindName(scenario_.kind)},

@@ -76,8 +76,9 @@ class Fields {
       Fail(v, key, "expected an integer");
     }
     if (x < min || x > max) {
-      Fail(v, key, "out of range: " + v.Scalar() + " (allowed [" + std::to_string(min) + ", " +
-                       std::to_string(max) + "])");
+      Fail(v, key,
+           "out of range: " + v.Scalar() + " (allowed [" + std::to_string(min) + ", " +
+               std::to_string(max) + "])");
     }
     return static_cast<int>(x);
   }
@@ -86,7 +87,8 @@ class Fields {
     const YAML::Node v = Take(name);
     if (!v) return fallback;
     bool x = false;
-    if (!v.IsScalar() || !YAML::convert<bool>::decode(v, x)) Fail(v, Key(name), "expected true or false");
+    if (!v.IsScalar() || !YAML::convert<bool>::decode(v, x))
+      Fail(v, Key(name), "expected true or false");
     return x;
   }
 
@@ -210,7 +212,8 @@ void ParseLaw(Fields f, CentreLaw& law) {
   law.waypoint_tolerance_m = f.Double("tolerance_m", law.waypoint_tolerance_m, 0.0, kBig, true);
   if (const YAML::Node wps = f.Sequence("waypoints_m")) {
     for (size_t i = 0; i < wps.size(); ++i) {
-      law.waypoints_m.push_back(f.CheckVector(wps[i], f.Key("waypoints_m") + "[" + std::to_string(i) + "]"));
+      law.waypoints_m.push_back(
+          f.CheckVector(wps[i], f.Key("waypoints_m") + "[" + std::to_string(i) + "]"));
     }
     if (law.waypoints_m.size() > 256) f.Fail(wps, f.Key("waypoints_m"), "at most 256 waypoints");
   }
@@ -238,10 +241,11 @@ void ParseObstacles(Fields& top, Scenario& s) {
     Fields f(list[i], "obstacles[" + std::to_string(i) + "]", top.source());
     Obstacle o;
     o.id = f.Int("id", static_cast<int>(i), 0, 1 << 30);
-    if (!ids.insert(o.id).second) f.Fail(f.node()["id"], f.Key("id"), "duplicate obstacle id " + std::to_string(o.id));
-    o.shape = f.Choice<ObstacleShape>("shape", ObstacleShape::kRectangle,
-                                      {{"rectangle", ObstacleShape::kRectangle},
-                                       {"circle", ObstacleShape::kCircle}});
+    if (!ids.insert(o.id).second)
+      f.Fail(f.node()["id"], f.Key("id"), "duplicate obstacle id " + std::to_string(o.id));
+    o.shape = f.Choice<ObstacleShape>(
+        "shape", ObstacleShape::kRectangle,
+        {{"rectangle", ObstacleShape::kRectangle}, {"circle", ObstacleShape::kCircle}});
     if (!f.Has("centre_m")) f.Fail(f.node(), f.Key("centre_m"), "missing (the obstacle's centre)");
     o.centre_m = f.Vector("centre_m", o.centre_m);
     if (o.shape == ObstacleShape::kRectangle) {
@@ -269,7 +273,9 @@ void ParseRobots(Fields& top, Scenario& s) {
     Fields f(list[i], "robots[" + std::to_string(i) + "]", top.source());
     RobotSpec r;
     r.id = f.Int("id", static_cast<int>(i) + 1, 0, kMaxRobotId);
-    if (!ids.insert(r.id).second) f.Fail(f.node()["id"] ? f.node()["id"] : f.node(), f.Key("id"), "duplicate robot id " + std::to_string(r.id));
+    if (!ids.insert(r.id).second)
+      f.Fail(f.node()["id"] ? f.node()["id"] : f.node(), f.Key("id"),
+             "duplicate robot id " + std::to_string(r.id));
     if (!f.Has("position_m")) f.Fail(f.node(), f.Key("position_m"), "missing (initial position)");
     r.position_m = f.Vector("position_m", r.position_m);
     r.heading_rad = f.Double("heading_rad", r.heading_rad, -10.0, 10.0);
@@ -284,9 +290,9 @@ void ParseRobots(Fields& top, Scenario& s) {
   }
   const size_t min_robots = s.kind == ScenarioKind::kTracking ? 1 : 2;
   if (s.robots.size() < min_robots) {
-    top.Fail(list, "robots", "too few robots: " + std::to_string(s.robots.size()) + " (a " +
-                                 KindName(s.kind) + " scenario needs at least " +
-                                 std::to_string(min_robots) + ")");
+    top.Fail(list, "robots",
+             "too few robots: " + std::to_string(s.robots.size()) + " (a " + KindName(s.kind) +
+                 " scenario needs at least " + std::to_string(min_robots) + ")");
   }
   std::sort(s.robots.begin(), s.robots.end(),
             [](const RobotSpec& a, const RobotSpec& b) { return a.id < b.id; });
@@ -302,7 +308,9 @@ void ParseFaults(Fields& top, Scenario& s) {
     fault.robot_id = f.Int("robot_id", 0, 0, kMaxRobotId);
     const bool known = std::any_of(s.robots.begin(), s.robots.end(),
                                    [&](const RobotSpec& r) { return r.id == fault.robot_id; });
-    if (!known) f.Fail(f.node()["robot_id"], f.Key("robot_id"), "no robot with id " + std::to_string(fault.robot_id));
+    if (!known)
+      f.Fail(f.node()["robot_id"], f.Key("robot_id"),
+             "no robot with id " + std::to_string(fault.robot_id));
     fault.time_s = f.Double("time_s", 0.0, 0.0, s.duration_s);
     fault.kind = f.Choice<FaultKind>("kind", FaultKind::kLeave, {{"leave", FaultKind::kLeave}});
     f.Finish();
@@ -342,8 +350,10 @@ void ParseTracking(Fields f, TrackingParams& t) {
   t.k3_heading_per_s = f.Double("k3_heading_per_s", t.k3_heading_per_s, 0.0, kBig, true);
   t.p_diag = f.Vector("p_diag", t.p_diag);
   t.q_diag = f.Vector("q_diag", t.q_diag);
-  if (t.p_diag.minCoeff() <= 0.0) f.Fail(f.node()["p_diag"], f.Key("p_diag"), "P must be positive definite");
-  if (t.q_diag.minCoeff() <= 0.0) f.Fail(f.node()["q_diag"], f.Key("q_diag"), "Q must be positive definite");
+  if (t.p_diag.minCoeff() <= 0.0)
+    f.Fail(f.node()["p_diag"], f.Key("p_diag"), "P must be positive definite");
+  if (t.q_diag.minCoeff() <= 0.0)
+    f.Fail(f.node()["q_diag"], f.Key("q_diag"), "Q must be positive definite");
   t.rho_deadband_m = f.Double("rho_deadband_m", t.rho_deadband_m, 0.0, kBig, true);
   t.phi_deadband_rad = f.Double("phi_deadband_rad", t.phi_deadband_rad, 0.0, 3.2, true);
   t.origin_m = f.Vector("origin_m", t.origin_m);
@@ -357,7 +367,8 @@ void ParseTracking(Fields f, TrackingParams& t) {
   t.direction_from_travel = f.Bool("direction_from_travel", t.direction_from_travel);
   t.min_travel_speed_mps = f.Double("min_travel_speed_mps", t.min_travel_speed_mps, 0.0, kBig);
   t.boundary_layer = f.Vector("boundary_layer", t.boundary_layer);
-  if (t.boundary_layer.minCoeff() < 0.0) f.Fail(f.node()["boundary_layer"], f.Key("boundary_layer"), "widths must be >= 0");
+  if (t.boundary_layer.minCoeff() < 0.0)
+    f.Fail(f.node()["boundary_layer"], f.Key("boundary_layer"), "widths must be >= 0");
   f.Finish();
 }
 
@@ -407,9 +418,12 @@ void ParseReference(Fields f, UnicycleReferenceSpec& r) {
 
 const char* KindName(ScenarioKind kind) {
   switch (kind) {
-    case ScenarioKind::kNavigation: return "navigation";
-    case ScenarioKind::kTracking: return "tracking";
-    case ScenarioKind::kIntegrated: return "integrated";
+    case ScenarioKind::kNavigation:
+      return "navigation";
+    case ScenarioKind::kTracking:
+      return "tracking";
+    case ScenarioKind::kIntegrated:
+      return "integrated";
   }
   return "?";
 }
@@ -434,7 +448,8 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
                                      {"tracking", ScenarioKind::kTracking},
                                      {"integrated", ScenarioKind::kIntegrated}});
   s.duration_s = top.Double("duration_s", s.duration_s, 0.0, 1e5, true);
-  s.navigation.sample_time_s = top.Double("sample_time_s", s.navigation.sample_time_s, 0.0, 1.0, true);
+  s.navigation.sample_time_s =
+      top.Double("sample_time_s", s.navigation.sample_time_s, 0.0, 1.0, true);
   s.navigation.substeps = top.Int("substeps", s.navigation.substeps, 1, 1000);
   if (s.duration_s / s.navigation.sample_time_s > 1e8) {
     top.Fail(root["duration_s"], "duration_s", "more than 1e8 samples");

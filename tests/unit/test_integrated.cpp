@@ -68,7 +68,8 @@ TEST(WaypointReference, TurnRateIsBoundedByTheRobotLimit) {
 // start, missed reset) holds still until the next reset instead of reading
 // a waypoint it never generated; from that reset on it runs normally.
 TEST(Onboard, FirstSampleInsideABatchHoldsUntilTheNextReset) {
-  const Scenario s = io::LoadScenario(test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml"));
+  const Scenario s =
+      io::LoadScenario(test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml"));
   const OnboardModel model = s.Onboard();
   const ScheduleSteps steps = ToSteps(s.schedule, s.navigation.sample_time_s);
   const RobotSpec& r = s.robots[0];
@@ -85,7 +86,8 @@ TEST(Onboard, FirstSampleInsideABatchHoldsUntilTheNextReset) {
     EXPECT_TRUE(out.reference.stationary);
     EXPECT_TRUE(std::isfinite(out.tracking.torques.left_Nm));
   }
-  const OnboardOutput reset = StepOnboard(model, r.id, state, {steps.hold + steps.batch, pose, team});
+  const OnboardOutput reset =
+      StepOnboard(model, r.id, state, {steps.hold + steps.batch, pose, team});
   EXPECT_TRUE(reset.batch_started);
   EXPECT_EQ(state.waypoint_count, 1);
 }
@@ -117,7 +119,8 @@ IntegratedRun RunIntegrated(const Scenario& s) {
       team.push_back(m.nav);
       const Vec2 p(m.pose.x_m, m.pose.y_m);
       for (const Obstacle& o : s.navigation.obstacles) {
-        run.min_robot_clearance_m = std::min(run.min_robot_clearance_m, DistanceToBoundary(o, p).distance_m);
+        run.min_robot_clearance_m =
+            std::min(run.min_robot_clearance_m, DistanceToBoundary(o, p).distance_m);
       }
       run.max_speed_mps = std::max(run.max_speed_mps, std::abs(m.pose.v_mps));
       run.max_turn_rate_radps = std::max(run.max_turn_rate_radps, std::abs(m.pose.omega_radps));
@@ -130,7 +133,8 @@ IntegratedRun RunIntegrated(const Scenario& s) {
         // stopping distance. The first batch (start from rest) is excluded.
         const double rho = (p - s.tracking.origin_m).norm();
         const double bound = 2.0 * s.tracking.rho_deadband_m + rho * s.tracking.phi_deadband_rad;
-        run.worst_batch_end_excess_m = std::max(run.worst_batch_end_excess_m, (p - ref).norm() - bound);
+        run.worst_batch_end_excess_m =
+            std::max(run.worst_batch_end_excess_m, (p - ref).norm() - bound);
       }
       if (k + 1 == steps.hold) {
         run.max_hold_end_heading_error_rad =
@@ -144,7 +148,8 @@ IntegratedRun RunIntegrated(const Scenario& s) {
 }
 
 TEST(Integrated, PaperScenarioMeetsItsBoundsEndToEnd) {
-  const Scenario s = io::LoadScenario(test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml"));
+  const Scenario s =
+      io::LoadScenario(test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml"));
   const IntegratedRun run = RunIntegrated(s);
   // The hold aligns every robot's heading with its first navigation segment.
   EXPECT_LT(run.max_hold_end_heading_error_rad, 0.05);

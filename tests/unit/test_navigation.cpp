@@ -93,8 +93,10 @@ TEST(Repulsion, IsAntisymmetricAndSumsToZero) {
   EXPECT_LT(total.norm(), 1e-9);
   // Pairwise: the force of j on i is minus the force of i on j.
   const std::vector<PeerState> pair{team[0], team[1]};
-  EXPECT_LT((RepulsionForce(f, 1.0, 0, team[0].p_m, pair) + RepulsionForce(f, 1.0, 1, team[1].p_m, pair)).norm(),
-            1e-12);
+  EXPECT_LT(
+      (RepulsionForce(f, 1.0, 0, team[0].p_m, pair) + RepulsionForce(f, 1.0, 1, team[1].p_m, pair))
+          .norm(),
+      1e-12);
   // Inverse-square law: doubling the distance quarters the force.
   const std::vector<PeerState> near{{0, Vec2(0, 0), Vec2::Zero()}, {1, Vec2(1, 0), Vec2::Zero()}};
   const std::vector<PeerState> far{{0, Vec2(0, 0), Vec2::Zero()}, {1, Vec2(2, 0), Vec2::Zero()}};
@@ -212,7 +214,8 @@ TEST(Waypoints, CentreVisitsEveryWaypointAndStopsAtTheLast) {
   while (state.step < s.StepCount()) {
     StepTeam(s, state, events);
     const CentreState& c = state.members.front().centre;
-    for (size_t i = 0; i < closest.size(); ++i) closest[i] = std::min(closest[i], (c.p_m - law.waypoints_m[i]).norm());
+    for (size_t i = 0; i < closest.size(); ++i)
+      closest[i] = std::min(closest[i], (c.p_m - law.waypoints_m[i]).norm());
     max_speed = std::max(max_speed, c.v_mps.norm());
   }
   for (double d : closest) EXPECT_LE(d, law.waypoint_tolerance_m + 1e-9);
@@ -225,9 +228,9 @@ TEST(ObstacleGeometry, DistanceToBoundaryOfRectangleAndCircle) {
   Obstacle rect;
   rect.centre_m = Vec2(5, 5.8);
   rect.half_extent_m = Vec2(1, 1);
-  EXPECT_NEAR(DistanceToBoundary(rect, Vec2(7.5, 5.8)).distance_m, 1.5, 1e-12);  // face
+  EXPECT_NEAR(DistanceToBoundary(rect, Vec2(7.5, 5.8)).distance_m, 1.5, 1e-12);           // face
   EXPECT_NEAR(DistanceToBoundary(rect, Vec2(7, 7.8)).distance_m, std::sqrt(2.0), 1e-12);  // corner
-  EXPECT_NEAR(DistanceToBoundary(rect, Vec2(5.2, 5.8)).distance_m, -0.8, 1e-12);  // inside
+  EXPECT_NEAR(DistanceToBoundary(rect, Vec2(5.2, 5.8)).distance_m, -0.8, 1e-12);          // inside
   EXPECT_TRUE(DistanceToBoundary(rect, Vec2(7, 7.8)).normal.isApprox(Vec2(1, 1).normalized()));
   Obstacle circle;
   circle.shape = ObstacleShape::kCircle;
@@ -250,7 +253,9 @@ TEST(ObstacleAvoidance, RotatingFieldIsTangentAndDoesNotOpposeTheEntryForce) {
   // Magnitude k_OA |f_entry| (1/r - 1/r_a) / r^2.
   EXPECT_NEAR(field.norm(), a.k_oa * contact.entry_force_N.norm() * (1 / 0.3 - 1.0) / 0.09, 1e-9);
   // At the edge of the zone the field vanishes: continuity with f_entry.
-  EXPECT_LT((AvoidanceForce(a, o, contact, o.influence_m, n, Vec2::Zero()) - contact.entry_force_N).norm(), 1e-12);
+  EXPECT_LT((AvoidanceForce(a, o, contact, o.influence_m, n, Vec2::Zero()) - contact.entry_force_N)
+                .norm(),
+            1e-12);
 }
 
 TEST(ObstacleAvoidance, Fig4NoAgentEntersTheObstacleAndTheFormationReforms) {
@@ -292,7 +297,8 @@ TEST(Integrator, StableForAlpha3WhereExplicitEulerIsNot) {
   for (int k = 0; k < 400 && max_radius < 1e3; ++k) {
     std::vector<PeerState> next = team;
     for (size_t i = 0; i < team.size(); ++i) {
-      const Vec2 f = FormationForce(s.navigation.formation, 1.0, team[i].robot_id, team[i].p_m, c, team);
+      const Vec2 f =
+          FormationForce(s.navigation.formation, 1.0, team[i].robot_id, team[i].p_m, c, team);
       next[i].p_m += 0.01 * team[i].v_mps;
       next[i].v_mps += 0.01 * PointMassAcceleration(s.navigation.agent, f, team[i].v_mps);
       max_radius = std::max(max_radius, (next[i].p_m - c).norm());

@@ -29,8 +29,8 @@ Scenario LargeTeam(int n, double far_field_m) {
   for (int i = 0; i < n; ++i) {
     // A spiral: every agent at its own distance from the centre and the others.
     const double r = 2.0 + 0.05 * i, a = 0.7 * i;
-    text += "  - {id: " + std::to_string(3 * i + 1) + ", position_m: [" + std::to_string(r * std::cos(a)) +
-            ", " + std::to_string(r * std::sin(a)) + "]}\n";
+    text += "  - {id: " + std::to_string(3 * i + 1) + ", position_m: [" +
+            std::to_string(r * std::cos(a)) + ", " + std::to_string(r * std::sin(a)) + "]}\n";
   }
   return io::ParseScenario(text, "large.yaml");
 }
@@ -42,7 +42,8 @@ bool SameBits(const TeamState& a, const TeamState& b) {
     const double u[4] = {x.p_m.x(), x.p_m.y(), x.v_mps.x(), x.v_mps.y()};
     const double v[4] = {y.p_m.x(), y.p_m.y(), y.v_mps.x(), y.v_mps.y()};
     if (std::memcmp(u, v, sizeof u) != 0) return false;
-    if (std::memcmp(&a.members[i].centre.p_m, &b.members[i].centre.p_m, sizeof(Vec2)) != 0) return false;
+    if (std::memcmp(&a.members[i].centre.p_m, &b.members[i].centre.p_m, sizeof(Vec2)) != 0)
+      return false;
   }
   return true;
 }
@@ -74,9 +75,15 @@ TEST(WorkerPool, RunsEveryJobOnceAndReturnsAfterAll) {
     sim::WorkerPool pool(threads);
     for (int jobs : {1, 3, 64}) {
       std::vector<std::atomic<int>> hits(static_cast<size_t>(jobs));
-      struct Context { std::vector<std::atomic<int>>* hits; } ctx{&hits};
-      pool.Run(jobs, [](void* c, int job) { ++(*static_cast<Context*>(c)->hits)[static_cast<size_t>(job)]; }, &ctx);
-      for (int j = 0; j < jobs; ++j) EXPECT_EQ(hits[static_cast<size_t>(j)].load(), 1) << threads << " " << jobs;
+      struct Context {
+        std::vector<std::atomic<int>>* hits;
+      } ctx{&hits};
+      pool.Run(
+          jobs,
+          [](void* c, int job) { ++(*static_cast<Context*>(c)->hits)[static_cast<size_t>(job)]; },
+          &ctx);
+      for (int j = 0; j < jobs; ++j)
+        EXPECT_EQ(hits[static_cast<size_t>(j)].load(), 1) << threads << " " << jobs;
     }
   }
 }

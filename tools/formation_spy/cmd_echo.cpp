@@ -13,7 +13,8 @@ namespace tp = formation::transport;
 using Clock = std::chrono::steady_clock;
 
 void AddEchoOptions(CLI::App& app, EchoOptions& o) {
-  app.add_option("topic", o.topic, "topic name, e.g. formation/robot_output (" + ProjectTopicNames() + ")")
+  app.add_option("topic", o.topic,
+                 "topic name, e.g. formation/robot_output (" + ProjectTopicNames() + ")")
       ->required();
   AddDdsOptions(app, o.dds);
   app.add_option("--robot", o.robot,
@@ -42,9 +43,12 @@ namespace {
 
 const char* StateName(dds_instance_state_t s) {
   switch (s) {
-    case DDS_IST_ALIVE: return "alive";
-    case DDS_IST_NOT_ALIVE_DISPOSED: return "disposed";
-    case DDS_IST_NOT_ALIVE_NO_WRITERS: return "no_writers";
+    case DDS_IST_ALIVE:
+      return "alive";
+    case DDS_IST_NOT_ALIVE_DISPOSED:
+      return "disposed";
+    case DDS_IST_NOT_ALIVE_NO_WRITERS:
+      return "no_writers";
   }
   return "?";
 }
@@ -65,27 +69,32 @@ int ReportForeign(Session& session, Discovery& discovery, const std::string& top
     if ((found_at != Clock::time_point{} && now - found_at > std::chrono::milliseconds(300)) ||
         (now >= until)) {
       if (eps.empty()) {
-        throw SpyError(kNotFound, "topic '" + topic + "' not found on domain " + std::to_string(session.domain()) +
-                                      " (no writer or reader within the timeout; is the run on this domain? "
-                                      "run_scenario.sh prints its domain)");
+        throw SpyError(kNotFound,
+                       "topic '" + topic + "' not found on domain " +
+                           std::to_string(session.domain()) +
+                           " (no writer or reader within the timeout; is the run on this domain? "
+                           "run_scenario.sh prints its domain)");
       }
       std::map<std::string, std::pair<int, int>> types;  // type -> writers, readers
-      for (const EndpointInfo* e : eps) (e->writer ? types[e->type].first : types[e->type].second)++;
+      for (const EndpointInfo* e : eps)
+        (e->writer ? types[e->type].first : types[e->type].second)++;
       std::string list;
       for (const auto& [type, wr] : types) {
-        list += (list.empty() ? "" : "; ") + ("type '" + type + "' (" + std::to_string(wr.first) + " writer" +
-                                              (wr.first == 1 ? "" : "s") + ", " + std::to_string(wr.second) +
-                                              " reader" + (wr.second == 1 ? "" : "s") + ")");
+        list += (list.empty() ? "" : "; ") +
+                ("type '" + type + "' (" + std::to_string(wr.first) + " writer" +
+                 (wr.first == 1 ? "" : "s") + ", " + std::to_string(wr.second) + " reader" +
+                 (wr.second == 1 ? "" : "s") + ")");
       }
       std::string why;
       if (spec == nullptr) {
         why = "formation_spy decodes only the project's topics (" + ProjectTopicNames() + ")";
       } else {
-        why = "formation_spy decodes '" + topic + "' only with type '" + std::string(spec->type_name) +
-              "'; endpoints of another type never match";
+        why = "formation_spy decodes '" + topic + "' only with type '" +
+              std::string(spec->type_name) + "'; endpoints of another type never match";
       }
-      throw SpyError(kUndecodable, "topic '" + topic + "' is on domain " + std::to_string(session.domain()) +
-                                       " with " + list + ", but its samples cannot be decoded: " + why);
+      throw SpyError(kUndecodable, "topic '" + topic + "' is on domain " +
+                                       std::to_string(session.domain()) + " with " + list +
+                                       ", but its samples cannot be decoded: " + why);
     }
     session.Wait(std::chrono::milliseconds(50));
   }
@@ -152,19 +161,23 @@ int RunEcho(const EchoOptions& o, tp::ShutdownSignals& signals) {
     if (matched_once && writers == 0) {
       tap->Take(on_sample);  // what arrived with the goodbye
       if (o.count > 0 && printed < o.count) {
-        throw SpyError(kNotFound, "every writer of '" + o.topic + "' has left after " + std::to_string(printed) +
-                                      " of " + std::to_string(o.count) + " samples");
+        throw SpyError(kNotFound, "every writer of '" + o.topic + "' has left after " +
+                                      std::to_string(printed) + " of " + std::to_string(o.count) +
+                                      " samples");
       }
       return kOk;
     }
     if (!matched_once && Clock::now() >= until) {
       discovery.Poll();
       bool foreign = false;
-      for (const EndpointInfo* e : discovery.TopicEndpoints(o.topic)) foreign = foreign || e->type != spec->type_name;
+      for (const EndpointInfo* e : discovery.TopicEndpoints(o.topic))
+        foreign = foreign || e->type != spec->type_name;
       if (foreign) return ReportForeign(session, discovery, o.topic, spec, Clock::now());
-      throw SpyError(kNotFound, "no writer of '" + o.topic + "' on domain " + std::to_string(session.domain()) +
-                                    " within " + std::to_string(o.timeout_s) +
-                                    " s (is the run on this domain? run_scenario.sh prints its domain)");
+      throw SpyError(kNotFound,
+                     "no writer of '" + o.topic + "' on domain " +
+                         std::to_string(session.domain()) + " within " +
+                         std::to_string(o.timeout_s) +
+                         " s (is the run on this domain? run_scenario.sh prints its domain)");
     }
     session.Wait(std::chrono::milliseconds(100));
   }

@@ -56,7 +56,8 @@ int RunList(const ListOptions& o, tp::ShutdownSignals& signals) {
   while (std::chrono::steady_clock::now() < until) {
     if (session.Stopped()) return kInterrupted;
     discovery.Poll();
-    session.Wait(std::chrono::duration_cast<tp::Duration>(until - std::chrono::steady_clock::now()));
+    session.Wait(
+        std::chrono::duration_cast<tp::Duration>(until - std::chrono::steady_clock::now()));
   }
   discovery.Poll();
 
@@ -67,7 +68,8 @@ int RunList(const ListOptions& o, tp::ShutdownSignals& signals) {
     parts.push_back(&p);
   }
   std::sort(parts.begin(), parts.end(), [](const ParticipantInfo* a, const ParticipantInfo* b) {
-    return std::tie(a->host, a->process, a->pid, a->key) < std::tie(b->host, b->process, b->pid, b->key);
+    return std::tie(a->host, a->process, a->pid, a->key) <
+           std::tie(b->host, b->process, b->pid, b->key);
   });
   std::map<std::string, std::vector<const EndpointInfo*>> topics;
   for (const auto& [key, e] : discovery.endpoints()) {
@@ -105,9 +107,11 @@ int RunList(const ListOptions& o, tp::ShutdownSignals& signals) {
       for (const EndpointInfo* e : eps) types.insert(e->type);
       t["types"] = types;
       const TopicSpec* spec = FindProjectTopic(name);
-      t["project_topic"] = spec != nullptr && types.size() == 1 && *types.begin() == spec->type_name;
+      t["project_topic"] =
+          spec != nullptr && types.size() == 1 && *types.begin() == spec->type_name;
       Json writers = Json::array(), readers = Json::array();
-      for (const EndpointInfo* e : eps) (e->writer ? writers : readers).push_back(EndpointJson(discovery, *e));
+      for (const EndpointInfo* e : eps)
+        (e->writer ? writers : readers).push_back(EndpointJson(discovery, *e));
       t["writers"] = writers;
       t["readers"] = readers;
       jt.push_back(t);
@@ -119,8 +123,9 @@ int RunList(const ListOptions& o, tp::ShutdownSignals& signals) {
 
   std::string out;
   char line[512];
-  std::snprintf(line, sizeof line, "domain %d: %zu participant%s, %zu topic%s (listened %.3g s)\n\n",
-                o.dds.domain, parts.size(), parts.size() == 1 ? "" : "s", topics.size(),
+  std::snprintf(line, sizeof line,
+                "domain %d: %zu participant%s, %zu topic%s (listened %.3g s)\n\n", o.dds.domain,
+                parts.size(), parts.size() == 1 ? "" : "s", topics.size(),
                 topics.size() == 1 ? "" : "s", o.timeout_s);
   out += line;
   if (!parts.empty()) {
@@ -147,10 +152,12 @@ int RunList(const ListOptions& o, tp::ShutdownSignals& signals) {
     std::string type_list;
     for (const std::string& t : types) type_list += (type_list.empty() ? "" : ", ") + t;
     out += "\nTOPIC " + name + "  type " + type_list + "  (" + std::to_string(nw) + " writer" +
-           (nw == 1 ? "" : "s") + ", " + std::to_string(nr) + " reader" + (nr == 1 ? "" : "s") + ")\n";
+           (nw == 1 ? "" : "s") + ", " + std::to_string(nr) + " reader" + (nr == 1 ? "" : "s") +
+           ")\n";
     if (types.size() > 1) out += "  warning: endpoints of different types never match each other\n";
     std::size_t wd = 0;
-    for (const EndpointInfo* e : eps) wd = std::max(wd, discovery.Describe(e->participant_key).size());
+    for (const EndpointInfo* e : eps)
+      wd = std::max(wd, discovery.Describe(e->participant_key).size());
     for (const EndpointInfo* e : eps) {
       out += std::string("  ") + (e->writer ? "writer  " : "reader  ") +
              Pad(discovery.Describe(e->participant_key), wd) + "  " + QosLine(e->qos.get()) +

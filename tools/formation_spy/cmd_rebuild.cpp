@@ -94,7 +94,8 @@ class Rebuilder {
       }
       ++output_count_;
       if (!tp::CheckRobotOutput(out.sample).empty()) continue;  // the world rejects these too
-      outputs_[{out.sample.robot_id, out.sample.step}] = out.sample;  // the latest wins, as in the world
+      outputs_[{out.sample.robot_id, out.sample.step}] =
+          out.sample;  // the latest wins, as in the world
     }
     CheckAgainstScenario();
   }
@@ -109,8 +110,8 @@ class Rebuilder {
       slot.pose.x_m = r.position_m.x();
       slot.pose.y_m = r.position_m.y();
       slot.pose.theta_rad = r.heading_rad;
-      slot.prev = tp::MakeRobotOutput(r.id, -1, 0.0, MakeAgentState(r.position_m), scenario_.centre_initial,
-                                      scenario_.navigation, nullptr);
+      slot.prev = tp::MakeRobotOutput(r.id, -1, 0.0, MakeAgentState(r.position_m),
+                                      scenario_.centre_initial, scenario_.navigation, nullptr);
       slots_.push_back(slot);
     }
     io::RunRecorder recorder(scenario_, o_.scenario, o_.out);
@@ -139,10 +140,11 @@ class Rebuilder {
           if (it == tick.robots.end()) continue;
           const formation_msgs_RobotPose& p = it->second;
           if (s.active && !p.active) {
-            throw SpyError(kFailure, "world tick " + std::to_string(k) + " shows robot " +
-                                         std::to_string(s.robot_id) +
-                                         " inactive, but neither the scenario nor the recorded outputs say why "
-                                         "(a different scenario?)");
+            throw SpyError(
+                kFailure,
+                "world tick " + std::to_string(k) + " shows robot " + std::to_string(s.robot_id) +
+                    " inactive, but neither the scenario nor the recorded outputs say why "
+                    "(a different scenario?)");
           }
           s.pose.x_m = p.x_m;
           s.pose.y_m = p.y_m;
@@ -158,7 +160,8 @@ class Rebuilder {
           team.clear();
           positions.clear();
           const bool batch_end = scenario_.kind == ScenarioKind::kIntegrated &&
-                                 LocateStep(schedule, k + 1).j == 0 && LocateStep(schedule, k + 1).batch >= 0;
+                                 LocateStep(schedule, k + 1).j == 0 &&
+                                 LocateStep(schedule, k + 1).batch >= 0;
           bool batch_logged = false;
           for (Slot& s : slots_) {
             if (!s.active || !s.has_output) continue;
@@ -171,8 +174,8 @@ class Rebuilder {
             rows.push_back(io::RobotRow(k * dt, sample));
             team.push_back(sample.nav);
             positions.push_back(Vec2(s.pose.x_m, s.pose.y_m));
-            tracking.Add(s.robot_id, s.pose, sample.out.reference, sample.out.tracking, scenario_.robot, dt,
-                         batch_end);
+            tracking.Add(s.robot_id, s.pose, sample.out.reference, sample.out.tracking,
+                         scenario_.robot, dt, batch_end);
           }
           tracking.AddTeam(positions, scenario_.navigation.obstacles);
           recorder.AddSample(k, rows, team);
@@ -217,7 +220,8 @@ class Rebuilder {
 
   bool FaultAt(int robot_id, long long k) const {
     for (const FaultSpec& f : scenario_.faults) {
-      if (f.robot_id == robot_id && FaultStep(f, scenario_.navigation.sample_time_s) == k) return true;
+      if (f.robot_id == robot_id && FaultStep(f, scenario_.navigation.sample_time_s) == k)
+        return true;
     }
     return false;
   }
@@ -228,29 +232,33 @@ class Rebuilder {
     std::set<int> ids;
     for (const RobotSpec& r : scenario_.robots) ids.insert(r.id);
     if (ticks_.empty()) {
-      throw SpyError(kFailure, o_.recording + ": no formation/world_tick samples (was the recording started "
-                                               "after the run had ended, or on another domain?)");
+      throw SpyError(kFailure, o_.recording +
+                                   ": no formation/world_tick samples (was the recording started "
+                                   "after the run had ended, or on another domain?)");
     }
     for (long long k = 0; k < steps; ++k) {
       auto it = ticks_.find(k);
       if (it == ticks_.end()) {
-        throw SpyError(kFailure, o_.recording + ": no world tick for step " + std::to_string(k) + " (ticks " +
-                                     std::to_string(ticks_.begin()->first) + ".." +
-                                     std::to_string(ticks_.rbegin()->first) + " recorded, the scenario has " +
-                                     std::to_string(steps) +
-                                     "; start the recording before the run and stop it after its end, e.g. "
-                                     "with --until-done)");
+        throw SpyError(kFailure,
+                       o_.recording + ": no world tick for step " + std::to_string(k) + " (ticks " +
+                           std::to_string(ticks_.begin()->first) + ".." +
+                           std::to_string(ticks_.rbegin()->first) + " recorded, the scenario has " +
+                           std::to_string(steps) +
+                           "; start the recording before the run and stop it after its end, e.g. "
+                           "with --until-done)");
       }
       if (it->second.time_s != k * dt) {
-        throw SpyError(kFailure, "world tick " + std::to_string(k) + " has time " + std::to_string(it->second.time_s) +
-                                     " s, the scenario's sample time gives " + std::to_string(k * dt) +
-                                     " s: not a run of this scenario");
+        throw SpyError(kFailure, "world tick " + std::to_string(k) + " has time " +
+                                     std::to_string(it->second.time_s) +
+                                     " s, the scenario's sample time gives " +
+                                     std::to_string(k * dt) + " s: not a run of this scenario");
       }
       std::set<int> tick_ids;
       for (const auto& [id, pose] : it->second.robots) tick_ids.insert(id);
       if (tick_ids != ids) {
-        throw SpyError(kFailure, "world tick " + std::to_string(k) +
-                                     " has other robots than the scenario: not a run of this scenario");
+        throw SpyError(kFailure,
+                       "world tick " + std::to_string(k) +
+                           " has other robots than the scenario: not a run of this scenario");
       }
     }
   }
@@ -262,8 +270,8 @@ class Rebuilder {
       if (!s.active) continue;
       // The world dropped the robot during step k: tick k+1 shows it
       // inactive with no scheduled fault to explain it.
-      const bool lost = next != ticks_.end() && k + 1 < steps && !next->second.robots.at(s.robot_id).active &&
-                        !FaultAt(s.robot_id, k + 1);
+      const bool lost = next != ticks_.end() && k + 1 < steps &&
+                        !next->second.robots.at(s.robot_id).active && !FaultAt(s.robot_id, k + 1);
       auto out = outputs_.find({s.robot_id, k});
       if (lost) {
         RobotLost(k, s);
@@ -277,11 +285,12 @@ class Rebuilder {
       } else if (k + 1 == steps) {
         RobotLost(k, s);  // no later tick can tell; the world must have lost it
       } else {
-        throw SpyError(kFailure, "the recording has no robot_output of robot " + std::to_string(s.robot_id) +
-                                     " for step " + std::to_string(k) + ", but the run went on with it (tick " +
-                                     std::to_string(k + 1) +
-                                     " shows it active): the recorder missed samples, or the run was real "
-                                     "time (--realtime)");
+        throw SpyError(kFailure,
+                       "the recording has no robot_output of robot " + std::to_string(s.robot_id) +
+                           " for step " + std::to_string(k) +
+                           ", but the run went on with it (tick " + std::to_string(k + 1) +
+                           " shows it active): the recorder missed samples, or the run was real "
+                           "time (--realtime)");
       }
     }
   }
@@ -296,7 +305,8 @@ class Rebuilder {
                         "liveliness lost (rebuilt from a recording: detection latency unknown)");
   }
 
-  void RecordNavigationSample(long long k, std::vector<io::TrajectoryRow>& rows, std::vector<PeerState>& team) {
+  void RecordNavigationSample(long long k, std::vector<io::TrajectoryRow>& rows,
+                              std::vector<PeerState>& team) {
     rows.clear();
     team.clear();
     for (const Slot& s : slots_) {

@@ -22,10 +22,12 @@ void AddRecordOptions(CLI::App& app, RecordOptions& o) {
   AddDdsOptions(app, o.dds);
   app.add_option("--duration", o.duration_s, "stop after this long [s] (default: until Ctrl-C)")
       ->check(CLI::PositiveNumber);
-  app.add_flag("--until-done", o.until_done,
-               "stop when the world has finished: its formation/world_tick writer was matched and is "
-               "gone (a whole run, started before the run)");
-  app.add_option("--topics", o.topics, "only these topics (default: all five project topics)")->delimiter(',');
+  app.add_flag(
+      "--until-done", o.until_done,
+      "stop when the world has finished: its formation/world_tick writer was matched and is "
+      "gone (a whole run, started before the run)");
+  app.add_option("--topics", o.topics, "only these topics (default: all five project topics)")
+      ->delimiter(',');
   app.add_flag("--force", o.force, "replace an existing recording in DIR");
   app.add_flag("-q,--quiet", o.quiet, "no summary on stderr");
 }
@@ -63,14 +65,16 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
   const std::vector<const TopicSpec*> specs = SelectTopics(o.topics);
   bool has_tick = false;
   for (const TopicSpec* s : specs) has_tick = has_tick || s->name == tp::kWorldTickTopic;
-  if (o.until_done && !has_tick) throw SpyError(kUsage, "--until-done needs formation/world_tick in --topics");
+  if (o.until_done && !has_tick)
+    throw SpyError(kUsage, "--until-done needs formation/world_tick in --topics");
 
   const fs::path dir(o.dir);
   std::error_code ec;
   if (fs::exists(dir / kRecordingIndex) && !o.force) {
     throw SpyError(kUsage, dir.string() + " already holds a recording (use --force to replace it)");
   }
-  if (fs::exists(dir) && !fs::is_directory(dir)) throw SpyError(kUsage, dir.string() + " is not a directory");
+  if (fs::exists(dir) && !fs::is_directory(dir))
+    throw SpyError(kUsage, dir.string() + " is not a directory");
   fs::create_directories(dir, ec);
   if (ec) throw SpyError(kFailure, "cannot create " + dir.string() + ": " + ec.message());
   if (o.force) {
@@ -127,7 +131,8 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
           line["sample"] = data;
           ++c.samples;
         } else {
-          line["instance_state"] = info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? "disposed" : "no_writers";
+          line["instance_state"] =
+              info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? "disposed" : "no_writers";
           line["key"] = data;
           ++c.state_changes;
         }
@@ -136,7 +141,8 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
     }
   };
 
-  const Clock::time_point until = o.duration_s > 0 ? start + Seconds(o.duration_s) : Clock::time_point::max();
+  const Clock::time_point until =
+      o.duration_s > 0 ? start + Seconds(o.duration_s) : Clock::time_point::max();
   Clock::time_point next_flush = start + std::chrono::milliseconds(500);
   Channel* tick = nullptr;
   for (Channel& c : channels) {
@@ -145,9 +151,10 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
   bool world_seen = false;
   std::string stopped_by;
   if (!o.quiet) {
-    std::fprintf(stderr, "formation_spy record: recording %zu topic%s of domain %d into %s%s\n", channels.size(),
-                 channels.size() == 1 ? "" : "s", o.dds.domain, dir.c_str(),
-                 o.until_done ? " until the world has finished" : (o.duration_s > 0 ? "" : " until Ctrl-C"));
+    std::fprintf(
+        stderr, "formation_spy record: recording %zu topic%s of domain %d into %s%s\n",
+        channels.size(), channels.size() == 1 ? "" : "s", o.dds.domain, dir.c_str(),
+        o.until_done ? " until the world has finished" : (o.duration_s > 0 ? "" : " until Ctrl-C"));
   }
   for (;;) {
     drain();
@@ -182,7 +189,8 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
   if (!o.quiet) {
     std::string counts;
     for (const Channel& c : channels) {
-      counts += "\n  " + std::string(c.tap->spec().name) + ": " + std::to_string(c.samples) + " samples" +
+      counts += "\n  " + std::string(c.tap->spec().name) + ": " + std::to_string(c.samples) +
+                " samples" +
                 (c.state_changes ? ", " + std::to_string(c.state_changes) + " state changes" : "");
     }
     std::fprintf(stderr, "formation_spy record: stopped (%s) after %.2f s:%s\n", stopped_by.c_str(),

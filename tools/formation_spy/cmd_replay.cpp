@@ -2,8 +2,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <thread>
@@ -32,9 +32,10 @@ void AddReplayOptions(CLI::App& app, ReplayOptions& o) {
                  "timestamps, the order in which the run wrote them, exact on one host) or "
                  "reception (the recorder's t_s: the order it took them in, batch by batch)")
       ->check(CLI::IsMember({"source", "reception"}));
-  app.add_option("--lease", o.lease_s,
-                 "liveliness lease the replayed world_tick/robot_output writers offer [s]; must be <= "
-                 "the lease of the readers (a node started with --lease L needs <= L; default 1)")
+  app.add_option(
+         "--lease", o.lease_s,
+         "liveliness lease the replayed world_tick/robot_output writers offer [s]; must be <= "
+         "the lease of the readers (a node started with --lease L needs <= L; default 1)")
       ->check(CLI::Range(0.05, 3600.0));
   app.add_option("--topics", o.topics, "only these topics (default: every topic in the recording)")
       ->delimiter(',');
@@ -52,9 +53,10 @@ void AddReplayOptions(CLI::App& app, ReplayOptions& o) {
                  "before publishing, wait until one of the replay's writers has this many readers "
                  "of other processes matched (default 0: start at once)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--timeout", o.timeout_s,
-                 "how long to wait for --min-readers, and with --lockstep for the skipped robots to "
-                 "announce themselves ready [s] (default 10; exit 3)")
+  app.add_option(
+         "--timeout", o.timeout_s,
+         "how long to wait for --min-readers, and with --lockstep for the skipped robots to "
+         "announce themselves ready [s] (default 10; exit 3)")
       ->check(CLI::Range(0.05, 1e6));
   app.add_option("--linger", o.linger_s,
                  "keep the writers this long after the last sample [s], so late joiners of the "
@@ -66,7 +68,7 @@ void AddReplayOptions(CLI::App& app, ReplayOptions& o) {
 namespace {
 
 struct Event {
-  long long t_ns;  // ordering and pacing time (source timestamp or reception time)
+  long long t_ns;     // ordering and pacing time (source timestamp or reception time)
   std::size_t topic;  // index into publishers
   const RecordedSample* sample;
 };
@@ -98,11 +100,12 @@ class Referee {
         std::string fields;
         for (auto f = s.begin(); f != s.end(); ++f) {
           if (!rec->second->contains(f.key()) || (*rec->second)[f.key()] != f.value()) {
-            fields += (fields.empty() ? "" : ", ") + f.key() + " " + f.value().dump() + " (recorded " +
-                      rec->second->value(f.key(), Json()).dump() + ")";
+            fields += (fields.empty() ? "" : ", ") + f.key() + " " + f.value().dump() +
+                      " (recorded " + rec->second->value(f.key(), Json()).dump() + ")";
           }
         }
-        first_difference_ = "robot " + std::to_string(id) + " step " + std::to_string(step) + ": " + fields;
+        first_difference_ =
+            "robot " + std::to_string(id) + " step " + std::to_string(step) + ": " + fields;
       }
     });
   }
@@ -112,15 +115,18 @@ class Referee {
     std::string m;
     for (const auto& [id, last] : answered_) {
       bool active = false;
-      for (const Json& r : tick.value("robots", Json::array())) active = active || (r.value("robot_id", -1) == id && r.value("active", false));
+      for (const Json& r : tick.value("robots", Json::array()))
+        active = active || (r.value("robot_id", -1) == id && r.value("active", false));
       if (active && last < step) m += (m.empty() ? "robot " : ", robot ") + std::to_string(id);
     }
     return m;
   }
   std::string Summary() const {
-    return std::to_string(outputs_) + " outputs of the skipped robots, " + std::to_string(identical_) +
-           " identical to the recording, " + std::to_string(different_) + " different" +
-           (unexpected_ ? ", " + std::to_string(unexpected_) + " of steps not in the recording" : "");
+    return std::to_string(outputs_) + " outputs of the skipped robots, " +
+           std::to_string(identical_) + " identical to the recording, " +
+           std::to_string(different_) + " different" +
+           (unexpected_ ? ", " + std::to_string(unexpected_) + " of steps not in the recording"
+                        : "");
   }
   long long different() const { return different_; }
   const std::string& first_difference() const { return first_difference_; }
@@ -164,7 +170,8 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
     specs = SelectTopics(o.topics);
   }
   std::vector<std::vector<RecordedSample>> samples;
-  for (const TopicSpec* spec : specs) samples.push_back(ReadTopicFile(dir, std::string(spec->name)));
+  for (const TopicSpec* spec : specs)
+    samples.push_back(ReadTopicFile(dir, std::string(spec->name)));
 
   Session session(o.dds, signals);
   // One writer per topic, except robot_output: one per recorded robot, as in
@@ -200,8 +207,11 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
       events.push_back({by_source ? s.source_timestamp_ns : std::llround(s.t_s * 1e9), target, &s});
     }
   }
-  std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.t_ns < b.t_ns; });
-  if (events.empty()) throw SpyError(kFailure, dir.string() + ": nothing to replay (no samples of the selected topics)");
+  std::stable_sort(events.begin(), events.end(),
+                   [](const Event& a, const Event& b) { return a.t_ns < b.t_ns; });
+  if (events.empty())
+    throw SpyError(kFailure,
+                   dir.string() + ": nothing to replay (no samples of the selected topics)");
   // Stand-ins for the readers of robot_output of the world and of every
   // replayed robot, so that a robot_node started for a skipped robot finds
   // the readers it waits for at start-up (world + peers + itself).
@@ -211,7 +221,8 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
   if (!o.skip_robots.empty()) {
     for (std::size_t n = 0; n < replayed_robots.size() + 1; ++n) {
       // The first is reliable: with --lockstep it is the referee's reader.
-      stand_ins.push_back(MakeTap(session.participant(), *FindProjectTopic(tp::kRobotOutputTopic), n > 0));
+      stand_ins.push_back(
+          MakeTap(session.participant(), *FindProjectTopic(tp::kRobotOutputTopic), n > 0));
     }
   }
   if (o.lockstep) {
@@ -225,7 +236,8 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
   // --lockstep: before the first tick, the skipped robots' ready
   // announcements (they announce once matched with everything), as the world.
   std::unique_ptr<Tap> ready_reader;
-  if (o.lockstep) ready_reader = MakeTap(session.participant(), *FindProjectTopic(tp::kReadyTopic), false);
+  if (o.lockstep)
+    ready_reader = MakeTap(session.participant(), *FindProjectTopic(tp::kReadyTopic), false);
   auto await_ready = [&] {
     std::set<std::string> missing;
     for (int id : o.skip_robots) missing.insert("robot_" + std::to_string(id));
@@ -238,8 +250,10 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
       if (Clock::now() > give_up) {
         std::string names;
         for (const std::string& n : missing) names += (names.empty() ? "" : ", ") + n;
-        throw SpyError(kNotFound, "--lockstep: " + names + " not ready on domain " + std::to_string(session.domain()) +
-                                      " within " + std::to_string(o.timeout_s) + " s (start robot_node --id ... first)");
+        throw SpyError(kNotFound, "--lockstep: " + names + " not ready on domain " +
+                                      std::to_string(session.domain()) + " within " +
+                                      std::to_string(o.timeout_s) +
+                                      " s (start robot_node --id ... first)");
       }
       session.Wait(std::chrono::milliseconds(20));
     }
@@ -254,8 +268,10 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
       const std::string missing = referee->Missing(step, *tick_json);
       if (missing.empty() || session.Stopped()) return;
       if (Clock::now() > give_up) {
-        throw SpyError(kNotFound, "--lockstep: no output of step " + std::to_string(step) + " from " + missing +
-                                      " within " + std::to_string(20 * o.lease_s) + " s (" + referee->Summary() + ")");
+        throw SpyError(kNotFound, "--lockstep: no output of step " + std::to_string(step) +
+                                      " from " + missing + " within " +
+                                      std::to_string(20 * o.lease_s) + " s (" + referee->Summary() +
+                                      ")");
       }
       session.Wait(std::chrono::milliseconds(100));
     }
@@ -270,8 +286,10 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
     while (matched() < static_cast<uint32_t>(o.min_readers)) {
       if (session.Stopped()) return kInterrupted;
       if (Clock::now() >= until) {
-        throw SpyError(kNotFound, "only " + std::to_string(matched()) + " of " + std::to_string(o.min_readers) +
-                                      " readers matched on domain " + std::to_string(session.domain()) + " within " +
+        throw SpyError(kNotFound, "only " + std::to_string(matched()) + " of " +
+                                      std::to_string(o.min_readers) +
+                                      " readers matched on domain " +
+                                      std::to_string(session.domain()) + " within " +
                                       std::to_string(o.timeout_s) + " s");
       }
       session.Wait(std::chrono::milliseconds(10));
@@ -283,10 +301,12 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
   long long written = 0, disposed = 0, rejected = 0, last_tick = -1;
   for (const Event& e : events) {
     if (o.rate > 0) {
-      const Clock::time_point due = start + Seconds(static_cast<double>(e.t_ns - t0) * 1e-9 / o.rate);
+      const Clock::time_point due =
+          start + Seconds(static_cast<double>(e.t_ns - t0) * 1e-9 / o.rate);
       while (Clock::now() < due) {
         if (session.Stopped()) break;
-        std::this_thread::sleep_for(std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(50)));
+        std::this_thread::sleep_for(
+            std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(50)));
       }
     }
     if (session.Stopped()) break;
@@ -322,19 +342,23 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
   const bool interrupted = session.Stopped();
   for (const auto& p : publishers) p->WaitForAcks(std::chrono::seconds(5));
   const Clock::time_point linger_until = Clock::now() + Seconds(o.linger_s);
-  while (!session.Stopped() && Clock::now() < linger_until) session.Wait(std::chrono::milliseconds(50));
+  while (!session.Stopped() && Clock::now() < linger_until)
+    session.Wait(std::chrono::milliseconds(50));
   if (!o.quiet) {
     std::fprintf(stderr,
-                 "formation_spy replay: %lld samples written, %lld disposes, %lld rejected, in %.3f s on domain %d%s\n",
-                 written, disposed, rejected, std::chrono::duration<double>(Clock::now() - start).count(),
-                 session.domain(), interrupted ? " (interrupted)" : "");
+                 "formation_spy replay: %lld samples written, %lld disposes, %lld rejected, in "
+                 "%.3f s on domain %d%s\n",
+                 written, disposed, rejected,
+                 std::chrono::duration<double>(Clock::now() - start).count(), session.domain(),
+                 interrupted ? " (interrupted)" : "");
   }
   if (interrupted) return kInterrupted;
   if (referee) {
     referee->Poll();
     std::fprintf(stderr, "formation_spy replay --lockstep: %s\n", referee->Summary().c_str());
     if (referee->different() > 0) {
-      throw SpyError(kFailure, "outputs differ from the recording; first: " + referee->first_difference());
+      throw SpyError(kFailure,
+                     "outputs differ from the recording; first: " + referee->first_difference());
     }
   }
   return rejected > 0 ? kFailure : kOk;

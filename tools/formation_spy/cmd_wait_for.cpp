@@ -17,7 +17,9 @@ namespace tp = formation::transport;
 using Clock = std::chrono::steady_clock;
 
 void AddWaitForOptions(CLI::App& app, WaitForOptions& o) {
-  app.add_option("count", o.count, "number of robot processes to wait for")->required()->check(CLI::PositiveNumber);
+  app.add_option("count", o.count, "number of robot processes to wait for")
+      ->required()
+      ->check(CLI::PositiveNumber);
   AddDdsOptions(app, o.dds);
   app.add_option("--timeout", o.timeout_s, "give up after this long [s] (default 30; exit 3)")
       ->check(CLI::Range(0.05, 1e6));
@@ -94,10 +96,12 @@ int RunWaitFor(const WaitForOptions& o, tp::ShutdownSignals& signals) {
     const std::string progress = std::to_string(alive.size()) + " of " + std::to_string(o.count) +
                                  " robots alive" + (names.empty() ? "" : " (" + names + ")");
     if (static_cast<int>(alive.size()) >= o.count) {
-      std::string out = std::to_string(alive.size()) + " robots alive after " +
-                        std::to_string(std::chrono::duration<double>(Clock::now() - start).count()).substr(0, 5) +
-                        " s:";
-      for (const Robot& r : alive) out += "\n  " + r.name + (r.where != r.name ? "  " + r.where : "");
+      std::string out =
+          std::to_string(alive.size()) + " robots alive after " +
+          std::to_string(std::chrono::duration<double>(Clock::now() - start).count()).substr(0, 5) +
+          " s:";
+      for (const Robot& r : alive)
+        out += "\n  " + r.name + (r.where != r.name ? "  " + r.where : "");
       PrintLine(out);
       return kOk;
     }
@@ -110,8 +114,9 @@ int RunWaitFor(const WaitForOptions& o, tp::ShutdownSignals& signals) {
       return kInterrupted;
     }
     if (Clock::now() >= until) {
-      throw SpyError(kNotFound, "timed out after " + std::to_string(o.timeout_s).substr(0, 6) + " s on domain " +
-                                    std::to_string(session.domain()) + ": " + progress);
+      throw SpyError(kNotFound, "timed out after " + std::to_string(o.timeout_s).substr(0, 6) +
+                                    " s on domain " + std::to_string(session.domain()) + ": " +
+                                    progress);
     }
     session.Wait(std::chrono::milliseconds(100));
   }

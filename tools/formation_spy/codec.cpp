@@ -12,17 +12,19 @@ namespace {
 // Field lists, in IDL order: one place for both directions.
 #define FS_ROBOT_POSE(X) X(robot_id) X(active) X(x_m) X(y_m) X(theta_rad) X(v_mps) X(omega_radps)
 #define FS_WORLD_TICK_SCALARS(X) X(step) X(time_s)
-#define FS_ROBOT_OUTPUT(X)                                                                      \
-  X(robot_id) X(step) X(time_s) X(nav_x_m) X(nav_y_m) X(nav_vx_mps) X(nav_vy_mps) X(centre_x_m) \
-  X(centre_y_m) X(centre_vx_mps) X(centre_vy_mps) X(waypoint_index) X(zone_phase) X(mode)       \
-  X(ref_x_m) X(ref_y_m) X(ref_theta_rad) X(rho_e_m) X(phi_e_rad) X(theta_e_rad) X(tau_left_Nm)  \
-  X(tau_right_Nm) X(inside_mask) X(batch_started)
+#define FS_ROBOT_OUTPUT(X)                                                                        \
+  X(robot_id)                                                                                     \
+  X(step) X(time_s) X(nav_x_m) X(nav_y_m) X(nav_vx_mps) X(nav_vy_mps) X(centre_x_m) X(centre_y_m) \
+      X(centre_vx_mps) X(centre_vy_mps) X(waypoint_index) X(zone_phase) X(mode) X(ref_x_m)        \
+          X(ref_y_m) X(ref_theta_rad) X(rho_e_m) X(phi_e_rad) X(theta_e_rad) X(tau_left_Nm)       \
+              X(tau_right_Nm) X(inside_mask) X(batch_started)
 #define FS_OBSTACLE(X) \
   X(id) X(shape) X(centre_x_m) X(centre_y_m) X(half_x_m) X(half_y_m) X(radius_m) X(influence_m)
 #define FS_WAYPOINT(X) X(x_m) X(y_m)
-#define FS_MISSION_HEAD(X)                                                                     \
-  X(valid_from_step) X(alpha_m) X(k_sk) X(k_r) X(law_kind) X(force_x_N) X(force_y_N)          \
-  X(amplitude_N) X(length_m) X(waypoint_gain_Npm) X(max_force_N) X(waypoint_tolerance_m)
+#define FS_MISSION_HEAD(X)                                                                   \
+  X(valid_from_step)                                                                         \
+  X(alpha_m) X(k_sk) X(k_r) X(law_kind) X(force_x_N) X(force_y_N) X(amplitude_N) X(length_m) \
+      X(waypoint_gain_Npm) X(max_force_N) X(waypoint_tolerance_m)
 #define FS_MISSION_TAIL(X) X(centre_x0_m) X(centre_y0_m)
 #define FS_READY(X) X(node) X(robot_id) X(pid) X(role)
 
@@ -49,7 +51,8 @@ Json Value(const V& v) {
 template <class Elem, class Seq>
 Json Array(const Seq& seq) {
   Json a = Json::array();
-  for (uint32_t i = 0; i < seq._length; ++i) a.push_back(ToJson(static_cast<const Elem&>(seq._buffer[i])));
+  for (uint32_t i = 0; i < seq._length; ++i)
+    a.push_back(ToJson(static_cast<const Elem&>(seq._buffer[i])));
   return a;
 }
 
@@ -83,7 +86,8 @@ void Get(const Json& j, const char* name, V& out) {
   } else if constexpr (std::is_array_v<V>) {
     if (!v.is_string()) Bad(name, "not a string");
     const std::string s = v.get<std::string>();
-    if (s.size() >= sizeof out) Bad(name, "longer than " + std::to_string(sizeof out - 1) + " characters");
+    if (s.size() >= sizeof out)
+      Bad(name, "longer than " + std::to_string(sizeof out - 1) + " characters");
     std::memset(out, 0, sizeof out);
     std::memcpy(out, s.data(), s.size());
   } else {
@@ -91,7 +95,8 @@ void Get(const Json& j, const char* name, V& out) {
     if (!v.is_number_integer()) Bad(name, "not an integer");
     if constexpr (std::is_signed_v<V>) {
       const long long x = v.get<long long>();
-      if (x < std::numeric_limits<V>::min() || x > std::numeric_limits<V>::max()) Bad(name, "out of range");
+      if (x < std::numeric_limits<V>::min() || x > std::numeric_limits<V>::max())
+        Bad(name, "out of range");
       out = static_cast<V>(x);
     } else {
       if (v.is_number_unsigned() || v.get<long long>() >= 0) {
@@ -114,9 +119,15 @@ const Json& ArrayField(const Json& j, const char* name, std::size_t bound) {
   return a;
 }
 
-void PoseFromJson(const Json& j, formation_msgs_RobotPose& s) { FS_ROBOT_POSE(FS_GET) }
-void ObstacleFromJson(const Json& j, formation_msgs_Obstacle& s) { FS_OBSTACLE(FS_GET) }
-void WaypointFromJson(const Json& j, formation_msgs_Waypoint& s) { FS_WAYPOINT(FS_GET) }
+void PoseFromJson(const Json& j, formation_msgs_RobotPose& s) {
+  FS_ROBOT_POSE(FS_GET)
+}
+void ObstacleFromJson(const Json& j, formation_msgs_Obstacle& s) {
+  FS_OBSTACLE(FS_GET)
+}
+void WaypointFromJson(const Json& j, formation_msgs_Waypoint& s) {
+  FS_WAYPOINT(FS_GET)
+}
 
 template <class Seq, class Elem>
 void PointSequence(Seq& seq, std::vector<Elem>& storage) {
@@ -179,11 +190,21 @@ Json ToJson(const formation_msgs_Ready& s) {
   return j;
 }
 
-Json KeyJson(const formation_msgs_WorldTick&) { return Json::object(); }
-Json KeyJson(const formation_msgs_RobotOutput& o) { return Json{{"robot_id", o.robot_id}}; }
-Json KeyJson(const formation_msgs_ObstacleSet&) { return Json::object(); }
-Json KeyJson(const formation_msgs_Mission&) { return Json::object(); }
-Json KeyJson(const formation_msgs_Ready& r) { return Json{{"node", Value(r.node)}}; }
+Json KeyJson(const formation_msgs_WorldTick&) {
+  return Json::object();
+}
+Json KeyJson(const formation_msgs_RobotOutput& o) {
+  return Json{{"robot_id", o.robot_id}};
+}
+Json KeyJson(const formation_msgs_ObstacleSet&) {
+  return Json::object();
+}
+Json KeyJson(const formation_msgs_Mission&) {
+  return Json::object();
+}
+Json KeyJson(const formation_msgs_Ready& r) {
+  return Json{{"node", Value(r.node)}};
+}
 
 void FromJson(const Json& j, Owned<formation_msgs_WorldTick>& out, bool key_only) {
   out = {};

@@ -35,10 +35,10 @@ transport::Duration Seconds(double s) {
 
 std::string GuidString(const dds_guid_t& guid) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%02x%02x%02x%02x:%02x%02x%02x%02x:%02x%02x%02x%02x:%02x%02x%02x%02x",
-                guid.v[0], guid.v[1], guid.v[2], guid.v[3], guid.v[4], guid.v[5], guid.v[6],
-                guid.v[7], guid.v[8], guid.v[9], guid.v[10], guid.v[11], guid.v[12], guid.v[13],
-                guid.v[14], guid.v[15]);
+  std::snprintf(
+      buf, sizeof buf, "%02x%02x%02x%02x:%02x%02x%02x%02x:%02x%02x%02x%02x:%02x%02x%02x%02x",
+      guid.v[0], guid.v[1], guid.v[2], guid.v[3], guid.v[4], guid.v[5], guid.v[6], guid.v[7],
+      guid.v[8], guid.v[9], guid.v[10], guid.v[11], guid.v[12], guid.v[13], guid.v[14], guid.v[15]);
   return buf;
 }
 
@@ -70,10 +70,14 @@ const char* ReliabilityName(dds_reliability_kind_t k) {
 }
 const char* DurabilityName(dds_durability_kind_t k) {
   switch (k) {
-    case DDS_DURABILITY_VOLATILE: return "volatile";
-    case DDS_DURABILITY_TRANSIENT_LOCAL: return "transient_local";
-    case DDS_DURABILITY_TRANSIENT: return "transient";
-    case DDS_DURABILITY_PERSISTENT: return "persistent";
+    case DDS_DURABILITY_VOLATILE:
+      return "volatile";
+    case DDS_DURABILITY_TRANSIENT_LOCAL:
+      return "transient_local";
+    case DDS_DURABILITY_TRANSIENT:
+      return "transient";
+    case DDS_DURABILITY_PERSISTENT:
+      return "persistent";
   }
   return "?";
 }
@@ -82,9 +86,12 @@ const char* HistoryName(dds_history_kind_t k) {
 }
 const char* LivelinessName(dds_liveliness_kind_t k) {
   switch (k) {
-    case DDS_LIVELINESS_AUTOMATIC: return "automatic";
-    case DDS_LIVELINESS_MANUAL_BY_PARTICIPANT: return "manual_by_participant";
-    case DDS_LIVELINESS_MANUAL_BY_TOPIC: return "manual_by_topic";
+    case DDS_LIVELINESS_AUTOMATIC:
+      return "automatic";
+    case DDS_LIVELINESS_MANUAL_BY_PARTICIPANT:
+      return "manual_by_participant";
+    case DDS_LIVELINESS_MANUAL_BY_TOPIC:
+      return "manual_by_topic";
   }
   return "?";
 }
@@ -111,7 +118,8 @@ Json QosJson(const dds_qos_t* qos) {
   dds_reliability_kind_t rk;
   dds_duration_t blocking;
   if (dds_qget_reliability(qos, &rk, &blocking)) {
-    j["reliability"] = {{"kind", ReliabilityName(rk)}, {"max_blocking_time_s", DurationJson(blocking)}};
+    j["reliability"] = {{"kind", ReliabilityName(rk)},
+                        {"max_blocking_time_s", DurationJson(blocking)}};
   }
   dds_durability_kind_t dk;
   if (dds_qget_durability(qos, &dk)) j["durability"] = DurabilityName(dk);
@@ -129,7 +137,8 @@ Json QosJson(const dds_qos_t* qos) {
   dds_duration_t deadline;
   if (dds_qget_deadline(qos, &deadline)) j["deadline_s"] = DurationJson(deadline);
   dds_ownership_kind_t ok;
-  if (dds_qget_ownership(qos, &ok)) j["ownership"] = ok == DDS_OWNERSHIP_EXCLUSIVE ? "exclusive" : "shared";
+  if (dds_qget_ownership(qos, &ok))
+    j["ownership"] = ok == DDS_OWNERSHIP_EXCLUSIVE ? "exclusive" : "shared";
   const std::vector<std::string> parts = Partitions(qos);
   if (!parts.empty()) j["partitions"] = parts;
   return j;
@@ -150,7 +159,8 @@ std::string QosLine(const dds_qos_t* qos) {
   dds_history_kind_t hk;
   int32_t depth;
   if (dds_qget_history(qos, &hk, &depth)) {
-    add(hk == DDS_HISTORY_KEEP_ALL ? std::string("keep_all") : "keep_last(" + std::to_string(depth) + ")");
+    add(hk == DDS_HISTORY_KEEP_ALL ? std::string("keep_all")
+                                   : "keep_last(" + std::to_string(depth) + ")");
   } else {
     add("history?");
   }
@@ -162,7 +172,8 @@ std::string QosLine(const dds_qos_t* qos) {
     add("liveliness?");
   }
   dds_duration_t deadline;
-  add("deadline(" + (dds_qget_deadline(qos, &deadline) ? DurationText(deadline) : std::string("?")) + ")");
+  add("deadline(" +
+      (dds_qget_deadline(qos, &deadline) ? DurationText(deadline) : std::string("?")) + ")");
   dds_ownership_kind_t ok;
   if (dds_qget_ownership(qos, &ok) && ok == DDS_OWNERSHIP_EXCLUSIVE) add("exclusive");
   const std::vector<std::string> parts = Partitions(qos);

@@ -19,12 +19,12 @@ using Json = nlohmann::ordered_json;
 
 /// Exit codes of every subcommand (docs/inspection.md).
 enum Exit : int {
-  kOk = 0,           ///< done
-  kFailure = 1,      ///< DDS, I/O or data error
-  kUsage = 2,        ///< bad command line or arguments
-  kNotFound = 3,     ///< timeout: nothing found / condition not met in time
-  kUndecodable = 4,  ///< the topic exists but its type is not one formation_spy can decode
-  kInterrupted = 130 ///< SIGINT/SIGTERM before the command could finish its job
+  kOk = 0,            ///< done
+  kFailure = 1,       ///< DDS, I/O or data error
+  kUsage = 2,         ///< bad command line or arguments
+  kNotFound = 3,      ///< timeout: nothing found / condition not met in time
+  kUndecodable = 4,   ///< the topic exists but its type is not one formation_spy can decode
+  kInterrupted = 130  ///< SIGINT/SIGTERM before the command could finish its job
 };
 
 /// An error with its exit code; main() prints "formation_spy CMD: what()".
@@ -39,8 +39,8 @@ class SpyError : public std::runtime_error {
 
 /// The DDS options shared by the subcommands that join a domain.
 struct DdsOptions {
-  int domain = 0;               ///< DDS domain id (default $FORMATION_DDS_DOMAIN or 0)
-  int max_participants = 101;   ///< loopback config: processes on this host (as loopback.xml)
+  int domain = 0;              ///< DDS domain id (default $FORMATION_DDS_DOMAIN or 0)
+  int max_participants = 101;  ///< loopback config: processes on this host (as loopback.xml)
 };
 
 /// Adds --domain and --max-participants to a subcommand.

@@ -17,24 +17,30 @@ void TakeLoaned(dds_entity_t reader, F&& on_sample) {
   dds_sample_info_t infos[kBatch];
   for (;;) {
     samples[0] = nullptr;
-    const dds_return_t n = tp::Check(dds_take(reader, samples, infos, kBatch, kBatch), "dds_take (built-in topic)");
-    for (dds_return_t i = 0; i < n; ++i) on_sample(*static_cast<const Sample*>(samples[i]), infos[i]);
+    const dds_return_t n =
+        tp::Check(dds_take(reader, samples, infos, kBatch, kBatch), "dds_take (built-in topic)");
+    for (dds_return_t i = 0; i < n; ++i)
+      on_sample(*static_cast<const Sample*>(samples[i]), infos[i]);
     if (n > 0) dds_return_loan(reader, samples, n);
     if (static_cast<std::size_t>(n) < kBatch) return;
   }
 }
 
-dds_entity_t BuiltinReader(const tp::Participant& participant, dds_entity_t topic, const char* what) {
-  return static_cast<dds_entity_t>(
-      tp::Check(dds_create_reader(participant.Handle(), topic, nullptr, nullptr), "dds_create_reader", what));
+dds_entity_t BuiltinReader(const tp::Participant& participant, dds_entity_t topic,
+                           const char* what) {
+  return static_cast<dds_entity_t>(tp::Check(
+      dds_create_reader(participant.Handle(), topic, nullptr, nullptr), "dds_create_reader", what));
 }
 
 }  // namespace
 
 Discovery::Discovery(const tp::Participant& participant)
-    : participant_reader_(BuiltinReader(participant, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, "DCPSParticipant")),
-      publication_reader_(BuiltinReader(participant, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, "DCPSPublication")),
-      subscription_reader_(BuiltinReader(participant, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, "DCPSSubscription")) {
+    : participant_reader_(
+          BuiltinReader(participant, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, "DCPSParticipant")),
+      publication_reader_(
+          BuiltinReader(participant, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, "DCPSPublication")),
+      subscription_reader_(
+          BuiltinReader(participant, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, "DCPSSubscription")) {
   dds_guid_t guid;
   tp::Check(dds_get_guid(participant.Handle(), &guid), "dds_get_guid");
   self_key_ = GuidString(guid);
@@ -51,7 +57,8 @@ std::vector<dds_entity_t> Discovery::Conditions() const {
 
 void Discovery::Poll() {
   TakeLoaned<dds_builtintopic_participant_t>(
-      participant_reader_.Handle(), [&](const dds_builtintopic_participant_t& p, const dds_sample_info_t& info) {
+      participant_reader_.Handle(),
+      [&](const dds_builtintopic_participant_t& p, const dds_sample_info_t& info) {
         const std::string key = GuidString(p.key);
         if (info.instance_state != DDS_IST_ALIVE) {
           participants_.erase(key);
@@ -115,7 +122,8 @@ std::vector<const EndpointInfo*> Discovery::TopicEndpoints(const std::string& to
 
 std::string Discovery::Describe(const std::string& participant_key) const {
   auto it = participants_.find(participant_key);
-  if (it == participants_.end() || (it->second.process.empty() && !it->second.pid)) return participant_key;
+  if (it == participants_.end() || (it->second.process.empty() && !it->second.pid))
+    return participant_key;
   const ParticipantInfo& p = it->second;
   std::string s = p.process.empty() ? "?" : p.process;
   if (p.pid) s += "[" + std::to_string(*p.pid) + "]";

@@ -33,16 +33,19 @@ int main(int argc, char** argv) {
 
   spy::ListOptions list_o;
   CLI::App* list = app.add_subcommand(
-      "list", "participants (host, process, pid) and every topic with its type, writers, readers and QoS");
+      "list",
+      "participants (host, process, pid) and every topic with its type, writers, readers and QoS");
   spy::AddListOptions(*list, list_o);
 
   spy::EchoOptions echo_o;
   CLI::App* echo = app.add_subcommand(
-      "echo", "print samples of a project topic as JSON lines (IDL field names + source_timestamp_ns)");
+      "echo",
+      "print samples of a project topic as JSON lines (IDL field names + source_timestamp_ns)");
   spy::AddEchoOptions(*echo, echo_o);
 
   spy::WaitForOptions wait_o;
-  CLI::App* wait_for = app.add_subcommand("wait-for", "exit 0 once N robot processes are alive (for scripts)");
+  CLI::App* wait_for =
+      app.add_subcommand("wait-for", "exit 0 once N robot processes are alive (for scripts)");
   spy::AddWaitForOptions(*wait_for, wait_o);
 
   spy::RecordOptions record_o;

@@ -54,9 +54,12 @@ namespace {
 // The profile of message type T with a given writer lease (readers: infinite).
 template <class T>
 tp::Qos Profile(tp::Duration lease) {
-  if constexpr (std::is_same_v<T, formation_msgs_WorldTick>) return tp::qos::WorldTick(lease);
-  else if constexpr (std::is_same_v<T, formation_msgs_RobotOutput>) return tp::qos::RobotOutput(lease);
-  else return tp::TopicTraits<T>::DefaultQos();
+  if constexpr (std::is_same_v<T, formation_msgs_WorldTick>)
+    return tp::qos::WorldTick(lease);
+  else if constexpr (std::is_same_v<T, formation_msgs_RobotOutput>)
+    return tp::qos::RobotOutput(lease);
+  else
+    return tp::TopicTraits<T>::DefaultQos();
 }
 
 template <class T>
@@ -65,7 +68,8 @@ tp::Qos ReaderQos(const TopicSpec& spec, bool best_effort) {
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED);
   dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_INFINITY);
   dds_qset_deadline(q.get(), DDS_INFINITY);
-  if (best_effort && !spec.transient_local) dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  if (best_effort && !spec.transient_local)
+    dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
   return q;
 }
 
@@ -102,7 +106,8 @@ class TypedTap final : public Tap {
   uint32_t MatchedWriters() const override { return reader_.MatchedCount(); }
   uint32_t AliveWriters() const override {
     dds_liveliness_changed_status_t s{};
-    tp::Check(dds_get_liveliness_changed_status(reader_.Handle(), &s), "dds_get_liveliness_changed_status");
+    tp::Check(dds_get_liveliness_changed_status(reader_.Handle(), &s),
+              "dds_get_liveliness_changed_status");
     return s.alive_count;
   }
 
@@ -139,7 +144,8 @@ class TypedPublisher final : public Publisher {
     tp::Check(dds_get_guid(participant_, &own), "dds_get_guid");
     uint32_t remote = 0;
     for (dds_return_t i = 0; i < std::min<dds_return_t>(n, 256); ++i) {
-      dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(writer_.Handle(), handles[i]);
+      dds_builtintopic_endpoint_t* e =
+          dds_get_matched_subscription_data(writer_.Handle(), handles[i]);
       if (e == nullptr) continue;
       if (std::memcmp(&e->participant_key, &own, sizeof own) != 0) ++remote;
       dds_builtintopic_free_endpoint(e);
@@ -158,22 +164,33 @@ class TypedPublisher final : public Publisher {
 
 }  // namespace
 
-std::unique_ptr<Tap> MakeTap(const tp::Participant& participant, const TopicSpec& spec, bool best_effort) {
-  if (spec.name == tp::kWorldTickTopic) return std::make_unique<TypedTap<formation_msgs_WorldTick>>(participant, spec, best_effort);
-  if (spec.name == tp::kRobotOutputTopic) return std::make_unique<TypedTap<formation_msgs_RobotOutput>>(participant, spec, best_effort);
-  if (spec.name == tp::kObstaclesTopic) return std::make_unique<TypedTap<formation_msgs_ObstacleSet>>(participant, spec, best_effort);
-  if (spec.name == tp::kMissionTopic) return std::make_unique<TypedTap<formation_msgs_Mission>>(participant, spec, best_effort);
-  if (spec.name == tp::kReadyTopic) return std::make_unique<TypedTap<formation_msgs_Ready>>(participant, spec, best_effort);
+std::unique_ptr<Tap> MakeTap(const tp::Participant& participant, const TopicSpec& spec,
+                             bool best_effort) {
+  if (spec.name == tp::kWorldTickTopic)
+    return std::make_unique<TypedTap<formation_msgs_WorldTick>>(participant, spec, best_effort);
+  if (spec.name == tp::kRobotOutputTopic)
+    return std::make_unique<TypedTap<formation_msgs_RobotOutput>>(participant, spec, best_effort);
+  if (spec.name == tp::kObstaclesTopic)
+    return std::make_unique<TypedTap<formation_msgs_ObstacleSet>>(participant, spec, best_effort);
+  if (spec.name == tp::kMissionTopic)
+    return std::make_unique<TypedTap<formation_msgs_Mission>>(participant, spec, best_effort);
+  if (spec.name == tp::kReadyTopic)
+    return std::make_unique<TypedTap<formation_msgs_Ready>>(participant, spec, best_effort);
   throw std::logic_error("not a project topic: " + std::string(spec.name));
 }
 
 std::unique_ptr<Publisher> MakePublisher(const tp::Participant& participant, const TopicSpec& spec,
                                          tp::Duration lease) {
-  if (spec.name == tp::kWorldTickTopic) return std::make_unique<TypedPublisher<formation_msgs_WorldTick>>(participant, spec, lease);
-  if (spec.name == tp::kRobotOutputTopic) return std::make_unique<TypedPublisher<formation_msgs_RobotOutput>>(participant, spec, lease);
-  if (spec.name == tp::kObstaclesTopic) return std::make_unique<TypedPublisher<formation_msgs_ObstacleSet>>(participant, spec, lease);
-  if (spec.name == tp::kMissionTopic) return std::make_unique<TypedPublisher<formation_msgs_Mission>>(participant, spec, lease);
-  if (spec.name == tp::kReadyTopic) return std::make_unique<TypedPublisher<formation_msgs_Ready>>(participant, spec, lease);
+  if (spec.name == tp::kWorldTickTopic)
+    return std::make_unique<TypedPublisher<formation_msgs_WorldTick>>(participant, spec, lease);
+  if (spec.name == tp::kRobotOutputTopic)
+    return std::make_unique<TypedPublisher<formation_msgs_RobotOutput>>(participant, spec, lease);
+  if (spec.name == tp::kObstaclesTopic)
+    return std::make_unique<TypedPublisher<formation_msgs_ObstacleSet>>(participant, spec, lease);
+  if (spec.name == tp::kMissionTopic)
+    return std::make_unique<TypedPublisher<formation_msgs_Mission>>(participant, spec, lease);
+  if (spec.name == tp::kReadyTopic)
+    return std::make_unique<TypedPublisher<formation_msgs_Ready>>(participant, spec, lease);
   throw std::logic_error("not a project topic: " + std::string(spec.name));
 }
 

@@ -77,17 +77,20 @@ Json ReadRecordingIndex(const std::filesystem::path& dir) {
     throw SpyError(kFailure, p.string() + ": not valid JSON: " + e.what());
   }
   if (!j.is_object() || j.value("format", "") != kRecordingFormat) {
-    throw SpyError(kFailure, p.string() + ": not a formation_spy recording index (\"format\" is not \"" +
+    throw SpyError(kFailure, p.string() +
+                                 ": not a formation_spy recording index (\"format\" is not \"" +
                                  kRecordingFormat + "\")");
   }
   if (j.value("version", 0) != kRecordingVersion) {
-    throw SpyError(kFailure, p.string() + ": recording format version " + j.value("version", Json(0)).dump() +
-                                 ", this formation_spy reads version " + std::to_string(kRecordingVersion));
+    throw SpyError(kFailure,
+                   p.string() + ": recording format version " + j.value("version", Json(0)).dump() +
+                       ", this formation_spy reads version " + std::to_string(kRecordingVersion));
   }
   return j;
 }
 
-std::vector<RecordedSample> ReadTopicFile(const std::filesystem::path& dir, const std::string& topic) {
+std::vector<RecordedSample> ReadTopicFile(const std::filesystem::path& dir,
+                                          const std::string& topic) {
   std::vector<RecordedSample> out;
   const std::filesystem::path p = dir / RecordingFileName(topic);
   std::ifstream in(p);

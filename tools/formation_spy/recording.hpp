@@ -48,9 +48,9 @@ class LineFile {
 struct RecordedSample {
   double t_s = 0;
   long long source_timestamp_ns = 0;
-  bool valid = true;          ///< false: a state change
-  std::string instance_state; ///< state changes: "disposed" / "no_writers"
-  Json data;                  ///< "sample" (valid) or "key" (state change)
+  bool valid = true;           ///< false: a state change
+  std::string instance_state;  ///< state changes: "disposed" / "no_writers"
+  Json data;                   ///< "sample" (valid) or "key" (state change)
 };
 
 /// Reads DIR/recording.json and checks format and version (SpyError kFailure
@@ -59,6 +59,7 @@ Json ReadRecordingIndex(const std::filesystem::path& dir);
 
 /// Reads the lines of one topic file of a recording; a missing file gives
 /// an empty list; a malformed line throws SpyError(kFailure) "FILE:LINE: ...".
-std::vector<RecordedSample> ReadTopicFile(const std::filesystem::path& dir, const std::string& topic);
+std::vector<RecordedSample> ReadTopicFile(const std::filesystem::path& dir,
+                                          const std::string& topic);
 
 }  // namespace formation::spy

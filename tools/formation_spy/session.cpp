@@ -23,7 +23,9 @@ Session::Session(const DdsOptions& options, transport::ShutdownSignals& signals)
   signals_.Watch(stop_);
 }
 
-Session::~Session() { signals_.Unwatch(); }
+Session::~Session() {
+  signals_.Unwatch();
+}
 
 void Session::Wait(transport::Duration timeout) {
   dds_attach_t triggered[16];
@@ -39,7 +41,8 @@ std::vector<const TopicSpec*> SelectTopics(const std::vector<std::string>& names
   for (const std::string& n : names) {
     const TopicSpec* t = FindProjectTopic(n);
     if (t == nullptr) {
-      throw SpyError(kUsage, "--topics: '" + n + "' is not a project topic (" + ProjectTopicNames() + ")");
+      throw SpyError(kUsage,
+                     "--topics: '" + n + "' is not a project topic (" + ProjectTopicNames() + ")");
     }
     bool dup = false;
     for (const TopicSpec* o : out) dup = dup || o == t;

@@ -17,13 +17,14 @@ enum class CentreLawKind : std::uint8_t {
 /// Force law of the virtual centre, set by the planner.
 struct CentreLaw {
   CentreLawKind kind = CentreLawKind::kNone;
-  Vec2 force_N = Vec2::Zero();        ///< constant force; for sinusoidal, x component [N]
-  double amplitude_N = 0.0;           ///< sinusoidal: amplitude of the y force [N]
-  double length_m = 1.0;              ///< sinusoidal: f_y = amplitude sin(x_cv / length) [m]
-  std::vector<Vec2> waypoints_m;      ///< waypoint law: the points to visit, in order [m]
-  double waypoint_gain_Npm = 4.0;     ///< waypoint law: f = gain (w - c), then bounded [N/m]
-  double max_force_N = 8.0;           ///< waypoint law: bound on |f| [N]
-  double waypoint_tolerance_m = 0.2;  ///< waypoint law: switch to the next one inside this radius [m]
+  Vec2 force_N = Vec2::Zero();     ///< constant force; for sinusoidal, x component [N]
+  double amplitude_N = 0.0;        ///< sinusoidal: amplitude of the y force [N]
+  double length_m = 1.0;           ///< sinusoidal: f_y = amplitude sin(x_cv / length) [m]
+  std::vector<Vec2> waypoints_m;   ///< waypoint law: the points to visit, in order [m]
+  double waypoint_gain_Npm = 4.0;  ///< waypoint law: f = gain (w - c), then bounded [N/m]
+  double max_force_N = 8.0;        ///< waypoint law: bound on |f| [N]
+  double waypoint_tolerance_m =
+      0.2;  ///< waypoint law: switch to the next one inside this radius [m]
 };
 
 /// State of the virtual centre (the point mass of Eq. 4).

@@ -14,9 +14,9 @@ namespace formation {
 
 /// Geometry of the active agents about the centre at one instant.
 struct FormationShape {
-  double predicted_radius_m = 0.0;    ///< r* for the number of agents (force balance)
-  double max_radius_error_m = 0.0;    ///< max_k | |p_k - c| - r* |
-  double max_gap_error_rad = 0.0;     ///< max over neighbours of |gap - 2 pi / N|
+  double predicted_radius_m = 0.0;  ///< r* for the number of agents (force balance)
+  double max_radius_error_m = 0.0;  ///< max_k | |p_k - c| - r* |
+  double max_gap_error_rad = 0.0;   ///< max over neighbours of |gap - 2 pi / N|
   double min_pair_distance_m = std::numeric_limits<double>::infinity();
 };
 
@@ -31,7 +31,7 @@ double MinObstacleClearance(std::span<const Obstacle> obstacles, std::span<const
 
 /// Tolerances that define "the formation has converged".
 struct ConvergenceTolerance {
-  double radius_fraction = 0.05;    ///< |r - r*| <= fraction * r*
+  double radius_fraction = 0.05;         ///< |r - r*| <= fraction * r*
   double gap_rad = 0.17453292519943295;  ///< |gap - 2 pi/N| <= 10 degrees
 };
 
@@ -66,8 +66,8 @@ class RunMetrics {
 /// Tracking statistics of one robot in one mode.
 struct ModeErrorStats {
   long long samples = 0;
-  Eigen::Vector3d sum_sq = Eigen::Vector3d::Zero();  ///< sums of rho_e^2, phi_e^2, theta_e^2
-  Eigen::Vector3d max_abs = Eigen::Vector3d::Zero(); ///< max |rho_e|, |phi_e|, |theta_e|
+  Eigen::Vector3d sum_sq = Eigen::Vector3d::Zero();   ///< sums of rho_e^2, phi_e^2, theta_e^2
+  Eigen::Vector3d max_abs = Eigen::Vector3d::Zero();  ///< max |rho_e|, |phi_e|, |theta_e|
   Eigen::Vector3d Rms() const {
     return samples > 0 ? Eigen::Vector3d((sum_sq / static_cast<double>(samples)).cwiseSqrt())
                        : Eigen::Vector3d::Zero();
@@ -79,12 +79,12 @@ struct RobotTrackingStats {
   int robot_id = 0;
   std::array<ModeErrorStats, 3> by_mode{};  ///< indexed by TrackingMode
   int mode_switches = 0;
-  double peak_torque_Nm = 0.0;              ///< max |tau_L|, |tau_R|
-  double saturated_s = 0.0;                 ///< time with |v| or |omega| at its limit
-  double max_speed_mps = 0.0;               ///< max |v| seen
-  double max_turn_rate_radps = 0.0;         ///< max |omega| seen
-  double max_batch_end_error_m = 0.0;       ///< max |p - p_ref| at the last sample of a batch
-  double final_position_error_m = 0.0;      ///< |p - p_ref| at the last sample
+  double peak_torque_Nm = 0.0;          ///< max |tau_L|, |tau_R|
+  double saturated_s = 0.0;             ///< time with |v| or |omega| at its limit
+  double max_speed_mps = 0.0;           ///< max |v| seen
+  double max_turn_rate_radps = 0.0;     ///< max |omega| seen
+  double max_batch_end_error_m = 0.0;   ///< max |p - p_ref| at the last sample of a batch
+  double final_position_error_m = 0.0;  ///< |p - p_ref| at the last sample
 };
 
 /// Accumulates the execution-layer metrics of a robot team.
@@ -94,8 +94,8 @@ class TrackingMetrics {
 
   /// Adds one robot's sample: its true state, the reference and the tracker's
   /// output; `batch_end` marks the last sample of a batch.
-  void Add(int robot_id, const RobotState& pose, const Reference& ref,
-           const TrackingOutput& out, const RobotParams& limits, double dt_s, bool batch_end);
+  void Add(int robot_id, const RobotState& pose, const Reference& ref, const TrackingOutput& out,
+           const RobotParams& limits, double dt_s, bool batch_end);
   /// Adds the team geometry of the true robots at one sample.
   void AddTeam(std::span<const Vec2> positions, std::span<const Obstacle> obstacles);
 

@@ -20,11 +20,11 @@ namespace formation {
 
 /// Point-mass agent of Eq. 1 (also the virtual centre of Eq. 4).
 struct AgentParams {
-  double mass_kg = 1.0;            ///< M [kg]
-  double damping_Nspm = 1.0;       ///< B [N s/m]
-  double extra_damping_Nspm = 9.0; ///< k_d [N s/m], damping added by the controller
-  double charge_C = 1.0;           ///< q [C], identical for every agent
-  double max_speed_mps = 0.0;      ///< optional agent speed limit [m/s]; 0 = none (paper)
+  double mass_kg = 1.0;             ///< M [kg]
+  double damping_Nspm = 1.0;        ///< B [N s/m]
+  double extra_damping_Nspm = 9.0;  ///< k_d [N s/m], damping added by the controller
+  double charge_C = 1.0;            ///< q [C], identical for every agent
+  double max_speed_mps = 0.0;       ///< optional agent speed limit [m/s]; 0 = none (paper)
 };
 
 /// Formation control of Eqs. 2-3.
@@ -36,8 +36,12 @@ struct FormationParams {
 
 /// Paper's scaling of the gains with alpha (model notes 1: use the numbers,
 /// k_sk = 33.3 alpha, k_r = 111.1 alpha^2).
-inline double ScaledAttractionGain(double alpha_m) { return 33.3 * alpha_m; }
-inline double ScaledRepulsionGain(double alpha_m) { return 111.1 * alpha_m * alpha_m; }
+inline double ScaledAttractionGain(double alpha_m) {
+  return 33.3 * alpha_m;
+}
+inline double ScaledRepulsionGain(double alpha_m) {
+  return 111.1 * alpha_m * alpha_m;
+}
 
 /// What an agent freezes when it first enters an obstacle's influence zone.
 enum class EntryForce : std::uint8_t {
@@ -96,8 +100,8 @@ struct ObstacleContact {
 
 /// On-board navigation state of one agent.
 struct AgentState {
-  Vec2 p_m = Vec2::Zero();     ///< position [m]
-  Vec2 v_mps = Vec2::Zero();   ///< velocity [m/s]
+  Vec2 p_m = Vec2::Zero();                                ///< position [m]
+  Vec2 v_mps = Vec2::Zero();                              ///< velocity [m/s]
   std::array<ObstacleContact, kMaxObstacles> contacts{};  ///< one per obstacle
 };
 
@@ -148,7 +152,8 @@ Vec2 CentreForce(const NavigationModel& model, const CentreState& centre,
                  const TeamObstacleSummary& summary);
 
 /// Point-mass acceleration of Eq. 1: (f - (B + k_d) v) / M.
-inline Vec2 PointMassAcceleration(const AgentParams& agent, const Vec2& force_N, const Vec2& v_mps) {
+inline Vec2 PointMassAcceleration(const AgentParams& agent, const Vec2& force_N,
+                                  const Vec2& v_mps) {
   return (force_N - (agent.damping_Nspm + agent.extra_damping_Nspm) * v_mps) / agent.mass_kg;
 }
 
@@ -178,8 +183,8 @@ struct AgentSlot {
 /// Buffers StepNavigationTeam reuses from sample to sample (no allocation
 /// once they have grown to the team size).
 struct NavigationScratch {
-  repulsion::TeamColumns columns;  ///< the exchange in columns
-  repulsion::NearList near;        ///< far-field option: near peers of a group of agents
+  repulsion::TeamColumns columns;             ///< the exchange in columns
+  repulsion::NearList near;                   ///< far-field option: near peers of a group of agents
   std::vector<repulsion::NearList> job_near;  ///< the same, one per parallel job
 };
 

@@ -10,12 +10,12 @@ enum class ObstacleShape : std::uint8_t { kRectangle = 0, kCircle = 1 };
 
 /// A static obstacle. Validated by the scenario loader (positive sizes).
 struct Obstacle {
-  int id = 0;                                ///< unique id within the scenario
+  int id = 0;  ///< unique id within the scenario
   ObstacleShape shape = ObstacleShape::kRectangle;
-  Vec2 centre_m = Vec2::Zero();              ///< centre of the obstacle [m]
-  Vec2 half_extent_m = Vec2(1.0, 1.0);       ///< rectangle half side lengths (axis aligned) [m]
-  double radius_m = 1.0;                     ///< circle radius [m]
-  double influence_m = 1.0;                  ///< r_a: width of the influence zone beyond the boundary [m]
+  Vec2 centre_m = Vec2::Zero();         ///< centre of the obstacle [m]
+  Vec2 half_extent_m = Vec2(1.0, 1.0);  ///< rectangle half side lengths (axis aligned) [m]
+  double radius_m = 1.0;                ///< circle radius [m]
+  double influence_m = 1.0;  ///< r_a: width of the influence zone beyond the boundary [m]
 };
 
 /// Nearest boundary point and signed distance of a point to an obstacle.

@@ -16,19 +16,19 @@ namespace formation {
 
 /// The batch schedule of Section V (model notes 5).
 struct IntegratedSchedule {
-  double hold_s = 20.0;           ///< reference held at the initial pose so the heading aligns [s]
-  double batch_s = 3.0;           ///< length of one batch [s]
-  double generation_s = 1.0;      ///< navigation runs this long at the start of each batch [s]
-  double waypoint_period_s = 0.1; ///< one waypoint every period (10 per batch) [s]
+  double hold_s = 20.0;            ///< reference held at the initial pose so the heading aligns [s]
+  double batch_s = 3.0;            ///< length of one batch [s]
+  double generation_s = 1.0;       ///< navigation runs this long at the start of each batch [s]
+  double waypoint_period_s = 0.1;  ///< one waypoint every period (10 per batch) [s]
 };
 
 /// Reference trajectory of a tracking-only scenario: a unicycle that starts
 /// at `start` and drives with constant (v, omega) until stop_time_s.
 struct UnicycleReferenceSpec {
-  RobotState start;               ///< x, y, theta used; v and omega below
-  double v_mps = 0.0;             ///< reference speed along its heading (negative: drives backwards) [m/s]
-  double omega_radps = 0.0;       ///< reference turn rate [rad/s]
-  double stop_time_s = 1e9;       ///< the reference stops here [s]
+  RobotState start;    ///< x, y, theta used; v and omega below
+  double v_mps = 0.0;  ///< reference speed along its heading (negative: drives backwards) [m/s]
+  double omega_radps = 0.0;  ///< reference turn rate [rad/s]
+  double stop_time_s = 1e9;  ///< the reference stops here [s]
 };
 
 /// Desired trajectory of the tracking-only scenario at time t_s.
@@ -93,9 +93,9 @@ struct OnboardInput {
 };
 
 struct OnboardOutput {
-  PeerState published;       ///< navigation state to publish for the next sample
-  Reference reference;       ///< desired trajectory used at this sample
-  TrackingOutput tracking;   ///< torques, mode, errors
+  PeerState published;      ///< navigation state to publish for the next sample
+  Reference reference;      ///< desired trajectory used at this sample
+  TrackingOutput tracking;  ///< torques, mode, errors
   OnboardPhase phase = OnboardPhase::kHold;
   bool batch_started = false;  ///< this sample was a reset
 };

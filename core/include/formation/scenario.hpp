@@ -21,9 +21,9 @@ enum class ScenarioKind : std::uint8_t {
 };
 
 struct RobotSpec {
-  int id = 0;                       ///< unique robot id (>= 0)
-  Vec2 position_m = Vec2::Zero();   ///< initial position [m]
-  double heading_rad = 0.0;         ///< initial heading (integrated/tracking runs) [rad]
+  int id = 0;                      ///< unique robot id (>= 0)
+  Vec2 position_m = Vec2::Zero();  ///< initial position [m]
+  double heading_rad = 0.0;        ///< initial heading (integrated/tracking runs) [rad]
 };
 
 enum class FaultKind : std::uint8_t {
@@ -53,12 +53,12 @@ struct Scenario {
   OutputSpec output;
 
   // Execution layer (tracking and integrated scenarios).
-  RobotParams robot;                 ///< differential-drive robot of every team member
-  int robot_substeps = 10;           ///< world integration substeps per sample
-  DisturbanceParams disturbance;     ///< tau_d on every robot (zero by default)
-  TrackingParams tracking;           ///< sliding-mode controller
-  IntegratedSchedule schedule;       ///< batches of Section V (integrated scenarios)
-  UnicycleReferenceSpec reference;   ///< the desired trajectory (tracking scenarios)
+  RobotParams robot;                ///< differential-drive robot of every team member
+  int robot_substeps = 10;          ///< world integration substeps per sample
+  DisturbanceParams disturbance;    ///< tau_d on every robot (zero by default)
+  TrackingParams tracking;          ///< sliding-mode controller
+  IntegratedSchedule schedule;      ///< batches of Section V (integrated scenarios)
+  UnicycleReferenceSpec reference;  ///< the desired trajectory (tracking scenarios)
 
   /// The on-board software's constant definition, as every robot holds it.
   OnboardModel Onboard() const { return {navigation, robot, tracking, schedule}; }

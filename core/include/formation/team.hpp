@@ -85,10 +85,10 @@ struct RobotTeamState {
 /// What one robot did at one sample: the inputs it saw and what it output.
 struct MemberSample {
   int robot_id = 0;
-  RobotState pose;           ///< true state at the start of the sample
-  PeerState nav;             ///< navigation state at the start of the sample (as published)
+  RobotState pose;               ///< true state at the start of the sample
+  PeerState nav;                 ///< navigation state at the start of the sample (as published)
   Vec2 centre_m = Vec2::Zero();  ///< centre copy at the start of the sample
-  int zone_phase = 0;        ///< highest obstacle phase at the start of the sample
+  int zone_phase = 0;            ///< highest obstacle phase at the start of the sample
   OnboardOutput out;
 };
 

@@ -24,6 +24,8 @@ inline constexpr int kMaxRobots = 1024;
 inline constexpr int kMaxRobotId = kMaxRobots * 1000 - 1;
 
 /// 2-D cross product (z component of a x b).
-inline double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+inline double Cross(const Vec2& a, const Vec2& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 }  // namespace formation

@@ -44,8 +44,8 @@ class TrajectoryWriter {
   void Close();
 
  private:
-  void Submit();       // hands the current batch to the thread
-  void Run();          // the writer thread
+  void Submit();        // hands the current batch to the thread
+  void Run();           // the writer thread
   void RethrowError();  // producer side: the thread's error, if any
 
   CsvFile file_;
