@@ -14,9 +14,13 @@
 #   --only LIST         start only these processes on this host, e.g.
 #                       world,planner,robot_1 (the others run elsewhere or
 #                       not at all; default: all)
+#   --secure DIR        DDS Security (docs/security.md): every process with its
+#                       own identity from DIR (launch_scripts/make_security.sh
+#                       DIR --scenario SCENARIO); nothing starts if one is missing
 #   -h, --help          this text
 # Environment: BUILD_DIR (default build/), CYCLONEDDS_URI (default: a
-# loopback-only configuration made by the nodes themselves).
+# loopback-only configuration made by the nodes themselves; with --secure,
+# transport/config/loopback.xml; the security element goes on top of either).
 #
 # The run directory gets logs/ with one log per process and pids (name pid),
 # written as the processes start, in DIR.logs/ while the run is going on.
@@ -28,7 +32,7 @@ build_dir=${BUILD_DIR:-$root/build}
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 die() { echo "run_scenario: $*" >&2; exit 2; }
 
-scenario="" out="" domain="" realtime=0 lease=1 startup=30 plots=1 log_level=info only=""
+scenario="" out="" domain="" realtime=0 lease=1 startup=30 plots=1 log_level=info only="" secure=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -40,6 +44,7 @@ while [ $# -gt 0 ]; do
     --no-plots) plots=0; shift ;;
     --log-level) log_level=${2:?--log-level needs a level}; shift 2 ;;
     --only) only=${2:?--only needs a list}; shift 2 ;;
+    --secure) secure=${2:?--secure needs the directory made by make_security.sh}; shift 2 ;;
     -*) die "unknown option $1 (see --help)" ;;
     *) [ -z "$scenario" ] || die "one scenario only (got '$scenario' and '$1')"; scenario=$1; shift ;;
   esac
@@ -69,6 +74,26 @@ except Exception as e:
 PY
 )
 [ ${#ids[@]} -gt 0 ] || die "no robots in $scenario"
+
+wanted() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
+
+# --secure: every process's CYCLONEDDS_URI (the base configuration plus its
+# own Domain/Security element), all made before anything starts, so that a
+# missing identity stops the run here with the name of the missing file.
+declare -A secure_uri=()
+if [ -n "$secure" ]; then
+  # shellcheck source=secure_env.sh
+  . "$root/launch_scripts/secure_env.sh"
+  secure_base=${CYCLONEDDS_URI:-}
+  # Looked up once (dpkg -L is slow), not once per process.
+  FORMATION_SECURITY_PLUGIN_DIR=$(formation_secure_plugin_dir) || die "--secure: no DDS Security plugins"
+  export FORMATION_SECURITY_PLUGIN_DIR
+  for n in world planner $(printf 'robot_%s ' "${ids[@]}"); do
+    wanted "$n" || continue
+    secure_uri[$n]=$(formation_secure_uri "$secure" "$n" "$secure_base") ||
+      die "--secure $secure: no usable identity for $n (nothing started; make it with launch_scripts/make_security.sh $secure --scenario $scenario)"
+  done
+fi
 
 # A private DDS domain: the first one whose lock we can take (held until we exit).
 lockdir=${TMPDIR:-/tmp}/formation_dds_domains
@@ -117,12 +142,14 @@ cleanup() {
 trap cleanup EXIT
 trap 'echo "run_scenario: interrupted" >&2; exit 130' INT TERM
 
-wanted() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
-
 start() {  # start NAME COMMAND...
   local name=$1; shift
   wanted "$name" || return 0
-  "$@" >"$logs/$name.log" 2>&1 &
+  if [ -n "$secure" ]; then
+    CYCLONEDDS_URI=${secure_uri[$name]} "$@" >"$logs/$name.log" 2>&1 &
+  else
+    "$@" >"$logs/$name.log" 2>&1 &
+  fi
   pids[$name]=$!
   echo "$name ${pids[$name]}" >>"$logs/pids"
 }
@@ -134,10 +161,11 @@ start planner "$build_dir/planner_node/planner_node" "$scenario" "${common[@]}"
 for id in "${ids[@]}"; do
   start "robot_$id" "$build_dir/robot_node/robot_node" "$scenario" --id "$id" "${common[@]}" "${rt[@]}"
 done
+security=""; [ -n "$secure" ] && security=" with DDS Security ($secure)"
 if [ -z "$only" ]; then
-  echo "run_scenario: $name on DDS domain $domain: world, planner and ${#ids[@]} robots (logs: $logs)"
+  echo "run_scenario: $name on DDS domain $domain$security: world, planner and ${#ids[@]} robots (logs: $logs)"
 else
-  echo "run_scenario: $name on DDS domain $domain: $(cut -d' ' -f1 "$logs/pids" 2>/dev/null | tr '\n' ' ')only (logs: $logs)"
+  echo "run_scenario: $name on DDS domain $domain$security: $(cut -d' ' -f1 "$logs/pids" 2>/dev/null | tr '\n' ' ')only (logs: $logs)"
 fi
 
 # The world decides the run: wait for it (or, without a local world, for

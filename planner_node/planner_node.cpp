@@ -31,9 +31,11 @@ struct Interrupted : std::runtime_error {
 int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSignals& signals) {
   tp::Participant participant(options.node.domain);
   auto mission_topic = tp::MakeTopic<formation_msgs_Mission>(participant);
-  auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(options.node.lease()));
+  auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(
+      participant, tp::qos::WorldTick(options.node.lease()));
   tp::Writer<formation_msgs_Mission> mission_writer(participant, mission_topic, tp::qos::Mission());
-  tp::Reader<formation_msgs_WorldTick> tick_reader(participant, tick_topic, tp::qos::WorldTick(options.node.lease()), 4);
+  tp::Reader<formation_msgs_WorldTick> tick_reader(participant, tick_topic,
+                                                   tp::qos::WorldTick(options.node.lease()), 4);
   tp::ReadCondition tick_condition(tick_reader);
   tp::GuardCondition shutdown(participant);
   tp::WaitSet waitset(participant);
@@ -46,11 +48,16 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   std::vector<formation_msgs_Waypoint> waypoints;
   mission_writer.Write(tp::MissionFromScenario(scenario, waypoints));
   barrier.Announce();
-  spdlog::info("mission published: alpha {} m, centre law {}, {} waypoints", scenario.navigation.formation.alpha_m,
+  spdlog::info("mission published: alpha {} m, centre law {}, {} waypoints",
+               scenario.navigation.formation.alpha_m,
                static_cast<int>(scenario.navigation.centre_law.kind), waypoints.size());
 
-  // Stage 2: stay until the world has come and gone.
-  bool world_seen = false;
+  // Stage 2: stay until the world has come and gone. A planner started
+  // late (a restart mid-run) may match the world's tick writer only near the
+  // end of the run and never get a tick: the world's TRANSIENT_LOCAL ready
+  // announcement, which it holds until it exits, tells that it is there (and
+  // its disposal that it has gone).
+  bool world_seen = false, world_announced = false;
   long long last_step = -1;
   const Clock::time_point give_up = Clock::now() + options.node.startup_timeout();
   dds_attach_t triggered[4];
@@ -65,9 +72,16 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
         gone = true;
       }
     });
-    if (world_seen && (gone || tick_reader.MatchedCount() == 0)) break;
-    if (!world_seen && Clock::now() > give_up) {
-      throw std::runtime_error("no world_node ticked within " + std::to_string(options.node.startup_timeout_s) + " s");
+    barrier.Poll();
+    const bool announced_now = barrier.Ready().count("world") > 0;
+    if (announced_now && !world_announced)
+      spdlog::debug("the world is on the domain (ready announcement)");
+    const bool withdrawn = world_announced && !announced_now;
+    world_announced = world_announced || announced_now;
+    if (withdrawn || (world_seen && (gone || tick_reader.MatchedCount() == 0))) break;
+    if (!world_seen && !world_announced && Clock::now() > give_up) {
+      throw std::runtime_error("no world_node ticked within " +
+                               std::to_string(options.node.startup_timeout_s) + " s");
     }
     waitset.Wait(triggered, std::chrono::milliseconds(200));
   }
@@ -84,7 +98,9 @@ int main(int argc, char** argv) {
   CLI::App app{
       "planner_node: publishes the mission of a multi-process formation run (formation\n"
       "parameters, the virtual centre's force law or waypoints) and stays until the world ends."};
-  app.add_option("scenario", options.scenario_path, "scenario YAML file")->required()->check(CLI::ExistingFile);
+  app.add_option("scenario", options.scenario_path, "scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
   tp::AddNodeOptions(app, options.node);
   CLI11_PARSE(app, argc, argv);
   tp::SetUpLogging("planner", options.node.log_level);

@@ -3,6 +3,8 @@
 #include <unistd.h>
 #include <bit>
 #include <cerrno>
+#include <chrono>
+#include <ctime>
 #include <charconv>
 #include <cstdint>
 #include <cstring>
@@ -368,6 +370,13 @@ RunDirectory::RunDirectory(fs::path final_dir) : final_(std::move(final_dir)) {
   partial_ = final_.string() + ".partial";
   fs::remove_all(partial_);
   fs::create_directories(partial_);
+  // Until the run ends, status.json names the process writing it: a
+  // directory left by a crash says who was writing it and since when.
+  const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  char started[32];
+  std::strftime(started, sizeof started, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  WriteJson("status.json", {{"status", "running"}, {"pid", static_cast<long long>(::getpid())},
+                            {"started_utc", started}});
 }
 
 RunDirectory::~RunDirectory() {

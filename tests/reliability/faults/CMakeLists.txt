@@ -1,0 +1,48 @@
+# Fault tests (issue 7, docs/faults.md): bash scripts that start the real
+# nodes through launch_scripts/run_scenario.sh and inject faults — a frozen
+# robot (SIGSTOP/SIGCONT), a restarted robot or planner, the world crashing,
+# packet loss and delay (tc netem between network namespaces) — and a
+# secure run (run_scenario.sh --secure). Label "faults" (the secure run also
+# "security"). One at a time with the integration tests (RESOURCE_LOCK),
+# each with a TIMEOUT; exit 77 is a skip (no root / netns / tc / openssl).
+set(FORMATION_FAULTS_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+# formation_fault_test(NAME TIMEOUT_S LABELS SCRIPT [ARGS...])
+function(formation_fault_test name timeout labels script)
+  add_test(NAME faults.${name}
+           COMMAND bash ${FORMATION_FAULTS_DIR}/${script} ${ARGN}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(faults.${name} PROPERTIES
+    TIMEOUT ${timeout}
+    LABELS "${labels}"
+    RESOURCE_LOCK formation_integration
+    SKIP_RETURN_CODE 77
+    ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+endfunction()
+
+# 1. A robot frozen shorter than the lease (lockstep waits: == formation_sim)
+#    and longer (dropped, the rest re-form, the resumed robot is refused), at
+#    several simulated times.
+foreach(t 2 11)
+  formation_fault_test(freeze_short.at_${t}s 60 faults test_freeze_robot.sh short ${t})
+endforeach()
+foreach(t 2 8 15)
+  formation_fault_test(freeze_long.at_${t}s 60 faults test_freeze_robot.sh long ${t})
+endforeach()
+# 2. A robot killed and restarted with the same id: before and after the
+#    world has noticed.
+formation_fault_test(restart_robot.now_at_4s 60 faults test_restart_robot.sh now 4)
+formation_fault_test(restart_robot.after_at_10s 60 faults test_restart_robot.sh after 10)
+# 3. The planner killed and restarted.
+formation_fault_test(restart_planner 60 faults test_restart_planner.sh)
+# 4. Packet loss and delay between network namespaces (10 %, 5 ms; then
+#    with +-3 ms jitter, which reorders packets).
+formation_fault_test(netem.lockstep 90 faults test_netem.sh lockstep)
+formation_fault_test(netem.lockstep_reorder 90 faults test_netem.sh lockstep 10 5 3)
+formation_fault_test(netem.realtime 60 faults test_netem.sh realtime)
+# 5. What a crash of the world leaves.
+foreach(mode kill over term)
+  formation_fault_test(crash_record.${mode} 60 faults test_crash_record.sh ${mode})
+endforeach()
+# 6. run_scenario.sh --secure.
+formation_fault_test(secure_run 90 "faults;security" test_secure_run.sh)
