@@ -10,6 +10,7 @@
 
 #include "formation_io/scenario_file.hpp"
 #include "formation_transport/convert.hpp"
+#include "formation_transport/hostile.hpp"
 #include "formation_transport/node_runtime.hpp"
 #include "formation_transport/transport.hpp"
 
@@ -30,12 +31,20 @@ struct Interrupted : std::runtime_error {
 
 int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSignals& signals) {
   tp::Participant participant(options.node.domain);
+  // Hostile input (README, "Hostile input"): invalid ticks are dropped
+  // before the history, and only the participant that announced "world"
+  // may tell the planner that the run goes on or has ended.
+  tp::RejectionLog rejections;
+  const std::string tick_name(tp::kWorldTickTopic);
+  tp::SampleFilter<formation_msgs_WorldTick> tick_filter(tick_name, rejections, tp::CheckWorldTick);
+  tp::WriterDirectory directory;
   auto mission_topic = tp::MakeTopic<formation_msgs_Mission>(participant);
   auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(
       participant, tp::qos::WorldTick(options.node.lease()));
+  tick_filter.Install(tick_topic.Handle());
   tp::Writer<formation_msgs_Mission> mission_writer(participant, mission_topic, tp::qos::Mission());
-  tp::Reader<formation_msgs_WorldTick> tick_reader(participant, tick_topic,
-                                                   tp::qos::WorldTick(options.node.lease()), 4);
+  tp::Reader<formation_msgs_WorldTick> tick_reader(
+      participant, tick_topic, tp::qos::WorldTickReader(options.node.lease()), 8);
   tp::ReadCondition tick_condition(tick_reader);
   tp::GuardCondition shutdown(participant);
   tp::WaitSet waitset(participant);
@@ -43,6 +52,7 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   waitset.Attach(shutdown, 2);
   const tp::ScopedWatch watch(signals, shutdown);
   tp::Barrier barrier(participant, "planner", "planner");
+  barrier.SetRejectionLog(&rejections);
 
   // Stage 1: the mission (kept by DDS for late joiners).
   std::vector<formation_msgs_Waypoint> waypoints;
@@ -64,7 +74,18 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   while (true) {
     if (signals.Requested()) throw Interrupted();
     bool gone = false;
+    barrier.Poll();
+    const auto world = barrier.Owner("world");
     tick_reader.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+      // Before the world has announced itself its ticks cannot be told
+      // from an outsider's: they are ignored (the announcement suffices).
+      const auto writer = directory.Lookup(tick_reader.Handle(), info.publication_handle);
+      if (!world || !writer) return;
+      if (*writer != *world) {
+        rejections.Count(tick_name, tp::kImpostor);
+        tick_filter.Deny(info.publication_handle);
+        return;
+      }
       if (info.valid_data) {
         world_seen = true;
         last_step = t.step;
@@ -72,13 +93,14 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
         gone = true;
       }
     });
-    barrier.Poll();
+    const bool world_matched =
+        world && tp::WriterDirectory::MatchedParticipants(tick_reader.Handle()).count(*world) > 0;
     const bool announced_now = barrier.Ready().count("world") > 0;
     if (announced_now && !world_announced)
       spdlog::debug("the world is on the domain (ready announcement)");
     const bool withdrawn = world_announced && !announced_now;
     world_announced = world_announced || announced_now;
-    if (withdrawn || (world_seen && (gone || tick_reader.MatchedCount() == 0))) break;
+    if (withdrawn || (world_seen && (gone || !world_matched))) break;
     if (!world_seen && !world_announced && Clock::now() > give_up) {
       throw std::runtime_error("no world_node ticked within " +
                                std::to_string(options.node.startup_timeout_s) + " s");
@@ -87,6 +109,7 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   }
   spdlog::info("the world has finished (last tick {}); leaving", last_step);
   mission_writer.WaitForAcks(std::chrono::seconds(1));
+  spdlog::info("rejected samples: {}", rejections.Summary());
   return 0;
 }
 

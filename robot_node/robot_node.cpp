@@ -11,6 +11,9 @@
 #include <chrono>
 #include <map>
 #include <optional>
+#include <set>
+#include <thread>
+#include <climits>
 
 #include "formation/team.hpp"
 #include "formation_io/scenario_file.hpp"
@@ -52,21 +55,57 @@ struct PeerHistory {
   const formation_msgs_RobotOutput* Latest() const { return Find(latest_step); }
 };
 
+template <class Map>
+std::vector<typename Map::key_type> Keys(const Map& map) {
+  std::vector<typename Map::key_type> keys;
+  for (const auto& entry : map) keys.push_back(entry.first);
+  return keys;
+}
+
+std::set<int> ScenarioIds(const Scenario& scenario) {
+  std::set<int> ids;
+  for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
+  return ids;
+}
+
+/// `topic` with `filter` installed (before any reader is created on it).
+template <class T>
+tp::Topic<T> Filtered(tp::Topic<T> topic, tp::SampleFilterBase& filter) {
+  filter.Install(topic.Handle());
+  return topic;
+}
+
+const std::string kTick(tp::kWorldTickTopic), kOutput(tp::kRobotOutputTopic), kObstacles(tp::kObstaclesTopic),
+    kMission(tp::kMissionTopic);
+
 class RobotNode {
  public:
   RobotNode(const Scenario& scenario, const RobotOptions& options)
       : scenario_(scenario),
         options_(options),
         participant_(options.node.domain),
-        tick_topic_(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease()))),
+        tick_filter_(kTick, rejections_, tp::CheckWorldTick),
+        output_filter_(kOutput, rejections_,
+                       [ids = ScenarioIds(scenario)](const formation_msgs_RobotOutput& o) {
+                         std::string why = tp::CheckRobotOutput(o);
+                         if (why.empty() && !ids.count(o.robot_id)) why = tp::kUnknownRobot;
+                         return why;
+                       }),
+        obstacle_filter_(kObstacles, rejections_, tp::CheckObstacleSet),
+        mission_filter_(kMission, rejections_, tp::CheckMission),
+        tick_topic_(Filtered(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease())),
+                             tick_filter_)),
         output_topic_(tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease()))),
-        obstacle_topic_(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_)),
-        mission_topic_(tp::MakeTopic<formation_msgs_Mission>(participant_)),
-        tick_reader_(participant_, tick_topic_, tp::qos::WorldTick(options.node.lease()), 4),
-        output_reader_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease()), 64),
+        output_read_topic_(Filtered(
+            tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease())),
+            output_filter_)),
+        obstacle_topic_(Filtered(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_), obstacle_filter_)),
+        mission_topic_(Filtered(tp::MakeTopic<formation_msgs_Mission>(participant_), mission_filter_)),
+        tick_reader_(participant_, tick_topic_, tp::qos::WorldTickReader(options.node.lease()), 16),
+        output_reader_(participant_, output_read_topic_, tp::qos::RobotOutputReader(options.node.lease()), 64),
         output_writer_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease())),
-        obstacle_reader_(participant_, obstacle_topic_, tp::qos::ObstacleSet(), 1),
-        mission_reader_(participant_, mission_topic_, tp::qos::Mission(), 1),
+        obstacle_reader_(participant_, obstacle_topic_, tp::qos::ObstacleSetReader(), 8),
+        mission_reader_(participant_, mission_topic_, tp::qos::MissionReader(), 8),
         tick_condition_(tick_reader_),
         output_condition_(output_reader_),
         setup_condition_(mission_reader_),
@@ -81,6 +120,8 @@ class RobotNode {
     waitset_.Attach(setup_condition_, 3);
     waitset_.Attach(obstacle_condition_, 4);
     waitset_.Attach(shutdown_guard_, 5);
+    barrier_.SetRejectionLog(&rejections_);
+    barrier_.AllowRebind("planner");  // a restarted planner is a new participant
     for (const RobotSpec& r : scenario.robots) {
       if (r.id == options.robot_id) spec_ = r;
       if (r.id != options.robot_id) peers_[r.id] = PeerHistory{};
@@ -118,59 +159,124 @@ class RobotNode {
       }
       return true;
     };
-    if (!matched(tick_reader_, 1)) throw std::runtime_error("start-up: no world_node on the domain");
+    // The world's tick writer, from the participant that announced "world"
+    // (a matched writer of anyone else does not count).
+    while (!WorldTickMatched()) {
+      if (signals.Requested()) throw Interrupted();
+      if (Clock::now() > give_up) throw std::runtime_error("start-up: no world_node on the domain");
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
     if (!matched(output_writer_, n_peers + 2) || !matched(output_reader_, n_peers + 1)) {
       // Counted at once: peers that time out too leave and unmatch.
       const uint32_t peers_matched = std::max(output_reader_.MatchedCount(), 1u) - 1;
       throw std::runtime_error("start-up: matched " + std::to_string(peers_matched) + " of " + std::to_string(n_peers) +
                                " peer robots within " + std::to_string(options_.node.startup_timeout_s) + " s");
     }
+    // The counts above would include an outsider's endpoints: check by the
+    // participants that announced themselves as the world and as each peer.
+    for (std::vector<std::string> missing; !(missing = UnmatchedPeers()).empty();) {
+      if (signals.Requested()) throw Interrupted();
+      if (Clock::now() > give_up) {
+        throw std::runtime_error("start-up: not matched with " + tp::Barrier::FormatMissing(missing).substr(9) +
+                                 " (by participant) within " + std::to_string(options_.node.startup_timeout_s) + " s");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
     barrier_.Announce();
     spdlog::info("ready: {} peers, {} obstacles, {} samples", n_peers, model_.navigation.obstacles.size(),
                  scenario_.StepCount());
     // Stage 3: answer every tick.
-    Loop();
+    try {
+      Loop();
+    } catch (...) {
+      spdlog::info("rejected samples: {}", rejections_.Summary());
+      throw;
+    }
     output_writer_.WaitForAcks(std::chrono::seconds(2));
+    spdlog::info("rejected samples: {}", rejections_.Summary());
     return 0;
   }
 
  private:
   void ReceiveSetup() {
+    // Candidates by the participant that wrote them; used once that
+    // participant is known to be the planner (world): it announces itself on
+    // the ready topic, possibly after its TRANSIENT_LOCAL sample arrived.
+    std::map<tp::ParticipantKey, std::pair<formation_msgs_Mission, std::vector<formation_msgs_Waypoint>>> missions;
+    std::map<tp::ParticipantKey, std::vector<Obstacle>> obstacle_sets;
     std::optional<formation_msgs_Mission> mission_msg;
     bool have_obstacles = false;
     model_ = scenario_.Onboard();  // own configuration; mission and obstacles come from DDS
     CentreState centre;
     const Clock::time_point give_up = Clock::now() + options_.node.startup_timeout();
     dds_attach_t triggered[8];
+    constexpr std::size_t kMaxCandidates = 16;  // bounded: one per writing participant
     while (!mission_msg || !have_obstacles) {
       if (signals_->Requested()) throw Interrupted();
+      barrier_.Poll();
       mission_reader_.Take([&](const formation_msgs_Mission& m, const dds_sample_info_t& info) {
         if (!info.valid_data) return;
         if (const std::string why = tp::CheckMission(m); !why.empty()) {
-          spdlog::warn("rejected mission: {}", why);
+          rejections_.Count(kMission, why);
           return;
         }
-        tp::ApplyMission(m, model_.navigation, centre);
-        mission_msg = m;
+        const auto key = directory_.Lookup(mission_reader_.Handle(), info.publication_handle);
+        if (!key || (missions.size() >= kMaxCandidates && !missions.count(*key))) return;
+        auto& c = missions[*key];
+        c.first = m;
+        c.second.assign(m.waypoints._buffer, m.waypoints._buffer + m.waypoints._length);
+        c.first.waypoints._buffer = nullptr;  // points into c.second when used
       });
       obstacle_reader_.Take([&](const formation_msgs_ObstacleSet& set, const dds_sample_info_t& info) {
         if (!info.valid_data) return;
         if (const std::string why = tp::CheckObstacleSet(set); !why.empty()) {
-          spdlog::warn("rejected obstacles: {}", why);
+          rejections_.Count(kObstacles, why);
           return;
         }
-        model_.navigation.obstacles = tp::ObstaclesFromMessage(set);
-        have_obstacles = true;
+        const auto key = directory_.Lookup(obstacle_reader_.Handle(), info.publication_handle);
+        if (!key || (obstacle_sets.size() >= kMaxCandidates && !obstacle_sets.count(*key))) return;
+        obstacle_sets[*key] = tp::ObstaclesFromMessage(set);
       });
-      if (Clock::now() > give_up) {
-        throw std::runtime_error(std::string("start-up: no ") + (!mission_msg ? "mission from planner_node" : "obstacles from world_node") +
-                                 " within " + std::to_string(options_.node.startup_timeout_s) + " s");
+      if (const auto planner = barrier_.Owner("planner"); planner && !mission_msg) {
+        if (auto it = missions.find(*planner); it != missions.end()) {
+          formation_msgs_Mission m = it->second.first;
+          m.waypoints._buffer = it->second.second.data();
+          tp::ApplyMission(m, model_.navigation, centre);
+          mission_msg = m;
+        }
       }
-      waitset_.Wait(triggered, std::chrono::milliseconds(100));
+      if (const auto world = barrier_.Owner("world"); world && !have_obstacles) {
+        if (auto it = obstacle_sets.find(*world); it != obstacle_sets.end()) {
+          model_.navigation.obstacles = it->second;
+          have_obstacles = true;
+        }
+      }
+      if (Clock::now() > give_up) {
+        // Say who announced the name and who wrote: tells an absent node
+        // from one whose samples come from another participant.
+        const char* node = !mission_msg ? "planner" : "world";
+        const auto owner = barrier_.Owner(node);
+        std::string writers;
+        for (const auto& key : !mission_msg ? Keys(missions) : Keys(obstacle_sets)) {
+          writers += (writers.empty() ? "" : ", ") + tp::FormatKey(key);
+        }
+        throw std::runtime_error(std::string("start-up: no ") + (!mission_msg ? "mission from planner_node" : "obstacles from world_node") +
+                                 " within " + std::to_string(options_.node.startup_timeout_s) + " s ('" + node +
+                                 "' announced by " + (owner ? tp::FormatKey(*owner) : std::string("nobody")) +
+                                 "; valid samples from: " + (writers.empty() ? "nobody" : writers) + ")");
+      }
+      waitset_.Wait(triggered, std::chrono::milliseconds(20));
+    }
+    for (const auto& [key, c] : missions) {
+      if (key != *barrier_.Owner("planner")) rejections_.Count(kMission, tp::kImpostor);
+    }
+    for (const auto& [key, o] : obstacle_sets) {
+      if (key != *barrier_.Owner("world")) rejections_.Count(kObstacles, tp::kImpostor);
     }
     waitset_.Detach(setup_condition_);
     waitset_.Detach(obstacle_condition_);
-    // The planner may die later: the robot keeps this mission (it never re-reads).
+    // The planner may die later: the robot keeps this mission. Later
+    // missions are taken (and outsiders' counted) but not applied.
     RobotState pose;
     pose.x_m = spec_->position_m.x();
     pose.y_m = spec_->position_m.y();
@@ -180,24 +286,111 @@ class RobotNode {
     centre_ = centre;
   }
 
+  enum class Source { kOwner, kOther, kUnbound, kGone };
+  /// Who wrote a sample: the participant bound to `node`, another one, a
+  /// writer while `node` has not announced itself yet, or a writer no longer
+  /// matched (cannot be looked up).
+  Source SourceOf(dds_entity_t reader, const dds_sample_info_t& info, const std::string& node) {
+    const auto key = directory_.Lookup(reader, info.publication_handle);
+    if (!key) return Source::kGone;
+    auto owner = barrier_.Owner(node);
+    if (!owner) {
+      barrier_.Poll();
+      owner = barrier_.Owner(node);
+    }
+    if (!owner) return Source::kUnbound;
+    return *owner == *key ? Source::kOwner : Source::kOther;
+  }
+
+  /// Counts an outsider's sample by what is wrong with it (its step, or
+  /// only its writer) and drops that writer's later samples at the filter.
+  void RejectOutsider(const std::string& topic, tp::SampleFilterBase& filter, const dds_sample_info_t& info,
+                      long long step, long long lowest, long long highest) {
+    rejections_.Count(topic, step < lowest ? tp::kStepFromPast : step > highest ? tp::kStepFromFuture : tp::kImpostor);
+    filter.Deny(info.publication_handle);
+  }
+
   void DrainOutputs() {
     output_reader_.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
       auto it = peers_.find(out.robot_id);
       if (it == peers_.end()) {
-        if (out.robot_id != options_.robot_id) ++rejected_;
+        if (out.robot_id != options_.robot_id) rejections_.Count(kOutput, tp::kUnknownRobot);
         return;
       }
+      const Source from = SourceOf(output_reader_.Handle(), info, tp::Barrier::RobotNodeName(out.robot_id));
       if (!info.valid_data) {  // a peer left; the world's tick says so too, from the next tick
-        if (!tp::IsAlive(info)) it->second.gone = true;
+        if (from == Source::kOther) {
+          rejections_.Count(kOutput, tp::kImpostor);  // an outsider's dispose
+          output_filter_.Deny(info.publication_handle);
+        } else if (!tp::IsAlive(info)) {
+          it->second.gone = true;
+        }
         return;
       }
       if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
-        ++rejected_;
-        spdlog::warn("rejected output of robot {}: {}", out.robot_id, why);
+        rejections_.Count(kOutput, why);
+        return;
+      }
+      if (from == Source::kOther) {
+        // A peer at tick k publishes k-1 (repeats: k-2) .. k+1.
+        RejectOutsider(kOutput, output_filter_, info, out.step, last_tick_ - 1, last_tick_ + 1);
         return;
       }
       it->second.Store(out);
     });
+  }
+
+  /// Takes later missions and obstacle sets: the robot keeps the ones it
+  /// started with; an outsider's are counted and its writer dropped.
+  void DrainSetup() {
+    mission_reader_.Take([&](const formation_msgs_Mission&, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      // Not denied at the filter: a restarted planner writes from a new
+      // participant that owns the name only once the old one has left.
+      if (SourceOf(mission_reader_.Handle(), info, "planner") == Source::kOther) {
+        rejections_.Count(kMission, tp::kImpostor);
+      }
+    });
+    obstacle_reader_.Take([&](const formation_msgs_ObstacleSet&, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (SourceOf(obstacle_reader_.Handle(), info, "world") == Source::kOther) {
+        rejections_.Count(kObstacles, tp::kImpostor);
+        obstacle_filter_.Deny(info.publication_handle);
+      }
+    });
+  }
+
+  /// The world and the peers whose participant is not matched with this
+  /// robot's output writer (world, peers) and reader (peers) yet. Peers are
+  /// known by their "robot_<id>/present" announcement, made before setup.
+  std::vector<std::string> UnmatchedPeers() {
+    presence_.Poll();
+    const auto readers = tp::WriterDirectory::MatchedSubscribers(output_writer_.Handle());
+    const auto writers = tp::WriterDirectory::MatchedParticipants(output_reader_.Handle());
+    std::vector<std::string> missing;
+    const auto world = barrier_.Owner("world");
+    if (!world || !readers.count(*world)) missing.push_back("world");
+    for (const auto& [id, peer] : peers_) {
+      const std::string name = tp::Barrier::RobotNodeName(id);
+      const auto key = presence_.Owner(name + "/present");
+      if (!key || !readers.count(*key) || !writers.count(*key)) missing.push_back(name);
+    }
+    return missing;
+  }
+
+  bool WorldTickMatched() {
+    barrier_.Poll();
+    const auto world = barrier_.Owner("world");
+    return world && tp::WriterDirectory::MatchedParticipants(tick_reader_.Handle()).count(*world) > 0;
+  }
+
+  /// Repeats the last two outputs: a peer or the world whose copy was pushed
+  /// out of its history by an outsider's burst gets it again (both ignore
+  /// repeats of what they hold).
+  void RepeatOutputs() {
+    for (const auto& o : last_outputs_) {
+      if (o.step >= 0) output_writer_.Write(o);
+    }
   }
 
   /// Waits for the next tick; false when the world is gone.
@@ -207,30 +400,54 @@ class RobotNode {
     while (true) {
       bool got = false, world_gone = false;
       tick_reader_.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+        const Source from = SourceOf(tick_reader_.Handle(), info, "world");
         if (!info.valid_data) {
-          if (!tp::IsAlive(info)) world_gone = true;
+          if (from == Source::kOther) {
+            rejections_.Count(kTick, tp::kImpostor);  // an outsider's dispose
+            tick_filter_.Deny(info.publication_handle);
+          } else if (!tp::IsAlive(info)) {
+            world_gone = true;
+          }
           return;
         }
         if (const std::string why = tp::CheckWorldTick(t); !why.empty()) {
-          ++rejected_;
-          spdlog::warn("rejected world tick: {}", why);
+          rejections_.Count(kTick, why);
           return;
         }
-        if (t.step <= last_tick_) {
-          ++rejected_;  // a tick from the past
+        if (from != Source::kOwner) {
+          // Bound before the barrier: only an outsider (or a writer gone).
+          if (from == Source::kOther) {
+            RejectOutsider(kTick, tick_filter_, info, t.step, last_tick_ + 1, options_.realtime ? LLONG_MAX : last_tick_ + 1);
+          }
           return;
         }
+        if (t.step <= last_tick_) return;  // a repeat (the world repeats a tick it waits on)
+        if (got && t.step < tick.step) return;
         tick.step = t.step;
         tick.time_s = t.time_s;
         poses.assign(t.robots._buffer, t.robots._buffer + t.robots._length);
         got = true;
       });
       DrainOutputs();
+      DrainSetup();
+      barrier_.Poll();  // counts announcements under names already bound
       if (got) return true;
-      if (world_gone || tick_reader_.AliveWriterCount() == 0) return false;
+      if (world_gone) return false;
+      // No live tick writer: the world is gone only once a writer was seen
+      // (right after start-up the count can still be 0) and the count has
+      // stayed 0 for a lease (a robot resumed after SIGSTOP sees its
+      // liveliness timers fire before the queued ticks are read).
+      if (tick_reader_.AliveWriterCount() > 0) {
+        tick_writer_seen_ = true;
+        no_writer_since_ = Clock::time_point{};
+      } else if (tick_writer_seen_) {
+        const Clock::time_point now = Clock::now();
+        if (no_writer_since_ == Clock::time_point{}) no_writer_since_ = now;
+        if (now - no_writer_since_ >= options_.node.lease()) return false;
+      }
       if (signals_->Requested()) throw Interrupted();
       if (Clock::now() > give_up) return false;
-      waitset_.Wait(triggered, std::chrono::milliseconds(100));
+      if (waitset_.Wait(triggered, std::chrono::milliseconds(100)) == 0) RepeatOutputs();
     }
   }
 
@@ -318,8 +535,10 @@ class RobotNode {
       }
       // Stage 4: publish.
       output_writer_.Write(out);
+      last_outputs_[0] = last_outputs_[1];
+      last_outputs_[1] = out;
       if (k + 1 >= steps) {
-        spdlog::info("answered the last sample ({}); {} rejected samples, {} stale peer states", k, rejected_,
+        spdlog::info("answered the last sample ({}); {} rejected samples, {} stale peer states", k, rejections_.Total(),
                      stale_peers_);
         return;
       }
@@ -330,8 +549,15 @@ class RobotNode {
   const RobotOptions& options_;
   const tp::ShutdownSignals* signals_ = nullptr;
   tp::Participant participant_;
+  tp::RejectionLog rejections_;  // before the filters and the barrier that count into it
+  tp::SampleFilter<formation_msgs_WorldTick> tick_filter_;  // before the topics they are installed on
+  tp::SampleFilter<formation_msgs_RobotOutput> output_filter_;
+  tp::SampleFilter<formation_msgs_ObstacleSet> obstacle_filter_;
+  tp::SampleFilter<formation_msgs_Mission> mission_filter_;
+  tp::WriterDirectory directory_;
   tp::Topic<formation_msgs_WorldTick> tick_topic_;
-  tp::Topic<formation_msgs_RobotOutput> output_topic_;
+  tp::Topic<formation_msgs_RobotOutput> output_topic_;       // for the writer
+  tp::Topic<formation_msgs_RobotOutput> output_read_topic_;  // for the filtered reader
   tp::Topic<formation_msgs_ObstacleSet> obstacle_topic_;
   tp::Topic<formation_msgs_Mission> mission_topic_;
   tp::Reader<formation_msgs_WorldTick> tick_reader_;
@@ -354,7 +580,14 @@ class RobotNode {
   AgentState agent_;
   CentreState centre_;
   long long last_tick_ = -1;
-  long long rejected_ = 0;
+  bool tick_writer_seen_ = false;        ///< a live tick writer was matched at least once
+  Clock::time_point no_writer_since_{};  ///< since when no tick writer is alive (zero: there is one)
+  // The last two outputs written (step -1: none yet), for RepeatOutputs.
+  std::array<formation_msgs_RobotOutput, 2> last_outputs_ = [] {
+    std::array<formation_msgs_RobotOutput, 2> a{};
+    a[0].step = a[1].step = -1;
+    return a;
+  }();
   long long stale_peers_ = 0;
 };
 

@@ -8,6 +8,7 @@ add_library(formation_transport STATIC
   src/endpoint.cpp
   src/entity.cpp
   src/error.cpp
+  src/hostile.cpp
   src/node_runtime.cpp
   src/participant.cpp
   src/qos.cpp

@@ -45,6 +45,19 @@ std::string DefaultPlotter() {
   return "/usr/bin/python3 '" FORMATION_SOURCE_DIR "/tools/plot_run.py'";
 }
 
+std::set<int> ScenarioIds(const Scenario& scenario) {
+  std::set<int> ids;
+  for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
+  return ids;
+}
+
+/// `topic` with `filter` installed (before any reader is created on it).
+template <class T>
+tp::Topic<T> Filtered(tp::Topic<T> topic, tp::SampleFilterBase& filter) {
+  filter.Install(topic.Handle());
+  return topic;
+}
+
 std::string Join(const std::vector<std::string>& names) {
   std::string out;
   for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
@@ -62,6 +75,7 @@ struct RobotSlot {
   Clock::time_point last_heard{};
   long long late_samples = 0;       ///< real time: outputs that missed their tick
   long long rejected_samples = 0;   ///< failed validation
+  bool leaves_after_step = false;   ///< its writer left after it answered the current step
 };
 
 class World {
@@ -70,11 +84,18 @@ class World {
       : scenario_(scenario),
         options_(options),
         participant_(options.node.domain),
+        output_filter_(std::string(tp::kRobotOutputTopic), rejections_,
+                       [ids = ScenarioIds(scenario)](const formation_msgs_RobotOutput& o) {
+                         std::string why = tp::CheckRobotOutput(o);
+                         if (why.empty() && !ids.count(o.robot_id)) why = tp::kUnknownRobot;
+                         return why;
+                       }),
         tick_topic_(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease()))),
-        output_topic_(tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease()))),
+        output_topic_(Filtered(tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease())),
+                               output_filter_)),
         obstacle_topic_(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_)),
         tick_writer_(participant_, tick_topic_, tp::qos::WorldTick(options.node.lease())),
-        output_reader_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease()), 64),
+        output_reader_(participant_, output_topic_, tp::qos::RobotOutputReader(options.node.lease()), 64),
         obstacle_writer_(participant_, obstacle_topic_, tp::qos::ObstacleSet()),
         output_condition_(output_reader_),
         shutdown_guard_(participant_),
@@ -82,6 +103,7 @@ class World {
         barrier_(participant_, "world", "world") {
     waitset_.Attach(output_condition_, kOutputTag);
     waitset_.Attach(shutdown_guard_, kShutdownTag);
+    barrier_.SetRejectionLog(&rejections_);
     for (const RobotSpec& r : scenario.robots) {
       RobotSlot slot;
       slot.robot_id = r.id;
@@ -140,6 +162,26 @@ class World {
       throw std::runtime_error("start-up: not ready within " +
                                std::to_string(options_.node.startup_timeout_s) + " s; " +
                                tp::Barrier::FormatMissing(missing));
+    }
+    // The matched counts above would include an outsider's endpoints: every
+    // robot's output writer and every robot's and the planner's tick reader
+    // must be matched from the participant that announced that name.
+    for (;;) {
+      const std::set<tp::ParticipantKey> writers = tp::WriterDirectory::MatchedParticipants(output_reader_.Handle());
+      const std::set<tp::ParticipantKey> readers = tp::WriterDirectory::MatchedSubscribers(tick_writer_.Handle());
+      std::vector<std::string> unmatched;
+      for (const std::string& name : expected) {
+        const auto owner = barrier_.Owner(name);
+        if (!owner || !readers.count(*owner) || (name != "planner" && !writers.count(*owner))) {
+          unmatched.push_back(name);
+        }
+      }
+      if (unmatched.empty()) break;
+      if (!poll()) {
+        throw std::runtime_error("start-up: ready but not matched (by participant) with " + Join(unmatched) +
+                                 " within " + std::to_string(options_.node.startup_timeout_s) + " s");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     spdlog::info("all {} robots and the planner are ready; running {} samples ({})", n,
                  scenario_.StepCount(), options_.realtime ? "real time" : "lockstep");
@@ -202,6 +244,7 @@ class World {
       }
       // Stage 2: tick k with the true poses.
       PublishTick(k);
+      barrier_.Poll();  // counts announcements under names already bound
       // Stage 3: collect the outputs of step k.
       if (options_.realtime) {
         const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
@@ -251,6 +294,8 @@ class World {
       for (RobotSlot& s : slots_) {
         if (s.has_output) s.prev = s.now;
         s.has_output = false;
+        if (s.leaves_after_step && s.active && k + 1 < steps) RobotLost(k + 1, s);
+        s.leaves_after_step = false;
       }
       if (!robots_kind()) RecordNavigationSample(k + 1, rows, team);
     }
@@ -326,6 +371,7 @@ class World {
     tick.robots._buffer = poses_.data();
     tick.robots._release = false;
     tick_writer_.Write(tick);
+    last_tick_ = tick;  // points into poses_, which stays as it is until the next tick
   }
 
   bool AllAnswered() const {
@@ -344,6 +390,7 @@ class World {
     dds_attach_t triggered[4];
     while (true) {
       Drain(k);
+      DropLapsedOwners(k);
       if (AllAnswered()) return;
       if (signals_->Requested()) throw Interrupted();
       if (Clock::now() > give_up) {
@@ -354,7 +401,13 @@ class World {
         throw std::runtime_error("sample " + std::to_string(k) + ": no answer within " +
                                  std::to_string(timeout_s) + " s from live robots: " + silent);
       }
-      waitset_.Wait(triggered, std::chrono::milliseconds(100));
+      if (waitset_.Wait(triggered, std::chrono::milliseconds(100)) == 0) {
+        // 100 ms without any output: repeat the tick. Nothing is lost on a
+        // reliable link, but an outsider's burst can push a tick out of a
+        // robot's history before the robot identifies it; robots ignore a
+        // repeat of a tick they already answered.
+        tick_writer_.Write(last_tick_);
+      }
     }
   }
 
@@ -364,6 +417,7 @@ class World {
     dds_attach_t triggered[4];
     while (true) {
       Drain(k);
+      DropLapsedOwners(k);
       if (AllAnswered()) break;
       if (signals_->Requested()) throw Interrupted();
       const auto left = deadline - Clock::now();
@@ -386,29 +440,85 @@ class World {
     output_reader_.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
       auto it = index_.find(out.robot_id);
       if (it == index_.end()) {
-        ++unknown_samples_;
+        rejections_.Count(std::string(tp::kRobotOutputTopic), tp::kUnknownRobot);
         return;
       }
       RobotSlot& s = slots_[it->second];
+      const Source from = SourceOf(info, s.robot_id);
       if (!info.valid_data) {
-        if (!tp::IsAlive(info) && s.active) RobotLost(k, s);
+        // A dispose or lost writer: only the robot's own counts (an outsider
+        // can dispose any instance). A writer that is gone cannot be looked
+        // up: that is the robot's own, crashed or exited.
+        if (from == Source::kOther) {
+          rejections_.Count(std::string(tp::kRobotOutputTopic), tp::kImpostor, "dispose of robot " + std::to_string(s.robot_id));
+          output_filter_.Deny(info.publication_handle);
+        } else if (!tp::IsAlive(info) && s.active) {
+          // A robot that has answered this step may leave before the others
+          // did (e.g. after its last sample, while another robot's output is
+          // still being retransmitted): it leaves after this step.
+          if (s.has_output) {
+            s.leaves_after_step = true;
+          } else {
+            RobotLost(k, s);
+          }
+        }
         return;
       }
       if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
         ++s.rejected_samples;
-        spdlog::warn("robot {}: rejected output ({})", s.robot_id, why);
+        rejections_.Count(std::string(tp::kRobotOutputTopic), why);
+        return;
+      }
+      if (from != Source::kOwner) {
+        // Identified: every later sample of this writer is dropped before it
+        // takes a place in the history. Counted by what is wrong with it.
+        const char* why = out.step < k ? tp::kStepFromPast : out.step > k ? tp::kStepFromFuture : tp::kImpostor;
+        rejections_.Count(std::string(tp::kRobotOutputTopic), why, "robot " + std::to_string(s.robot_id));
+        if (from == Source::kOther) output_filter_.Deny(info.publication_handle);
         return;
       }
       s.last_heard = Clock::now();
       if (out.step == k) {
-        s.now = out;
+        if (!s.has_output) s.now = out;  // a robot may repeat its output (see robot_node)
         s.has_output = true;
       } else if (out.step < k) {
-        ++s.late_samples;
+        if (options_.realtime) ++s.late_samples;  // lockstep: a repeat, not late
       } else {
         ++s.rejected_samples;  // from the future: not ours to use
+        rejections_.Count(std::string(tp::kRobotOutputTopic), tp::kStepFromFuture, "robot " + std::to_string(s.robot_id));
       }
     });
+  }
+
+  enum class Source { kOwner, kOther, kUnknown };
+  /// Who wrote a sample for robot `robot_id`: the process that announced
+  /// itself as that robot, another one, or a writer no longer matched.
+  Source SourceOf(const dds_sample_info_t& info, int robot_id) {
+    const std::optional<tp::ParticipantKey> key = directory_.Lookup(output_reader_.Handle(), info.publication_handle);
+    if (!key) return Source::kUnknown;
+    const std::optional<tp::ParticipantKey> owner = barrier_.Owner(tp::Barrier::RobotNodeName(robot_id));
+    return owner && *owner == *key ? Source::kOwner : Source::kOther;
+  }
+
+  /// A robot's own writer whose liveliness lapsed while another writer
+  /// (a restarted process with the same id, refused as an impostor) keeps
+  /// the instance alive: the instance never goes not-alive, so the lapse is
+  /// taken from the reader's liveliness status (its last changed writer).
+  void DropLapsedOwners(long long k) {
+    const dds_liveliness_changed_status_t status = output_reader_.Liveliness();
+    if (status.not_alive_count_change <= 0 && status.alive_count_change >= 0) return;
+    const auto key = directory_.Lookup(output_reader_.Handle(), status.last_publication_handle);
+    if (!key) return;  // never seen: not a robot's own writer we heard from
+    for (RobotSlot& s : slots_) {
+      if (!s.active) continue;
+      const auto owner = barrier_.Owner(tp::Barrier::RobotNodeName(s.robot_id));
+      if (!owner || *owner != *key) continue;
+      if (s.has_output) {
+        s.leaves_after_step = true;
+      } else {
+        RobotLost(k, s);
+      }
+    }
   }
 
   void RobotLost(long long k, RobotSlot& s) {
@@ -443,7 +553,9 @@ class World {
     lost += "]";
     recorder.AddMetrics("dds", "{\"clock\": \"" + std::string(options_.realtime ? "realtime" : "lockstep") +
                                    "\", \"robots\": " + robots + ", \"lost\": " + lost +
-                                   ", \"unknown_robot_samples\": " + std::to_string(unknown_samples_) + "}");
+                                   ", \"unknown_robot_samples\": " +
+                                   std::to_string(unknown_samples_ + rejections_.Get(std::string(tp::kRobotOutputTopic), tp::kUnknownRobot)) +
+                                   ", \"rejections\": " + rejections_.Json() + "}");
   }
 
   struct Lost {
@@ -456,6 +568,9 @@ class World {
   const WorldOptions& options_;
   const tp::ShutdownSignals* signals_ = nullptr;
   tp::Participant participant_;
+  tp::RejectionLog rejections_;  // before the filter and the barrier that count into it
+  tp::SampleFilter<formation_msgs_RobotOutput> output_filter_;  // before the topic it is installed on
+  tp::WriterDirectory directory_;
   tp::Topic<formation_msgs_WorldTick> tick_topic_;
   tp::Topic<formation_msgs_RobotOutput> output_topic_;
   tp::Topic<formation_msgs_ObstacleSet> obstacle_topic_;
@@ -469,6 +584,7 @@ class World {
   std::vector<RobotSlot> slots_;
   std::map<int, size_t> index_;
   std::vector<formation_msgs_RobotPose> poses_;
+  formation_msgs_WorldTick last_tick_{};
   std::vector<Lost> lost_;
   long long unknown_samples_ = 0;
   io::RunRecorder* recorder_ = nullptr;

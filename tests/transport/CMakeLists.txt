@@ -7,6 +7,7 @@ add_executable(formation_transport_tests
   config_qos_test.cpp
   crossprocess_test.cpp
   error_test.cpp
+  hostile_test.cpp
   lifecycle_test.cpp
   roundtrip_test.cpp
   waitset_test.cpp)

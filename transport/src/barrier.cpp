@@ -5,10 +5,13 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
+#include <iterator>
 #include <stdexcept>
 #include <utility>
 
+#include "formation_transport/error.hpp"
 #include "formation_transport/qos.hpp"
+#include "formation_transport/topics.hpp"
 
 namespace formation::transport {
 namespace {
@@ -54,6 +57,9 @@ Barrier::Barrier(const Participant& participant, std::string node, std::string r
       waitset_(participant) {
   waitset_.Attach(condition_, kDataTag);
   waitset_.Attach(interrupt_, kInterruptTag);
+  dds_guid_t guid;
+  Check(dds_get_guid(participant.Handle(), &guid), "dds_get_guid");
+  std::memcpy(own_key_.data(), guid.v, own_key_.size());
 }
 
 void Barrier::Announce() {
@@ -74,16 +80,71 @@ void Barrier::Withdraw() {
 void Barrier::Poll() {
   reader_.Take([this](const formation_msgs_Ready& s, const dds_sample_info_t& info) {
     std::string node = FromName(s.node);
+    // The writer's participant; none if that writer is already gone (a
+    // dispose caused by its deletion or lease expiry).
+    const std::optional<ParticipantKey> from = directory_.Lookup(reader_.Handle(), info.publication_handle);
+    const auto owner = owners_.find(node);
     if (!IsAlive(info)) {
-      ready_.erase(node);  // disposed, or its writer is gone
-    } else if (info.valid_data) {
-      ReadyInfo& r = ready_[node];
-      r.node = std::move(node);
-      r.role = FromName(s.role);
-      r.robot_id = s.robot_id;
-      r.pid = s.pid;
+      // A dispose of a name nobody announced yet binds it like an
+      // announcement would (a replay can deliver the dispose alone: KEEP_LAST
+      // 1 keeps the later of the two).
+      if (from && owner == owners_.end()) owners_.emplace(node, *from);
+      if (from && owner != owners_.end() && *from != owner->second) {
+        candidates_[node].erase(*from);  // an outsider retracted its own claim
+        return;
+      }
+      ready_.erase(node);  // disposed by its owner, or its writer is gone
+      return;
     }
+    if (!info.valid_data) return;
+    if (!from) return;  // writer unmatched since: cannot tell who it was
+    ReadyInfo r;
+    r.node = node;
+    r.role = FromName(s.role);
+    r.robot_id = s.robot_id;
+    r.pid = s.pid;
+    r.participant = *from;
+    if (owner == owners_.end()) {
+      owners_.emplace(node, *from);  // first come binds
+    } else if (owner->second != *from) {
+      if (log_) log_->Count(std::string(kReadyTopic), kImpostor, "'" + node + "' announced by a second participant");
+      if (rebindable_.count(node)) candidates_[node][*from] = r;
+      return;
+    }
+    ready_[node] = std::move(r);
   });
+  if (!candidates_.empty()) Rebind();
+}
+
+void Barrier::Rebind() {
+  std::set<ParticipantKey> alive;
+  bool looked = false;
+  for (auto it = candidates_.begin(); it != candidates_.end();) {
+    auto& [node, claims] = *it;
+    if (!looked) {
+      alive = WriterDirectory::MatchedParticipants(reader_.Handle());
+      looked = true;
+    }
+    for (auto c = claims.begin(); c != claims.end();) {
+      c = alive.count(c->first) ? std::next(c) : claims.erase(c);
+    }
+    const auto owner = owners_.find(node);
+    if (owner != owners_.end() && !alive.count(owner->second) && !claims.empty()) {
+      // The owner has left the domain: a claimant still here takes over
+      // (the highest key: any choice would do, this one is deterministic).
+      const ReadyInfo next = claims.rbegin()->second;
+      owner->second = next.participant;
+      ready_[node] = next;
+      claims.erase(next.participant);
+    }
+    it = claims.empty() ? candidates_.erase(it) : std::next(it);
+  }
+}
+
+std::optional<ParticipantKey> Barrier::Owner(const std::string& node) const {
+  const auto it = owners_.find(node);
+  if (it == owners_.end()) return std::nullopt;
+  return it->second;
 }
 
 std::vector<std::string> Barrier::WaitForReady(const std::set<std::string>& expected,

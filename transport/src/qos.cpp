@@ -88,7 +88,33 @@ Qos Mission() {
 }
 
 Qos Ready() {
-  return TransientLocal(1);
+  Qos q = TransientLocal(1);
+  dds_qset_resource_limits(q.get(), kMaxReadyInstances, kMaxReadyInstances, 1);
+  return q;
+}
+
+namespace {
+Qos Deeper(Qos q, int32_t instances) {
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kHostileDepth);
+  dds_qset_resource_limits(q.get(), kHostileDepth * instances, instances, kHostileDepth);
+  return q;
+}
+}  // namespace
+
+Qos WorldTickReader(Duration lease, Duration deadline) {
+  return Deeper(WorldTick(lease, deadline), 1);
+}
+
+Qos RobotOutputReader(Duration lease, Duration deadline) {
+  return Deeper(RobotOutput(lease, deadline), kMaxOutputInstances);
+}
+
+Qos ObstacleSetReader() {
+  return Deeper(ObstacleSet(), 1);
+}
+
+Qos MissionReader() {
+  return Deeper(Mission(), 1);
 }
 
 }  // namespace qos

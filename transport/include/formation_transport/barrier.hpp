@@ -5,12 +5,14 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "formation.h"
 #include "formation_transport/duration.hpp"
+#include "formation_transport/hostile.hpp"
 #include "formation_transport/participant.hpp"
 #include "formation_transport/reader.hpp"
 #include "formation_transport/topic.hpp"
@@ -25,6 +27,7 @@ struct ReadyInfo {
   std::string role;
   int32_t robot_id = -1;
   int32_t pid = 0;
+  ParticipantKey participant{};  ///< the announcing process's DDS participant
 };
 
 // Why a barrier: DDS matching is asymmetric, so the world seeing N matched
@@ -42,6 +45,16 @@ struct ReadyInfo {
 // when its participant lease expires (Cyclone default 10 s), since the ready
 // topic has no writer lease of its own. The barrier is for start-up; watch the
 // RobotOutput liveliness for failures while running.
+//
+// Binding (issue 7): a name belongs to the participant that announced (or
+// disposed) it first. A later announcement of the same name from another participant is
+// an impostor: counted (RejectionLog, topic formation/ready, "impostor") and
+// ignored, and so is a dispose of the name by anyone but its owner. Except
+// for names passed to AllowRebind() (the planner, which may be restarted as
+// a new process): once the bound participant has no writer left on the
+// ready topic (it exited, or its lease expired after a crash), the most
+// recent other announcer still on the domain takes the name over.
+// Owner(name) gives the bound participant, for checking who wrote a sample.
 class Barrier {
  public:
   // node: this process's unique name (at most 64 characters), e.g. "world",
@@ -70,6 +83,17 @@ class Barrier {
 
   const std::string& Node() const noexcept { return node_; }
 
+  /// The participant bound to `node` (see Binding above), if any.
+  std::optional<ParticipantKey> Owner(const std::string& node) const;
+  /// This process's own participant key.
+  const ParticipantKey& OwnKey() const noexcept { return own_key_; }
+  /// Lets a new participant take `node` over once its owner is gone.
+  void AllowRebind(const std::string& node) { rebindable_.insert(node); }
+  /// Where impostor announcements are counted (may be null: not counted).
+  void SetRejectionLog(RejectionLog* log) { log_ = log; }
+  /// The ready reader (e.g. to look up writers with a WriterDirectory).
+  dds_entity_t ReaderHandle() const noexcept { return reader_.Handle(); }
+
   // "robot_<id>".
   static std::string RobotNodeName(int32_t robot_id);
   // "missing: robot_3, robot_4" (empty string if none).
@@ -86,6 +110,16 @@ class Barrier {
   GuardCondition interrupt_;
   WaitSet waitset_;
   std::map<std::string, ReadyInfo> ready_;
+  // Bindings outlive a dispose: a name, once bound, stays with its
+  // participant (a restarted robot is a new participant and is refused).
+  std::map<std::string, ParticipantKey> owners_;
+  // Other participants' latest announcements of a rebindable name.
+  std::map<std::string, std::map<ParticipantKey, ReadyInfo>> candidates_;
+  std::set<std::string> rebindable_;
+  WriterDirectory directory_;
+  ParticipantKey own_key_{};
+  RejectionLog* log_ = nullptr;
+  void Rebind();
 };
 
 }  // namespace formation::transport

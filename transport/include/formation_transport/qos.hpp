@@ -42,6 +42,7 @@
 #include <dds/dds.h>
 
 #include <chrono>
+#include <cstdint>
 
 #include "formation_transport/duration.hpp"
 
@@ -116,10 +117,40 @@ Qos Mission();
 
 // "formation/ready" (Ready, key node: one instance per node).
 //   RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1 per node: the start-up barrier.
+//     At most kMaxReadyInstances names (resource limits: an outsider
+//     announcing endless names cannot grow a reader without bound).
 //     A coordinator that starts (or matches) after a node announced itself
 //     still receives the announcement; a node that exits is disposed
 //     (auto-dispose on writer deletion) and drops out of the barrier.
 Qos Ready();
+
+// Reader profiles (issue 7): the writer's profile plus a deeper history and
+// resource limits. History depth and resource limits are not request/offer
+// policies, so these readers match the same writers. Why deeper: without
+// DDS Security any process can write these topics; every node drops invalid
+// samples and samples of identified impostor writers before they are stored
+// (SampleFilter), but a *new* impostor writer is identified only when the
+// node takes its first sample. Until then its well-formed samples share the
+// history with the real writer's: with KEEP_LAST 1 (keyless topics) one such
+// sample would replace the real tick or mission and stall the run. kHostile
+// Depth samples leave room for a burst of that many between two takes.
+// Memory bound per reader: max_samples samples (see each profile), whatever
+// is sent.
+inline constexpr int32_t kHostileDepth = 8;
+// Instances (robot ids) a RobotOutput reader holds; the filters also drop
+// ids that are not in the scenario, so only the team's ids get instances.
+inline constexpr int32_t kMaxOutputInstances = 1024;
+// Ready instances (node names) a reader holds: a few per process.
+inline constexpr int32_t kMaxReadyInstances = 4096;
+
+// WorldTick: KEEP_LAST kHostileDepth, one instance.
+Qos WorldTickReader(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
+// RobotOutput: KEEP_LAST kHostileDepth per instance, at most
+// kMaxOutputInstances instances (kHostileDepth * kMaxOutputInstances samples).
+Qos RobotOutputReader(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
+// ObstacleSet and Mission: KEEP_LAST kHostileDepth, one instance.
+Qos ObstacleSetReader();
+Qos MissionReader();
 
 }  // namespace qos
 }  // namespace formation::transport

@@ -1,0 +1,33 @@
+# Hostile-input tests (issue 7): a rogue participant on a run's domain.
+#   hostile.rogue: rogue_publisher publishes every kind of bad sample during
+#     a lockstep run; the trajectory is formation_sim's byte for byte and the
+#     nodes' counters show each kind rejected.
+#   hostile.flood: rogue_publisher floods every topic for ~20 s during a run;
+#     the nodes' resident memory stays bounded.
+# Both run one at a time with the other multi-process tests (RESOURCE_LOCK
+# formation_integration) and need the nodes and formation_sim built here.
+
+# rogue.idl: the real types with larger bounds, for oversized samples.
+idlc_generate(TARGET rogue_msgs_idl
+  FILES ${CMAKE_CURRENT_SOURCE_DIR}/rogue.idl
+  NO_TYPE_INFO
+  WARNINGS no-implicit-extensibility)
+get_target_property(ROGUE_MSGS_SOURCES rogue_msgs_idl INTERFACE_SOURCES)
+add_library(rogue_msgs STATIC ${ROGUE_MSGS_SOURCES})
+add_dependencies(rogue_msgs rogue_msgs_idl_generate)
+target_include_directories(rogue_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(rogue_msgs PUBLIC CycloneDDS::ddsc)
+
+add_executable(rogue_publisher rogue_publisher.cpp)
+target_link_libraries(rogue_publisher PRIVATE formation_transport rogue_msgs)
+
+foreach(mode rogue flood)
+  add_test(NAME hostile.${mode}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh ${mode}
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(hostile.${mode} PROPERTIES
+    LABELS hostile
+    TIMEOUT 90
+    RESOURCE_LOCK formation_integration
+    ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};ROGUE=$<TARGET_FILE:rogue_publisher>")
+endforeach()

@@ -1,0 +1,152 @@
+// Defences against hostile or broken peers on the domain (issue 7):
+//   - RejectionLog: every rejected sample counted by topic and reason, with a
+//     rate-limited warning (never one log line per sample);
+//   - WriterDirectory: which participant a received sample's writer belongs
+//     to (sample_info.publication_handle -> participant key), so a node can
+//     accept a robot's output only from the process that announced itself
+//     as that robot (Barrier binds names to participant keys);
+//   - SampleFilter: a Cyclone topic filter that drops invalid samples and
+//     samples of writers already identified as impostors *before* they enter
+//     the reader history. Without it a keyless KEEP_LAST reader (world_tick,
+//     mission, obstacles) holds whatever arrived last: a flood of garbage
+//     from an outsider would replace the real sample before the node takes it.
+//
+// Without DDS Security any process on the domain can write any topic; this
+// limits what it can do (nothing it sends is used, memory stays bounded) but
+// cannot stop it from announcing itself first under a name nobody has
+// claimed yet ("first come binds"). Secure mode (docs/security.md) is the
+// answer to that.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>
+
+namespace formation::transport {
+
+/// A DDS participant's GUID prefix + entity id, as in the built-in topics.
+using ParticipantKey = std::array<std::uint8_t, 16>;
+/// "0110a2f3..." (32 hex digits), for logs.
+std::string FormatKey(const ParticipantKey& key);
+
+// Rejection reasons shared by every node (metrics.json and the exit summary
+// use these strings).
+inline constexpr const char* kImpostor = "impostor";  ///< writer is not the bound owner
+inline constexpr const char* kStepFromPast = "step from the past";
+inline constexpr const char* kStepFromFuture = "step from the future";
+inline constexpr const char* kUnknownRobot = "unknown robot id";  ///< in range, not in the scenario
+
+/// Thread-safe counts of rejected samples per (topic, reason). Count() may be
+/// called from Cyclone's receive thread (SampleFilter) and the node's thread.
+/// Warnings: the first rejection of a (topic, reason) is logged at once; the
+/// following ones at most once per `period` per (topic, reason), with the
+/// count since the previous line.
+class RejectionLog {
+ public:
+  explicit RejectionLog(std::chrono::steady_clock::duration period = std::chrono::seconds(1))
+      : period_(period) {}
+
+  void Count(const std::string& topic, const std::string& reason, const std::string& detail = "");
+
+  /// Total over every topic and reason.
+  long long Total() const;
+  /// Count of one (topic, reason).
+  long long Get(const std::string& topic, const std::string& reason) const;
+  /// {"formation/robot_output": {"impostor": 12, ...}, ...} (sorted, valid JSON).
+  std::string Json() const;
+  /// "formation/robot_output: impostor 12, non-finite value 3; ..." or "none".
+  std::string Summary() const;
+
+ private:
+  struct Entry {
+    long long count = 0;
+    long long logged = 0;  ///< count at the last warning
+    std::chrono::steady_clock::time_point last_log{};
+  };
+  std::chrono::steady_clock::duration period_;
+  mutable std::mutex mutex_;
+  std::map<std::pair<std::string, std::string>, Entry> entries_;
+};
+
+/// Maps the publication handle of a received sample (dds_sample_info_t::
+/// publication_handle) to its writer's participant key, through
+/// dds_get_matched_publication_data on the reader, with a cache (a handle
+/// names one writer for the life of the process). Not thread-safe: use it
+/// from the node's thread only (never from a filter or listener: the lookup
+/// takes the reader's locks).
+class WriterDirectory {
+ public:
+  /// The participant of writer `publication` matched with `reader`, or none
+  /// if it is not (or no longer) matched.
+  std::optional<ParticipantKey> Lookup(dds_entity_t reader, dds_instance_handle_t publication);
+  /// Participant keys of every writer currently matched with `reader`.
+  static std::set<ParticipantKey> MatchedParticipants(dds_entity_t reader);
+  /// Participant keys of every reader currently matched with `writer`.
+  static std::set<ParticipantKey> MatchedSubscribers(dds_entity_t writer);
+
+ private:
+  // Bounded: a flood of short-lived writers must not grow it without limit.
+  static constexpr std::size_t kMaxCached = 4096;
+  std::map<dds_instance_handle_t, ParticipantKey> cache_;
+};
+
+/// A receive-path filter for one topic entity (set it before creating the
+/// reader on that topic; that topic must serve only this reader). Cyclone
+/// calls Accept() on its receive thread for every sample before storing it:
+/// a sample that fails `check` (returns a reason) or comes from a denied
+/// writer is dropped and counted in `log` under `topic_name`, and never
+/// takes a place in the history.
+class SampleFilterBase {
+ public:
+  SampleFilterBase(std::string topic_name, RejectionLog& log)
+      : topic_name_(std::move(topic_name)), log_(log) {}
+  SampleFilterBase(const SampleFilterBase&) = delete;
+  SampleFilterBase& operator=(const SampleFilterBase&) = delete;
+
+  /// Drops every later sample of this writer (an identified impostor).
+  /// Bounded to kMaxDenied writers; beyond that they are still rejected by
+  /// the node after taking (it checks every sample), only not before.
+  void Deny(dds_instance_handle_t publication);
+  bool Denied(dds_instance_handle_t publication) const;
+  /// Attaches the filter to `topic` (dds_set_topic_filter_extended).
+  void Install(dds_entity_t topic);
+
+ protected:
+  virtual std::string CheckSample(const void* sample) const = 0;
+
+ private:
+  static bool Accept(const void* sample, const dds_sample_info_t* info, void* self);
+  static constexpr std::size_t kMaxDenied = 1024;
+  std::string topic_name_;
+  RejectionLog& log_;
+  mutable std::mutex mutex_;
+  std::set<dds_instance_handle_t> denied_;
+};
+
+template <class T>
+class SampleFilter final : public SampleFilterBase {
+ public:
+  using Check = std::function<std::string(const T&)>;
+  SampleFilter(std::string topic_name, RejectionLog& log, Check check)
+      : SampleFilterBase(std::move(topic_name), log), check_(std::move(check)) {}
+
+ protected:
+  std::string CheckSample(const void* sample) const override {
+    return check_(*static_cast<const T*>(sample));
+  }
+
+ private:
+  Check check_;
+};
+
+}  // namespace formation::transport
