@@ -226,7 +226,7 @@ def main(argv):
     w("")
     w("N robots on a circle (the `formation_sim_bench` family: see its source for the gains),")
     w("all pairwise repulsion. *formation_sim* = the simulator with its default output")
-    w("(trajectory.csv, metrics); *core* = `StepTeam` alone. The far-field option is")
+    w("(trajectory.csv, metrics); *core* = `StepTeam` alone, on one thread (formation_sim steps teams of 256 or more on all cores, `--threads`). The far-field option is")
     w("an approximation, off by default (below).")
     w("")
     w("| N | formation_sim robot-steps/s | formation_sim real-time factor | core robot-steps/s | "
