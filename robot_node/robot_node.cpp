@@ -62,18 +62,7 @@ std::vector<typename Map::key_type> Keys(const Map& map) {
   return keys;
 }
 
-std::set<int> ScenarioIds(const Scenario& scenario) {
-  std::set<int> ids;
-  for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
-  return ids;
-}
-
-/// `topic` with `filter` installed (before any reader is created on it).
-template <class T>
-tp::Topic<T> Filtered(tp::Topic<T> topic, tp::SampleFilterBase& filter) {
-  filter.Install(topic.Handle());
-  return topic;
-}
+using tp::Filtered;
 
 const std::string kTick(tp::kWorldTickTopic), kOutput(tp::kRobotOutputTopic), kObstacles(tp::kObstaclesTopic),
     kMission(tp::kMissionTopic);
@@ -86,11 +75,7 @@ class RobotNode {
         participant_(options.node.domain),
         tick_filter_(kTick, rejections_, tp::CheckWorldTick),
         output_filter_(kOutput, rejections_,
-                       [ids = ScenarioIds(scenario)](const formation_msgs_RobotOutput& o) {
-                         std::string why = tp::CheckRobotOutput(o);
-                         if (why.empty() && !ids.count(o.robot_id)) why = tp::kUnknownRobot;
-                         return why;
-                       }),
+                       tp::RobotOutputCheck(scenario)),
         obstacle_filter_(kObstacles, rejections_, tp::CheckObstacleSet),
         mission_filter_(kMission, rejections_, tp::CheckMission),
         tick_topic_(Filtered(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease())),

@@ -45,18 +45,7 @@ std::string DefaultPlotter() {
   return "/usr/bin/python3 '" FORMATION_SOURCE_DIR "/tools/plot_run.py'";
 }
 
-std::set<int> ScenarioIds(const Scenario& scenario) {
-  std::set<int> ids;
-  for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
-  return ids;
-}
-
-/// `topic` with `filter` installed (before any reader is created on it).
-template <class T>
-tp::Topic<T> Filtered(tp::Topic<T> topic, tp::SampleFilterBase& filter) {
-  filter.Install(topic.Handle());
-  return topic;
-}
+using tp::Filtered;
 
 std::string Join(const std::vector<std::string>& names) {
   std::string out;
@@ -85,11 +74,7 @@ class World {
         options_(options),
         participant_(options.node.domain),
         output_filter_(std::string(tp::kRobotOutputTopic), rejections_,
-                       [ids = ScenarioIds(scenario)](const formation_msgs_RobotOutput& o) {
-                         std::string why = tp::CheckRobotOutput(o);
-                         if (why.empty() && !ids.count(o.robot_id)) why = tp::kUnknownRobot;
-                         return why;
-                       }),
+                       tp::RobotOutputCheck(scenario)),
         tick_topic_(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease()))),
         output_topic_(Filtered(tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease())),
                                output_filter_)),

@@ -65,6 +65,11 @@ struct BadCase {
   std::vector<std::string> expected;  ///< substrings of the message
 };
 
+/// Shown as the case's name (ctest lists the parameter with the test).
+void PrintTo(const BadCase& c, std::ostream* os) {
+  *os << c.name;
+}
+
 class BadScenario : public ::testing::TestWithParam<BadCase> {};
 
 TEST_P(BadScenario, IsRejectedWithFileLineAndKey) {

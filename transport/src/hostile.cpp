@@ -6,6 +6,7 @@
 #include <cstring>
 #include <vector>
 
+#include "formation_transport/convert.hpp"
 #include "formation_transport/error.hpp"
 
 namespace formation::transport {
@@ -198,6 +199,17 @@ bool SampleFilterBase::Accept(const void* sample, const dds_sample_info_t* info,
   if (why.empty()) return true;
   self->log_.Count(self->topic_name_, why);
   return false;
+}
+
+std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
+    const Scenario& scenario) {
+  std::set<int> ids;
+  for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
+  return [ids = std::move(ids)](const formation_msgs_RobotOutput& o) {
+    std::string why = CheckRobotOutput(o);
+    if (why.empty() && !ids.count(o.robot_id)) why = kUnknownRobot;
+    return why;
+  };
 }
 
 }  // namespace formation::transport

@@ -32,6 +32,10 @@
 #include <string>
 #include <utility>
 
+#include "formation.h"
+#include "formation/scenario.hpp"
+#include "formation_transport/topic.hpp"
+
 namespace formation::transport {
 
 /// A DDS participant's GUID prefix + entity id, as in the built-in topics.
@@ -148,5 +152,17 @@ class SampleFilter final : public SampleFilterBase {
  private:
   Check check_;
 };
+
+/// `topic` with `filter` installed (before any reader is created on it).
+template <class T>
+Topic<T> Filtered(Topic<T> topic, SampleFilterBase& filter) {
+  filter.Install(topic.Handle());
+  return topic;
+}
+
+/// The receive-path check of robot outputs in a run of `scenario`:
+/// CheckRobotOutput, and the robot id must be one of the scenario's.
+std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
+    const Scenario& scenario);
 
 }  // namespace formation::transport
