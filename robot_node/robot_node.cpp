@@ -9,11 +9,11 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <climits>
 #include <map>
 #include <optional>
 #include <set>
 #include <thread>
-#include <climits>
 
 #include "formation/team.hpp"
 #include "formation_io/scenario_file.hpp"
@@ -64,8 +64,8 @@ std::vector<typename Map::key_type> Keys(const Map& map) {
 
 using tp::Filtered;
 
-const std::string kTick(tp::kWorldTickTopic), kOutput(tp::kRobotOutputTopic), kObstacles(tp::kObstaclesTopic),
-    kMission(tp::kMissionTopic);
+const std::string kTick(tp::kWorldTickTopic), kOutput(tp::kRobotOutputTopic),
+    kObstacles(tp::kObstaclesTopic), kMission(tp::kMissionTopic);
 
 class RobotNode {
  public:
@@ -74,20 +74,24 @@ class RobotNode {
         options_(options),
         participant_(options.node.domain),
         tick_filter_(kTick, rejections_, tp::CheckWorldTick),
-        output_filter_(kOutput, rejections_,
-                       tp::RobotOutputCheck(scenario)),
+        output_filter_(kOutput, rejections_, tp::RobotOutputCheck(scenario)),
         obstacle_filter_(kObstacles, rejections_, tp::CheckObstacleSet),
         mission_filter_(kMission, rejections_, tp::CheckMission),
-        tick_topic_(Filtered(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease())),
+        tick_topic_(Filtered(tp::MakeTopic<formation_msgs_WorldTick>(
+                                 participant_, tp::qos::WorldTick(options.node.lease())),
                              tick_filter_)),
-        output_topic_(tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease()))),
-        output_read_topic_(Filtered(
-            tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease())),
-            output_filter_)),
-        obstacle_topic_(Filtered(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_), obstacle_filter_)),
-        mission_topic_(Filtered(tp::MakeTopic<formation_msgs_Mission>(participant_), mission_filter_)),
+        output_topic_(tp::MakeTopic<formation_msgs_RobotOutput>(
+            participant_, tp::qos::RobotOutput(options.node.lease()))),
+        output_read_topic_(Filtered(tp::MakeTopic<formation_msgs_RobotOutput>(
+                                        participant_, tp::qos::RobotOutput(options.node.lease())),
+                                    output_filter_)),
+        obstacle_topic_(
+            Filtered(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_), obstacle_filter_)),
+        mission_topic_(
+            Filtered(tp::MakeTopic<formation_msgs_Mission>(participant_), mission_filter_)),
         tick_reader_(participant_, tick_topic_, tp::qos::WorldTickReader(options.node.lease()), 16),
-        output_reader_(participant_, output_read_topic_, tp::qos::RobotOutputReader(options.node.lease()), 64),
+        output_reader_(participant_, output_read_topic_,
+                       tp::qos::RobotOutputReader(options.node.lease()), 64),
         output_writer_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease())),
         obstacle_reader_(participant_, obstacle_topic_, tp::qos::ObstacleSetReader(), 8),
         mission_reader_(participant_, mission_topic_, tp::qos::MissionReader(), 8),
@@ -97,9 +101,10 @@ class RobotNode {
         obstacle_condition_(obstacle_reader_),
         shutdown_guard_(participant_),
         waitset_(participant_),
-        presence_(participant_, tp::Barrier::RobotNodeName(options.robot_id) + "/present", "robot_present",
-                  options.robot_id),
-        barrier_(participant_, tp::Barrier::RobotNodeName(options.robot_id), "robot", options.robot_id) {
+        presence_(participant_, tp::Barrier::RobotNodeName(options.robot_id) + "/present",
+                  "robot_present", options.robot_id),
+        barrier_(participant_, tp::Barrier::RobotNodeName(options.robot_id), "robot",
+                 options.robot_id) {
     waitset_.Attach(tick_condition_, 1);
     waitset_.Attach(output_condition_, 2);
     waitset_.Attach(setup_condition_, 3);
@@ -154,22 +159,24 @@ class RobotNode {
     if (!matched(output_writer_, n_peers + 2) || !matched(output_reader_, n_peers + 1)) {
       // Counted at once: peers that time out too leave and unmatch.
       const uint32_t peers_matched = std::max(output_reader_.MatchedCount(), 1u) - 1;
-      throw std::runtime_error("start-up: matched " + std::to_string(peers_matched) + " of " + std::to_string(n_peers) +
-                               " peer robots within " + std::to_string(options_.node.startup_timeout_s) + " s");
+      throw std::runtime_error("start-up: matched " + std::to_string(peers_matched) + " of " +
+                               std::to_string(n_peers) + " peer robots within " +
+                               std::to_string(options_.node.startup_timeout_s) + " s");
     }
     // The counts above would include an outsider's endpoints: check by the
     // participants that announced themselves as the world and as each peer.
     for (std::vector<std::string> missing; !(missing = UnmatchedPeers()).empty();) {
       if (signals.Requested()) throw Interrupted();
       if (Clock::now() > give_up) {
-        throw std::runtime_error("start-up: not matched with " + tp::Barrier::FormatMissing(missing).substr(9) +
-                                 " (by participant) within " + std::to_string(options_.node.startup_timeout_s) + " s");
+        throw std::runtime_error(
+            "start-up: not matched with " + tp::Barrier::FormatMissing(missing).substr(9) +
+            " (by participant) within " + std::to_string(options_.node.startup_timeout_s) + " s");
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     barrier_.Announce();
-    spdlog::info("ready: {} peers, {} obstacles, {} samples", n_peers, model_.navigation.obstacles.size(),
-                 scenario_.StepCount());
+    spdlog::info("ready: {} peers, {} obstacles, {} samples", n_peers,
+                 model_.navigation.obstacles.size(), scenario_.StepCount());
     // Stage 3: answer every tick.
     try {
       Loop();
@@ -187,7 +194,9 @@ class RobotNode {
     // Candidates by the participant that wrote them; used once that
     // participant is known to be the planner (world): it announces itself on
     // the ready topic, possibly after its TRANSIENT_LOCAL sample arrived.
-    std::map<tp::ParticipantKey, std::pair<formation_msgs_Mission, std::vector<formation_msgs_Waypoint>>> missions;
+    std::map<tp::ParticipantKey,
+             std::pair<formation_msgs_Mission, std::vector<formation_msgs_Waypoint>>>
+        missions;
     std::map<tp::ParticipantKey, std::vector<Obstacle>> obstacle_sets;
     std::optional<formation_msgs_Mission> mission_msg;
     bool have_obstacles = false;
@@ -212,16 +221,18 @@ class RobotNode {
         c.second.assign(m.waypoints._buffer, m.waypoints._buffer + m.waypoints._length);
         c.first.waypoints._buffer = nullptr;  // points into c.second when used
       });
-      obstacle_reader_.Take([&](const formation_msgs_ObstacleSet& set, const dds_sample_info_t& info) {
-        if (!info.valid_data) return;
-        if (const std::string why = tp::CheckObstacleSet(set); !why.empty()) {
-          rejections_.Count(kObstacles, why);
-          return;
-        }
-        const auto key = directory_.Lookup(obstacle_reader_.Handle(), info.publication_handle);
-        if (!key || (obstacle_sets.size() >= kMaxCandidates && !obstacle_sets.count(*key))) return;
-        obstacle_sets[*key] = tp::ObstaclesFromMessage(set);
-      });
+      obstacle_reader_.Take(
+          [&](const formation_msgs_ObstacleSet& set, const dds_sample_info_t& info) {
+            if (!info.valid_data) return;
+            if (const std::string why = tp::CheckObstacleSet(set); !why.empty()) {
+              rejections_.Count(kObstacles, why);
+              return;
+            }
+            const auto key = directory_.Lookup(obstacle_reader_.Handle(), info.publication_handle);
+            if (!key || (obstacle_sets.size() >= kMaxCandidates && !obstacle_sets.count(*key)))
+              return;
+            obstacle_sets[*key] = tp::ObstaclesFromMessage(set);
+          });
       if (const auto planner = barrier_.Owner("planner"); planner && !mission_msg) {
         if (auto it = missions.find(*planner); it != missions.end()) {
           formation_msgs_Mission m = it->second.first;
@@ -245,10 +256,12 @@ class RobotNode {
         for (const auto& key : !mission_msg ? Keys(missions) : Keys(obstacle_sets)) {
           writers += (writers.empty() ? "" : ", ") + tp::FormatKey(key);
         }
-        throw std::runtime_error(std::string("start-up: no ") + (!mission_msg ? "mission from planner_node" : "obstacles from world_node") +
-                                 " within " + std::to_string(options_.node.startup_timeout_s) + " s ('" + node +
-                                 "' announced by " + (owner ? tp::FormatKey(*owner) : std::string("nobody")) +
-                                 "; valid samples from: " + (writers.empty() ? "nobody" : writers) + ")");
+        throw std::runtime_error(
+            std::string("start-up: no ") +
+            (!mission_msg ? "mission from planner_node" : "obstacles from world_node") +
+            " within " + std::to_string(options_.node.startup_timeout_s) + " s ('" + node +
+            "' announced by " + (owner ? tp::FormatKey(*owner) : std::string("nobody")) +
+            "; valid samples from: " + (writers.empty() ? "nobody" : writers) + ")");
       }
       waitset_.Wait(triggered, std::chrono::milliseconds(20));
     }
@@ -289,9 +302,12 @@ class RobotNode {
 
   /// Counts an outsider's sample by what is wrong with it (its step, or
   /// only its writer) and drops that writer's later samples at the filter.
-  void RejectOutsider(const std::string& topic, tp::SampleFilterBase& filter, const dds_sample_info_t& info,
-                      long long step, long long lowest, long long highest) {
-    rejections_.Count(topic, step < lowest ? tp::kStepFromPast : step > highest ? tp::kStepFromFuture : tp::kImpostor);
+  void RejectOutsider(const std::string& topic, tp::SampleFilterBase& filter,
+                      const dds_sample_info_t& info, long long step, long long lowest,
+                      long long highest) {
+    rejections_.Count(topic, step < lowest    ? tp::kStepFromPast
+                             : step > highest ? tp::kStepFromFuture
+                                              : tp::kImpostor);
     filter.Deny(info.publication_handle);
   }
 
@@ -302,7 +318,8 @@ class RobotNode {
         if (out.robot_id != options_.robot_id) rejections_.Count(kOutput, tp::kUnknownRobot);
         return;
       }
-      const Source from = SourceOf(output_reader_.Handle(), info, tp::Barrier::RobotNodeName(out.robot_id));
+      const Source from =
+          SourceOf(output_reader_.Handle(), info, tp::Barrier::RobotNodeName(out.robot_id));
       if (!info.valid_data) {  // a peer left; the world's tick says so too, from the next tick
         if (from == Source::kOther) {
           rejections_.Count(kOutput, tp::kImpostor);  // an outsider's dispose
@@ -366,7 +383,8 @@ class RobotNode {
   bool WorldTickMatched() {
     barrier_.Poll();
     const auto world = barrier_.Owner("world");
-    return world && tp::WriterDirectory::MatchedParticipants(tick_reader_.Handle()).count(*world) > 0;
+    return world &&
+           tp::WriterDirectory::MatchedParticipants(tick_reader_.Handle()).count(*world) > 0;
   }
 
   /// Repeats the last two outputs: a peer or the world whose copy was pushed
@@ -402,7 +420,8 @@ class RobotNode {
         if (from != Source::kOwner) {
           // Bound before the barrier: only an outsider (or a writer gone).
           if (from == Source::kOther) {
-            RejectOutsider(kTick, tick_filter_, info, t.step, last_tick_ + 1, options_.realtime ? LLONG_MAX : last_tick_ + 1);
+            RejectOutsider(kTick, tick_filter_, info, t.step, last_tick_ + 1,
+                           options_.realtime ? LLONG_MAX : last_tick_ + 1);
           }
           return;
         }
@@ -446,7 +465,8 @@ class RobotNode {
     while (true) {
       if (!NextTick(tick, poses)) {
         // The world is gone: stop the wheels (no torque) and leave.
-        throw std::runtime_error("world_node lost (no live tick writer within the lease): stopping the wheels");
+        throw std::runtime_error(
+            "world_node lost (no live tick writer within the lease): stopping the wheels");
       }
       const long long k = tick.step;
       // Stage 1: membership and own pose from the tick. The world does not
@@ -456,7 +476,8 @@ class RobotNode {
       for (const auto& p : poses) {
         if (p.robot_id == options_.robot_id) self = &p;
       }
-      if (!self) throw std::runtime_error("tick " + std::to_string(k) + " does not list this robot");
+      if (!self)
+        throw std::runtime_error("tick " + std::to_string(k) + " does not list this robot");
       if (!self->active) {
         spdlog::info("inactive in tick {}: leaving the formation", k);
         formation_msgs_RobotOutput key{};
@@ -465,7 +486,8 @@ class RobotNode {
         return;
       }
       if (last_tick_ >= 0 && k != last_tick_ + 1 && !options_.realtime) {
-        throw std::runtime_error("lockstep broken: tick " + std::to_string(k) + " after " + std::to_string(last_tick_));
+        throw std::runtime_error("lockstep broken: tick " + std::to_string(k) + " after " +
+                                 std::to_string(last_tick_));
       }
       last_tick_ = k;
       // Stage 2: the exchange of sample k: every active robot's navigation
@@ -491,7 +513,8 @@ class RobotNode {
           if (signals_->Requested()) throw Interrupted();
           if (Clock::now() > give_up) {
             throw std::runtime_error("sample " + std::to_string(k) + ": no output of robot " +
-                                     std::to_string(p.robot_id) + " for step " + std::to_string(k - 1));
+                                     std::to_string(p.robot_id) + " for step " +
+                                     std::to_string(k - 1));
           }
           waitset_.Wait(triggered, std::chrono::milliseconds(50));
           DrainOutputs();
@@ -501,30 +524,35 @@ class RobotNode {
           out = peer.Latest();
           ++stale_peers_;
         }
-        team.push_back(out ? tp::PeerFromOutput(*out) : PeerState{p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
+        team.push_back(out ? tp::PeerFromOutput(*out)
+                           : PeerState{p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
       }
-      std::sort(team.begin(), team.end(), [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
+      std::sort(team.begin(), team.end(),
+                [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
       // Stage 3: the on-board step, exactly as the simulator runs it.
       RobotState pose{self->x_m, self->y_m, self->theta_rad, self->v_mps, self->omega_radps};
       formation_msgs_RobotOutput out{};
       if (scenario_.kind == ScenarioKind::kNavigation) {
         StepNavigation(model_.navigation, options_.robot_id, team, agent_, centre_);
-        out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation, nullptr);
+        out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation,
+                                  nullptr);
       } else {
-        const OnboardOutput o = scenario_.kind == ScenarioKind::kTracking
-                                    ? StepTrackingOnly(scenario_, options_.robot_id, onboard_, pose, k * dt)
-                                    : StepOnboard(model_, options_.robot_id, onboard_, {k, pose, team});
+        const OnboardOutput o =
+            scenario_.kind == ScenarioKind::kTracking
+                ? StepTrackingOnly(scenario_, options_.robot_id, onboard_, pose, k * dt)
+                : StepOnboard(model_, options_.robot_id, onboard_, {k, pose, team});
         agent_ = onboard_.agent;
         centre_ = onboard_.centre;
-        out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation, &o);
+        out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation,
+                                  &o);
       }
       // Stage 4: publish.
       output_writer_.Write(out);
       last_outputs_[0] = last_outputs_[1];
       last_outputs_[1] = out;
       if (k + 1 >= steps) {
-        spdlog::info("answered the last sample ({}); {} rejected samples, {} stale peer states", k, rejections_.Total(),
-                     stale_peers_);
+        spdlog::info("answered the last sample ({}); {} rejected samples, {} stale peer states", k,
+                     rejections_.Total(), stale_peers_);
         return;
       }
     }
@@ -535,7 +563,8 @@ class RobotNode {
   const tp::ShutdownSignals* signals_ = nullptr;
   tp::Participant participant_;
   tp::RejectionLog rejections_;  // before the filters and the barrier that count into it
-  tp::SampleFilter<formation_msgs_WorldTick> tick_filter_;  // before the topics they are installed on
+  tp::SampleFilter<formation_msgs_WorldTick>
+      tick_filter_;  // before the topics they are installed on
   tp::SampleFilter<formation_msgs_RobotOutput> output_filter_;
   tp::SampleFilter<formation_msgs_ObstacleSet> obstacle_filter_;
   tp::SampleFilter<formation_msgs_Mission> mission_filter_;
@@ -565,8 +594,9 @@ class RobotNode {
   AgentState agent_;
   CentreState centre_;
   long long last_tick_ = -1;
-  bool tick_writer_seen_ = false;        ///< a live tick writer was matched at least once
-  Clock::time_point no_writer_since_{};  ///< since when no tick writer is alive (zero: there is one)
+  bool tick_writer_seen_ = false;  ///< a live tick writer was matched at least once
+  Clock::time_point
+      no_writer_since_{};  ///< since when no tick writer is alive (zero: there is one)
   // The last two outputs written (step -1: none yet), for RepeatOutputs.
   std::array<formation_msgs_RobotOutput, 2> last_outputs_ = [] {
     std::array<formation_msgs_RobotOutput, 2> a{};
@@ -584,7 +614,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "robot_node: one robot of a multi-process formation run (navigation and tracking\n"
       "layers on board). Learns its pose, its peers, the obstacles and the mission from DDS."};
-  app.add_option("scenario", options.scenario_path, "scenario YAML file (this robot's configuration)")
+  app.add_option("scenario", options.scenario_path,
+                 "scenario YAML file (this robot's configuration)")
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--id", options.robot_id, "robot id in the scenario")->required();

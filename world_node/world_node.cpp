@@ -31,12 +31,13 @@ namespace tp = formation::transport;
 using Clock = std::chrono::steady_clock;
 
 struct WorldOptions {
-  std::string scenario_path;   ///< scenario YAML file
-  std::string out_dir;         ///< run directory (default runs/<name>)
-  bool realtime = false;       ///< pace by the wall clock instead of lockstep
-  bool no_plots = false;       ///< skip the plots
-  bool check = false;          ///< only validate the scenario
-  double step_timeout_s = 0;   ///< lockstep: give up on a silent live robot after this [s]; 0 = 20 leases
+  std::string scenario_path;  ///< scenario YAML file
+  std::string out_dir;        ///< run directory (default runs/<name>)
+  bool realtime = false;      ///< pace by the wall clock instead of lockstep
+  bool no_plots = false;      ///< skip the plots
+  bool check = false;         ///< only validate the scenario
+  double step_timeout_s =
+      0;  ///< lockstep: give up on a silent live robot after this [s]; 0 = 20 leases
   tp::NodeOptions node;
 };
 
@@ -58,13 +59,13 @@ struct RobotSlot {
   int robot_id = 0;
   bool active = true;
   RobotState pose;
-  bool has_output = false;          ///< output of the current step received
-  formation_msgs_RobotOutput now{};  ///< output of the current step
+  bool has_output = false;            ///< output of the current step received
+  formation_msgs_RobotOutput now{};   ///< output of the current step
   formation_msgs_RobotOutput prev{};  ///< output of the previous step (or the initial state)
   Clock::time_point last_heard{};
-  long long late_samples = 0;       ///< real time: outputs that missed their tick
-  long long rejected_samples = 0;   ///< failed validation
-  bool leaves_after_step = false;   ///< its writer left after it answered the current step
+  long long late_samples = 0;      ///< real time: outputs that missed their tick
+  long long rejected_samples = 0;  ///< failed validation
+  bool leaves_after_step = false;  ///< its writer left after it answered the current step
 };
 
 class World {
@@ -75,12 +76,15 @@ class World {
         participant_(options.node.domain),
         output_filter_(std::string(tp::kRobotOutputTopic), rejections_,
                        tp::RobotOutputCheck(scenario)),
-        tick_topic_(tp::MakeTopic<formation_msgs_WorldTick>(participant_, tp::qos::WorldTick(options.node.lease()))),
-        output_topic_(Filtered(tp::MakeTopic<formation_msgs_RobotOutput>(participant_, tp::qos::RobotOutput(options.node.lease())),
+        tick_topic_(tp::MakeTopic<formation_msgs_WorldTick>(
+            participant_, tp::qos::WorldTick(options.node.lease()))),
+        output_topic_(Filtered(tp::MakeTopic<formation_msgs_RobotOutput>(
+                                   participant_, tp::qos::RobotOutput(options.node.lease())),
                                output_filter_)),
         obstacle_topic_(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_)),
         tick_writer_(participant_, tick_topic_, tp::qos::WorldTick(options.node.lease())),
-        output_reader_(participant_, output_topic_, tp::qos::RobotOutputReader(options.node.lease()), 64),
+        output_reader_(participant_, output_topic_,
+                       tp::qos::RobotOutputReader(options.node.lease()), 64),
         obstacle_writer_(participant_, obstacle_topic_, tp::qos::ObstacleSet()),
         output_condition_(output_reader_),
         shutdown_guard_(participant_),
@@ -128,7 +132,8 @@ class World {
       if (signals.Requested()) throw Interrupted();
       return Clock::now() < give_up;
     };
-    while (!output_reader_.WaitForMatched(n, kStartupSlice) || !tick_writer_.WaitForMatched(n + 1, kStartupSlice)) {
+    while (!output_reader_.WaitForMatched(n, kStartupSlice) ||
+           !tick_writer_.WaitForMatched(n + 1, kStartupSlice)) {
       if (poll()) continue;
       std::vector<std::string> absent, not_ready;
       for (const std::string& name : expected) {
@@ -152,8 +157,10 @@ class World {
     // robot's output writer and every robot's and the planner's tick reader
     // must be matched from the participant that announced that name.
     for (;;) {
-      const std::set<tp::ParticipantKey> writers = tp::WriterDirectory::MatchedParticipants(output_reader_.Handle());
-      const std::set<tp::ParticipantKey> readers = tp::WriterDirectory::MatchedSubscribers(tick_writer_.Handle());
+      const std::set<tp::ParticipantKey> writers =
+          tp::WriterDirectory::MatchedParticipants(output_reader_.Handle());
+      const std::set<tp::ParticipantKey> readers =
+          tp::WriterDirectory::MatchedSubscribers(tick_writer_.Handle());
       std::vector<std::string> unmatched;
       for (const std::string& name : expected) {
         const auto owner = barrier_.Owner(name);
@@ -163,8 +170,9 @@ class World {
       }
       if (unmatched.empty()) break;
       if (!poll()) {
-        throw std::runtime_error("start-up: ready but not matched (by participant) with " + Join(unmatched) +
-                                 " within " + std::to_string(options_.node.startup_timeout_s) + " s");
+        throw std::runtime_error("start-up: ready but not matched (by participant) with " +
+                                 Join(unmatched) + " within " +
+                                 std::to_string(options_.node.startup_timeout_s) + " s");
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
@@ -184,8 +192,9 @@ class World {
     }
     const double wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
     // Stage 4: the metrics the simulator writes too (docs/run_directory.md), and the DDS ones.
-    recorder.AddMetrics("timing", "{\"wall_s\": " + std::to_string(wall_s) + ", \"real_time_factor\": " +
-                                      std::to_string(scenario_.duration_s / std::max(wall_s, 1e-9)) + "}");
+    recorder.AddMetrics("timing",
+                        "{\"wall_s\": " + std::to_string(wall_s) + ", \"real_time_factor\": " +
+                            std::to_string(scenario_.duration_s / std::max(wall_s, 1e-9)) + "}");
     AddDdsMetrics(recorder);
     recorder.Finish(options_.no_plots ? "" : DefaultPlotter());
     spdlog::info("run complete: {}", out);
@@ -199,7 +208,8 @@ class World {
  private:
   static constexpr dds_attach_t kOutputTag = 1;
   static constexpr dds_attach_t kShutdownTag = 2;
-  static constexpr std::chrono::milliseconds kStartupSlice{100};  ///< start-up waits, between checks
+  static constexpr std::chrono::milliseconds kStartupSlice{
+      100};  ///< start-up waits, between checks
 
   bool robots_kind() const { return scenario_.kind != ScenarioKind::kNavigation; }
 
@@ -244,7 +254,8 @@ class World {
         team.clear();
         positions.clear();
         const bool batch_end = scenario_.kind == ScenarioKind::kIntegrated &&
-                               LocateStep(schedule, k + 1).j == 0 && LocateStep(schedule, k + 1).batch >= 0;
+                               LocateStep(schedule, k + 1).j == 0 &&
+                               LocateStep(schedule, k + 1).batch >= 0;
         bool batch_logged = false;
         for (RobotSlot& s : slots_) {
           if (!s.active || !s.has_output) continue;
@@ -257,8 +268,8 @@ class World {
           rows.push_back(io::RobotRow(k * dt, sample));
           team.push_back(sample.nav);
           positions.push_back(Vec2(s.pose.x_m, s.pose.y_m));
-          tracking.Add(s.robot_id, s.pose, sample.out.reference, sample.out.tracking, scenario_.robot,
-                       dt, batch_end);
+          tracking.Add(s.robot_id, s.pose, sample.out.reference, sample.out.tracking,
+                       scenario_.robot, dt, batch_end);
         }
         tracking.AddTeam(positions, scenario_.navigation.obstacles);
         recorder_->AddSample(k, rows, team);
@@ -345,8 +356,8 @@ class World {
   void PublishTick(long long k) {
     for (size_t i = 0; i < slots_.size(); ++i) {
       const RobotSlot& s = slots_[i];
-      poses_[i] = {s.robot_id, s.active, s.pose.x_m, s.pose.y_m, s.pose.theta_rad, s.pose.v_mps,
-                   s.pose.omega_radps};
+      poses_[i] = {s.robot_id,       s.active,     s.pose.x_m,        s.pose.y_m,
+                   s.pose.theta_rad, s.pose.v_mps, s.pose.omega_radps};
     }
     formation_msgs_WorldTick tick{};
     tick.step = k;
@@ -369,9 +380,10 @@ class World {
   /// Lockstep: waits for every active robot's output of step k. A robot whose
   /// writer loses liveliness (or is disposed) is dropped and the rest go on.
   void CollectAll(long long k) {
-    const double timeout_s = options_.step_timeout_s > 0 ? options_.step_timeout_s : 20 * options_.node.lease_s;
-    const Clock::time_point give_up =
-        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+    const double timeout_s =
+        options_.step_timeout_s > 0 ? options_.step_timeout_s : 20 * options_.node.lease_s;
+    const Clock::time_point give_up = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                         std::chrono::duration<double>(timeout_s));
     dds_attach_t triggered[4];
     while (true) {
       Drain(k);
@@ -381,7 +393,8 @@ class World {
       if (Clock::now() > give_up) {
         std::string silent;
         for (const RobotSlot& s : slots_) {
-          if (s.active && !s.has_output) silent += (silent.empty() ? "" : ", ") + tp::Barrier::RobotNodeName(s.robot_id);
+          if (s.active && !s.has_output)
+            silent += (silent.empty() ? "" : ", ") + tp::Barrier::RobotNodeName(s.robot_id);
         }
         throw std::runtime_error("sample " + std::to_string(k) + ": no answer within " +
                                  std::to_string(timeout_s) + " s from live robots: " + silent);
@@ -435,7 +448,8 @@ class World {
         // can dispose any instance). A writer that is gone cannot be looked
         // up: that is the robot's own, crashed or exited.
         if (from == Source::kOther) {
-          rejections_.Count(std::string(tp::kRobotOutputTopic), tp::kImpostor, "dispose of robot " + std::to_string(s.robot_id));
+          rejections_.Count(std::string(tp::kRobotOutputTopic), tp::kImpostor,
+                            "dispose of robot " + std::to_string(s.robot_id));
           output_filter_.Deny(info.publication_handle);
         } else if (!tp::IsAlive(info) && s.active) {
           // A robot that has answered this step may leave before the others
@@ -457,8 +471,11 @@ class World {
       if (from != Source::kOwner) {
         // Identified: every later sample of this writer is dropped before it
         // takes a place in the history. Counted by what is wrong with it.
-        const char* why = out.step < k ? tp::kStepFromPast : out.step > k ? tp::kStepFromFuture : tp::kImpostor;
-        rejections_.Count(std::string(tp::kRobotOutputTopic), why, "robot " + std::to_string(s.robot_id));
+        const char* why = out.step < k   ? tp::kStepFromPast
+                          : out.step > k ? tp::kStepFromFuture
+                                         : tp::kImpostor;
+        rejections_.Count(std::string(tp::kRobotOutputTopic), why,
+                          "robot " + std::to_string(s.robot_id));
         if (from == Source::kOther) output_filter_.Deny(info.publication_handle);
         return;
       }
@@ -470,7 +487,8 @@ class World {
         if (options_.realtime) ++s.late_samples;  // lockstep: a repeat, not late
       } else {
         ++s.rejected_samples;  // from the future: not ours to use
-        rejections_.Count(std::string(tp::kRobotOutputTopic), tp::kStepFromFuture, "robot " + std::to_string(s.robot_id));
+        rejections_.Count(std::string(tp::kRobotOutputTopic), tp::kStepFromFuture,
+                          "robot " + std::to_string(s.robot_id));
       }
     });
   }
@@ -479,9 +497,11 @@ class World {
   /// Who wrote a sample for robot `robot_id`: the process that announced
   /// itself as that robot, another one, or a writer no longer matched.
   Source SourceOf(const dds_sample_info_t& info, int robot_id) {
-    const std::optional<tp::ParticipantKey> key = directory_.Lookup(output_reader_.Handle(), info.publication_handle);
+    const std::optional<tp::ParticipantKey> key =
+        directory_.Lookup(output_reader_.Handle(), info.publication_handle);
     if (!key) return Source::kUnknown;
-    const std::optional<tp::ParticipantKey> owner = barrier_.Owner(tp::Barrier::RobotNodeName(robot_id));
+    const std::optional<tp::ParticipantKey> owner =
+        barrier_.Owner(tp::Barrier::RobotNodeName(robot_id));
     return owner && *owner == *key ? Source::kOwner : Source::kOther;
   }
 
@@ -512,7 +532,9 @@ class World {
     s.pose.v_mps = 0.0;
     s.pose.omega_radps = 0.0;
     const double latency_s =
-        s.last_heard == Clock::time_point{} ? 0.0 : std::chrono::duration<double>(Clock::now() - s.last_heard).count();
+        s.last_heard == Clock::time_point{}
+            ? 0.0
+            : std::chrono::duration<double>(Clock::now() - s.last_heard).count();
     lost_.push_back({s.robot_id, k, latency_s});
     recorder_->AddEvent(k * scenario_.navigation.sample_time_s, s.robot_id, "robot_left",
                         "liveliness lost after " + std::to_string(latency_s) + " s");
@@ -532,15 +554,18 @@ class World {
     std::string lost = "[";
     for (const Lost& l : lost_) {
       if (lost.size() > 1) lost += ", ";
-      lost += "{\"robot_id\": " + std::to_string(l.robot_id) + ", \"sample\": " + std::to_string(l.step) +
+      lost += "{\"robot_id\": " + std::to_string(l.robot_id) +
+              ", \"sample\": " + std::to_string(l.step) +
               ", \"detection_latency_s\": " + std::to_string(l.latency_s) + "}";
     }
     lost += "]";
-    recorder.AddMetrics("dds", "{\"clock\": \"" + std::string(options_.realtime ? "realtime" : "lockstep") +
-                                   "\", \"robots\": " + robots + ", \"lost\": " + lost +
-                                   ", \"unknown_robot_samples\": " +
-                                   std::to_string(unknown_samples_ + rejections_.Get(std::string(tp::kRobotOutputTopic), tp::kUnknownRobot)) +
-                                   ", \"rejections\": " + rejections_.Json() + "}");
+    recorder.AddMetrics(
+        "dds",
+        "{\"clock\": \"" + std::string(options_.realtime ? "realtime" : "lockstep") +
+            "\", \"robots\": " + robots + ", \"lost\": " + lost + ", \"unknown_robot_samples\": " +
+            std::to_string(unknown_samples_ +
+                           rejections_.Get(std::string(tp::kRobotOutputTopic), tp::kUnknownRobot)) +
+            ", \"rejections\": " + rejections_.Json() + "}");
   }
 
   struct Lost {
@@ -554,7 +579,8 @@ class World {
   const tp::ShutdownSignals* signals_ = nullptr;
   tp::Participant participant_;
   tp::RejectionLog rejections_;  // before the filter and the barrier that count into it
-  tp::SampleFilter<formation_msgs_RobotOutput> output_filter_;  // before the topic it is installed on
+  tp::SampleFilter<formation_msgs_RobotOutput>
+      output_filter_;  // before the topic it is installed on
   tp::WriterDirectory directory_;
   tp::Topic<formation_msgs_WorldTick> tick_topic_;
   tp::Topic<formation_msgs_RobotOutput> output_topic_;
@@ -584,15 +610,19 @@ int main(int argc, char** argv) {
       "world_node: the world of a multi-process formation run. Owns the obstacles and the\n"
       "robots' true states, integrates their dynamics, paces the run and writes the run\n"
       "directory. Start it with planner_node and one robot_node per robot (run_scenario.sh)."};
-  app.add_option("scenario", options.scenario_path, "scenario YAML file")->required()->check(CLI::ExistingFile);
-  app.add_option("-o,--out", options.out_dir, "run directory to write (default: runs/<scenario name>)");
+  app.add_option("scenario", options.scenario_path, "scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("-o,--out", options.out_dir,
+                 "run directory to write (default: runs/<scenario name>)");
   app.add_flag("--realtime", options.realtime,
                "pace by the wall clock at the sample time (default: lockstep, deterministic)");
   app.add_flag("--no-plots", options.no_plots, "do not make the PNG plots");
   app.add_flag("--check", options.check,
                "only validate the scenario (exit 0, or 2 with FILE:LINE:COLUMN: KEY: problem)");
-  app.add_option("--step-timeout", options.step_timeout_s,
-                 "lockstep: fail if a live robot does not answer within this many seconds (0: 20 leases)")
+  app.add_option(
+         "--step-timeout", options.step_timeout_s,
+         "lockstep: fail if a live robot does not answer within this many seconds (0: 20 leases)")
       ->check(CLI::NonNegativeNumber);
   tp::AddNodeOptions(app, options.node);
   CLI11_PARSE(app, argc, argv);

@@ -3,11 +3,11 @@
 #include <unistd.h>
 #include <bit>
 #include <cerrno>
-#include <chrono>
-#include <ctime>
 #include <charconv>
+#include <chrono>
 #include <cstdint>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -375,7 +375,8 @@ RunDirectory::RunDirectory(fs::path final_dir) : final_(std::move(final_dir)) {
   const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   char started[32];
   std::strftime(started, sizeof started, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  WriteJson("status.json", {{"status", "running"}, {"pid", static_cast<long long>(::getpid())},
+  WriteJson("status.json", {{"status", "running"},
+                            {"pid", static_cast<long long>(::getpid())},
                             {"started_utc", started}});
 }
 

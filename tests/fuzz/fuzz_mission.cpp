@@ -29,7 +29,8 @@ void UseMission(const formation_msgs_Mission& m) {
   OnboardState onboard = MakeOnboardState(pose, centre);
   OnboardOutput o;
   for (long long k : {0LL, 2LL, 3LL, 4LL}) o = StepOnboard(model, kSelf, onboard, {k, pose, team});
-  (void)tp::CheckRobotOutput(tp::MakeRobotOutput(kSelf, 4, 0.04, onboard.agent, onboard.centre, model.navigation, &o));
+  (void)tp::CheckRobotOutput(
+      tp::MakeRobotOutput(kSelf, 4, 0.04, onboard.agent, onboard.centre, model.navigation, &o));
 }
 
 }  // namespace
@@ -38,7 +39,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const fuzz::CdrCodec codec(formation_msgs_Mission_desc);
   fuzz::Decoded<formation_msgs_Mission> mission(codec);
   if (!mission.From(data, size)) return 0;
-  if (mission->waypoints._length > 256 || (mission->waypoints._length > 0 && mission->waypoints._buffer == nullptr)) {
+  if (mission->waypoints._length > 256 ||
+      (mission->waypoints._length > 0 && mission->waypoints._buffer == nullptr)) {
     fuzz::Finding("Cyclone delivered a Mission whose waypoints sequence breaks its bound");
   }
   if (!tp::CheckMission(*mission).empty()) return 0;

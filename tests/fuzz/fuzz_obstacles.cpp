@@ -34,7 +34,8 @@ void UseObstacles(const formation_msgs_ObstacleSet& set) {
   OnboardState onboard = MakeOnboardState(pose, s.centre_initial);
   OnboardOutput o;
   for (long long k : {0LL, 2LL, 3LL}) o = StepOnboard(model, kSelf, onboard, {k, pose, team});
-  (void)tp::CheckRobotOutput(tp::MakeRobotOutput(kSelf, 3, 0.03, onboard.agent, onboard.centre, model.navigation, &o));
+  (void)tp::CheckRobotOutput(
+      tp::MakeRobotOutput(kSelf, 3, 0.03, onboard.agent, onboard.centre, model.navigation, &o));
 }
 
 }  // namespace
@@ -43,7 +44,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const fuzz::CdrCodec codec(formation_msgs_ObstacleSet_desc);
   fuzz::Decoded<formation_msgs_ObstacleSet> set(codec);
   if (!set.From(data, size)) return 0;
-  if (set->obstacles._length > 16 || (set->obstacles._length > 0 && set->obstacles._buffer == nullptr)) {
+  if (set->obstacles._length > 16 ||
+      (set->obstacles._length > 0 && set->obstacles._buffer == nullptr)) {
     fuzz::Finding("Cyclone delivered an ObstacleSet whose sequence breaks its bound");
   }
   if (!tp::CheckObstacleSet(*set).empty()) return 0;

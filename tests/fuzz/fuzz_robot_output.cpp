@@ -21,9 +21,10 @@ namespace tp = formation::transport;
 
 void AsTheWorld(const formation_msgs_RobotOutput& o) {
   const Scenario& s = fuzz::ReferenceScenario();
-  for (double x : {o.time_s, o.nav_x_m, o.nav_y_m, o.nav_vx_mps, o.nav_vy_mps, o.centre_x_m, o.centre_y_m,
-                   o.centre_vx_mps, o.centre_vy_mps, o.ref_x_m, o.ref_y_m, o.ref_theta_rad, o.rho_e_m,
-                   o.phi_e_rad, o.theta_e_rad, o.tau_left_Nm, o.tau_right_Nm}) {
+  for (double x :
+       {o.time_s, o.nav_x_m, o.nav_y_m, o.nav_vx_mps, o.nav_vy_mps, o.centre_x_m, o.centre_y_m,
+        o.centre_vx_mps, o.centre_vy_mps, o.ref_x_m, o.ref_y_m, o.ref_theta_rad, o.rho_e_m,
+        o.phi_e_rad, o.theta_e_rad, o.tau_left_Nm, o.tau_right_Nm}) {
     fuzz::CheckNumberFormat(x);
   }
   MemberSample m;  // world_node ToSample
@@ -54,7 +55,8 @@ void AsAPeer(const formation_msgs_RobotOutput& o) {
   constexpr int kSelf = 1;
   if (o.robot_id == kSelf) return;  // robot_node ignores its own outputs
   std::vector<PeerState> team{{kSelf, s.robots[0].position_m, Vec2::Zero()}, tp::PeerFromOutput(o)};
-  std::sort(team.begin(), team.end(), [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
+  std::sort(team.begin(), team.end(),
+            [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
   AgentState agent = MakeAgentState(s.robots[0].position_m);
   CentreState centre = s.centre_initial;
   StepNavigation(s.navigation, kSelf, team, agent, centre);

@@ -37,7 +37,8 @@ void CheckRoundTrip(const fuzz::CdrCodec& codec, const T& sample, const char* wh
   if (!back.From(wire.data(), wire.size())) {
     Finding(std::string("accepted scenario: its ") + what + " does not deserialize");
   }
-  if (codec.Encode(&*back) != wire) Finding(std::string("accepted scenario: its ") + what + " changes on the wire");
+  if (codec.Encode(&*back) != wire)
+    Finding(std::string("accepted scenario: its ") + what + " changes on the wire");
 }
 
 void CheckDerivedMessages(const Scenario& s) {
@@ -79,12 +80,14 @@ void CheckDerivedMessages(const Scenario& s) {
   const NavigationModel& model = s.navigation;
   for (const RobotSpec& r : s.robots) {
     // Barrier::RobotNodeName, which must fit Ready.node (string<64>).
-    if (("robot_" + std::to_string(r.id)).size() > 64) Finding("accepted scenario: robot name too long for Ready");
+    if (("robot_" + std::to_string(r.id)).size() > 64)
+      Finding("accepted scenario: robot name too long for Ready");
     const AgentState agent = MakeAgentState(r.position_m);
     const formation_msgs_RobotOutput out =
         tp::MakeRobotOutput(r.id, 0, 0.0, agent, s.centre_initial, model, nullptr);
     if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
-      Finding("accepted scenario: the world rejects robot " + std::to_string(r.id) + "'s output: " + why);
+      Finding("accepted scenario: the world rejects robot " + std::to_string(r.id) +
+              "'s output: " + why);
     }
     CheckRoundTrip(output_codec, out, "robot output");
   }
@@ -94,8 +97,9 @@ void CheckDerivedMessages(const Scenario& s) {
 // keep the target fast.
 void StepALittle(const Scenario& s) {
   const double n = static_cast<double>(s.robots.size());
-  const double work = n * n * s.navigation.substeps *
-                      (s.kind == ScenarioKind::kNavigation ? 1.0 : static_cast<double>(s.robot_substeps));
+  const double work =
+      n * n * s.navigation.substeps *
+      (s.kind == ScenarioKind::kNavigation ? 1.0 : static_cast<double>(s.robot_substeps));
   if (work > 2e5) return;
   const long long samples = std::min<long long>(3, s.StepCount());
   std::vector<TeamEvent> events;
@@ -106,7 +110,8 @@ void StepALittle(const Scenario& s) {
     const OnboardModel onboard = s.Onboard();
     RobotTeamState state = MakeRobotTeamState(s);
     std::vector<MemberSample> member_samples;
-    for (long long k = 0; k < samples; ++k) StepRobotTeam(s, onboard, state, events, member_samples);
+    for (long long k = 0; k < samples; ++k)
+      StepRobotTeam(s, onboard, state, events, member_samples);
   }
 }
 
@@ -119,7 +124,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     scenario = io::ParseScenario(text, "fuzz.yaml");
   } catch (const io::ScenarioError& e) {
     // The message must name the source, as "FILE:LINE:COLUMN: KEY: problem".
-    if (std::strncmp(e.what(), "fuzz.yaml", 9) != 0) Finding(std::string("ScenarioError without the file name: ") + e.what());
+    if (std::strncmp(e.what(), "fuzz.yaml", 9) != 0)
+      Finding(std::string("ScenarioError without the file name: ") + e.what());
     return 0;
   }  // anything else escaping is a finding (libFuzzer reports it; the runner aborts)
   CheckDerivedMessages(scenario);

@@ -29,7 +29,8 @@ constexpr dds_domainid_t kPrivateDomain = 0;
 dds_entity_t PrivateParticipant() {
   static const dds_entity_t participant = [] {
     const dds_entity_t domain = dds_create_domain(kPrivateDomain, kPrivateDomainConfig);
-    if (domain < 0) Finding(std::string("fuzz harness: dds_create_domain: ") + dds_strretcode(domain));
+    if (domain < 0)
+      Finding(std::string("fuzz harness: dds_create_domain: ") + dds_strretcode(domain));
     const dds_entity_t p = dds_create_participant(kPrivateDomain, nullptr, nullptr);
     if (p < 0) Finding(std::string("fuzz harness: dds_create_participant: ") + dds_strretcode(p));
     return p;
@@ -43,11 +44,13 @@ dds_entity_t PrivateParticipant() {
 // entities are never deleted, so the sertype lives as long as the process.
 const ddsi_sertype* SertypeOf(const dds_topic_descriptor_t& descriptor) {
   const dds_entity_t participant = PrivateParticipant();
-  std::string name = std::string("fuzz/") + descriptor.m_typename;  // "fuzz/formation_msgs__Mission"
+  std::string name =
+      std::string("fuzz/") + descriptor.m_typename;  // "fuzz/formation_msgs__Mission"
   for (char& c : name) {
     if (c == ':') c = '_';
   }
-  const dds_entity_t topic = dds_create_topic(participant, &descriptor, name.c_str(), nullptr, nullptr);
+  const dds_entity_t topic =
+      dds_create_topic(participant, &descriptor, name.c_str(), nullptr, nullptr);
   if (topic < 0) Finding("fuzz harness: dds_create_topic " + name + ": " + dds_strretcode(topic));
   const dds_entity_t writer = dds_create_writer(participant, topic, nullptr, nullptr);
   const dds_entity_t reader = dds_create_reader(participant, topic, nullptr, nullptr);
@@ -155,8 +158,8 @@ void CheckNumberFormat(double x) {
     std::uint64_t u;
     std::memcpy(&u, &x, sizeof u);
     std::snprintf(bits, sizeof bits, "0x%016llx", static_cast<unsigned long long>(u));
-    Finding(std::string("number format: bits ") + bits + " printed as '" + ours + "', %.10g gives '" +
-            expected + "'");
+    Finding(std::string("number format: bits ") + bits + " printed as '" + ours +
+            "', %.10g gives '" + expected + "'");
   }
 }
 

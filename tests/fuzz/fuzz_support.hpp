@@ -80,7 +80,9 @@ class Decoded {
   Decoded(const Decoded&) = delete;
   Decoded& operator=(const Decoded&) = delete;
 
-  bool From(const std::uint8_t* data, std::size_t size) { return codec_.Decode(data, size, &sample_); }
+  bool From(const std::uint8_t* data, std::size_t size) {
+    return codec_.Decode(data, size, &sample_);
+  }
   const T& operator*() const { return sample_; }
   const T* operator->() const { return &sample_; }
 

@@ -20,14 +20,16 @@ constexpr int kSelf = 1;
 
 void UseTick(const formation_msgs_WorldTick& t) {
   const Scenario& s = fuzz::ReferenceScenario();
-  const std::vector<formation_msgs_RobotPose> poses(t.robots._buffer, t.robots._buffer + t.robots._length);
+  const std::vector<formation_msgs_RobotPose> poses(t.robots._buffer,
+                                                    t.robots._buffer + t.robots._length);
   const formation_msgs_RobotPose* self = nullptr;
   for (const auto& p : poses) {
     if (p.robot_id == kSelf) self = &p;
   }
   if (!self || !self->active) return;  // robot_node: throws / leaves
   OnboardModel model = s.Onboard();
-  const RobotState start{s.robots[0].position_m.x(), s.robots[0].position_m.y(), s.robots[0].heading_rad, 0, 0};
+  const RobotState start{s.robots[0].position_m.x(), s.robots[0].position_m.y(),
+                         s.robots[0].heading_rad, 0, 0};
   OnboardState onboard = MakeOnboardState(start, s.centre_initial);
   std::vector<PeerState> team;
   for (const auto& p : poses) {
@@ -38,13 +40,14 @@ void UseTick(const formation_msgs_WorldTick& t) {
       team.push_back({p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
     }
   }
-  std::sort(team.begin(), team.end(), [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
+  std::sort(team.begin(), team.end(),
+            [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
   const RobotState pose{self->x_m, self->y_m, self->theta_rad, self->v_mps, self->omega_radps};
   const double dt = s.navigation.sample_time_s;
   const OnboardOutput o = StepOnboard(model, kSelf, onboard, {t.step, pose, team});
   const formation_msgs_RobotOutput out =
-      tp::MakeRobotOutput(kSelf, t.step, static_cast<double>(t.step) * dt, onboard.agent, onboard.centre,
-                          model.navigation, &o);
+      tp::MakeRobotOutput(kSelf, t.step, static_cast<double>(t.step) * dt, onboard.agent,
+                          onboard.centre, model.navigation, &o);
   (void)tp::CheckRobotOutput(out);
 
   AgentState agent = MakeAgentState(Vec2(self->x_m, self->y_m));
@@ -62,7 +65,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!tick.From(data, size)) return 0;
   // What Cyclone guarantees a reader: the length is within the IDL bound and
   // backed by a buffer.
-  if (tick->robots._length > 1024 || (tick->robots._length > 0 && tick->robots._buffer == nullptr)) {
+  if (tick->robots._length > 1024 ||
+      (tick->robots._length > 0 && tick->robots._buffer == nullptr)) {
     fuzz::Finding("Cyclone delivered a WorldTick whose robots sequence breaks its bound");
   }
   if (!tp::CheckWorldTick(*tick).empty()) return 0;

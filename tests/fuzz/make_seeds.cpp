@@ -64,7 +64,8 @@ std::vector<std::uint8_t> EncodeAs(const fuzz::CdrCodec& codec, const void* samp
 int g_written = 0;
 
 template <class T>
-void Write(const fs::path& dir, const std::string& name, const fuzz::CdrCodec& codec, const T& sample) {
+void Write(const fs::path& dir, const std::string& name, const fuzz::CdrCodec& codec,
+           const T& sample) {
   fs::create_directories(dir);
   const std::vector<std::uint8_t> native = codec.Encode(&sample);
   const char* suffix[] = {"xcdr1le", "xcdr1be", "xcdr2le"};
@@ -73,11 +74,13 @@ void Write(const fs::path& dir, const std::string& name, const fuzz::CdrCodec& c
     const std::vector<std::uint8_t> bytes = EncodeAs(codec, &sample, e);
     fuzz::Decoded<T> back(codec);
     if (bytes.empty() || !back.From(bytes.data(), bytes.size()) || codec.Encode(&*back) != native) {
-      std::fprintf(stderr, "make_seeds: %s (%s) does not survive the round trip\n", name.c_str(), suffix[i]);
+      std::fprintf(stderr, "make_seeds: %s (%s) does not survive the round trip\n", name.c_str(),
+                   suffix[i]);
       std::exit(1);
     }
     std::ofstream(dir / ("seed_" + name + "_" + suffix[i]), std::ios::binary)
-        .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+        .write(reinterpret_cast<const char*>(bytes.data()),
+               static_cast<std::streamsize>(bytes.size()));
     ++g_written;
     ++i;
   }
@@ -106,8 +109,8 @@ void SeedsOf(const fs::path& corpus, const std::string& path) {
     while (st.step < k) StepTeam(s, st, events);
     for (const TeamMember& m : st.members) {
       poses.push_back({m.robot_id, m.active, m.agent.p_m.x(), m.agent.p_m.y(), 0.0, 0.0, 0.0});
-      outputs.push_back(tp::MakeRobotOutput(m.robot_id, k, k * s.navigation.sample_time_s, m.agent, m.centre,
-                                            s.navigation, nullptr));
+      outputs.push_back(tp::MakeRobotOutput(m.robot_id, k, k * s.navigation.sample_time_s, m.agent,
+                                            m.centre, s.navigation, nullptr));
     }
   } else {
     const OnboardModel model = s.Onboard();
@@ -119,8 +122,9 @@ void SeedsOf(const fs::path& corpus, const std::string& path) {
       poses.push_back({m.robot_id, m.active, m.pose.x_m, m.pose.y_m, m.pose.theta_rad, m.pose.v_mps,
                        m.pose.omega_radps});
       const OnboardOutput* o = i < samples.size() ? &samples[i].out : nullptr;
-      outputs.push_back(tp::MakeRobotOutput(m.robot_id, k, k * s.navigation.sample_time_s, m.onboard.agent,
-                                            m.onboard.centre, model.navigation, o));
+      outputs.push_back(tp::MakeRobotOutput(m.robot_id, k, k * s.navigation.sample_time_s,
+                                            m.onboard.agent, m.onboard.centre, model.navigation,
+                                            o));
     }
   }
   formation_msgs_WorldTick tick{};
@@ -129,15 +133,20 @@ void SeedsOf(const fs::path& corpus, const std::string& path) {
   tick.robots._maximum = tick.robots._length = static_cast<std::uint32_t>(poses.size());
   tick.robots._buffer = poses.data();
   Write(corpus / "world_tick", stem, tick_codec, tick);
-  Write(corpus / "robot_output", stem + "_robot" + std::to_string(outputs.front().robot_id), output_codec,
-        outputs.front());
+  Write(corpus / "robot_output", stem + "_robot" + std::to_string(outputs.front().robot_id),
+        output_codec, outputs.front());
 }
 
 void ReadySeeds(const fs::path& corpus) {
   static const fuzz::CdrCodec codec(formation_msgs_Ready_desc);
-  struct Node { const char* node; const char* role; int id; };
-  for (const Node& n : {Node{"world", "world", -1}, Node{"planner", "planner", -1}, Node{"robot_3", "robot", 3},
-                        Node{"formation_spy_0123456789_0123456789_0123456789_0123456789_012345", "tool", -1}}) {
+  struct Node {
+    const char* node;
+    const char* role;
+    int id;
+  };
+  for (const Node& n :
+       {Node{"world", "world", -1}, Node{"planner", "planner", -1}, Node{"robot_3", "robot", 3},
+        Node{"formation_spy_0123456789_0123456789_0123456789_0123456789_012345", "tool", -1}}) {
     formation_msgs_Ready r{};
     std::strncpy(r.node, n.node, sizeof r.node - 1);
     std::strncpy(r.role, n.role, sizeof r.role - 1);
@@ -152,11 +161,13 @@ void NumberSeeds(const fs::path& corpus) {
   fs::create_directories(dir);
   const std::vector<std::pair<std::string, std::vector<double>>> sets = {
       {"ordinary", {0.0, -0.0, 1.0, -1.5, 0.1, 1.3411098864679367, 123456789.0, 9999999999.5}},
-      {"ties_and_powers", {1e10, 1e-5, 1e-4, 0.00012345678905, 12345678905.0, 9.9999999995, 1e38, 1e-13}},
+      {"ties_and_powers",
+       {1e10, 1e-5, 1e-4, 0.00012345678905, 12345678905.0, 9.9999999995, 1e38, 1e-13}},
       {"extremes", {1e308, -1e-308, 4.9e-324, 1.7976931348623157e308, 2.2250738585072014e-308}}};
   for (const auto& [name, values] : sets) {
     std::ofstream(dir / ("seed_" + name), std::ios::binary)
-        .write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(values.size() * sizeof(double)));
+        .write(reinterpret_cast<const char*>(values.data()),
+               static_cast<std::streamsize>(values.size() * sizeof(double)));
     ++g_written;
   }
 }

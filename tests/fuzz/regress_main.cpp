@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
     int fixed = 0;
     for (const auto& path : inputs) {
       std::ifstream in(path, std::ios::binary);
-      const std::vector<std::uint8_t> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      const std::vector<std::uint8_t> data((std::istreambuf_iterator<char>(in)),
+                                           std::istreambuf_iterator<char>());
       std::fflush(nullptr);
       const pid_t child = fork();
       if (child == 0) {
@@ -92,8 +93,10 @@ int main(int argc, char** argv) {
       int status = 0;
       waitpid(child, &status, 0);
       if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-        std::fprintf(stderr, "fuzz regression: %s no longer fails: its bug looks fixed. Move it into "
-                     "tests/fuzz/corpus/<target>/ and remove its SkipKnownFinding() guard (tests/fuzz/README.md).\n",
+        std::fprintf(stderr,
+                     "fuzz regression: %s no longer fails: its bug looks fixed. Move it into "
+                     "tests/fuzz/corpus/<target>/ and remove its SkipKnownFinding() guard "
+                     "(tests/fuzz/README.md).\n",
                      path.c_str());
         ++fixed;
       } else {
@@ -106,7 +109,8 @@ int main(int argc, char** argv) {
   for (const auto& path : inputs) {
     std::snprintf(g_current, sizeof g_current, "%s", path.c_str());
     std::ifstream in(path, std::ios::binary);
-    const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
+                                  std::istreambuf_iterator<char>());
     if (verbose) std::fprintf(stderr, "%s (%zu bytes)\n", path.c_str(), bytes.size());
     // A copy of exactly the input's size, as libFuzzer passes it (an
     // overread past the end is then at least a heap overflow).

@@ -21,7 +21,9 @@ Owned<T> RoundTrip(const T& sample) {
   return back;
 }
 
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool SameBits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 TEST(SpyCodec, RobotOutputRoundTripsBitForBit) {
   formation_msgs_RobotOutput o{};
@@ -91,8 +93,9 @@ TEST(SpyCodec, SequencesAndStrings) {
     const formation_msgs_RobotPose& b = poses[i];
     EXPECT_EQ(a.robot_id, b.robot_id);
     EXPECT_EQ(a.active, b.active);
-    EXPECT_TRUE(SameBits(a.x_m, b.x_m) && SameBits(a.y_m, b.y_m) && SameBits(a.theta_rad, b.theta_rad) &&
-                SameBits(a.v_mps, b.v_mps) && SameBits(a.omega_radps, b.omega_radps));
+    EXPECT_TRUE(SameBits(a.x_m, b.x_m) && SameBits(a.y_m, b.y_m) &&
+                SameBits(a.theta_rad, b.theta_rad) && SameBits(a.v_mps, b.v_mps) &&
+                SameBits(a.omega_radps, b.omega_radps));
   }
 
   formation_msgs_Waypoint wps[2] = {{1, 2}, {3.5, -4.25}};

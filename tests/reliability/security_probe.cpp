@@ -113,20 +113,22 @@ Probe ProbeTopic(const tp::Participant& participant) {
 int Permissions(dds_domainid_t domain, const std::set<std::string>& may_write,
                 const std::set<std::string>& may_read) {
   tp::Participant participant(domain);
-  const std::vector<Probe> probes = {
-      ProbeTopic<formation_msgs_WorldTick>(participant), ProbeTopic<formation_msgs_RobotOutput>(participant),
-      ProbeTopic<formation_msgs_ObstacleSet>(participant), ProbeTopic<formation_msgs_Mission>(participant),
-      ProbeTopic<formation_msgs_Ready>(participant)};
+  const std::vector<Probe> probes = {ProbeTopic<formation_msgs_WorldTick>(participant),
+                                     ProbeTopic<formation_msgs_RobotOutput>(participant),
+                                     ProbeTopic<formation_msgs_ObstacleSet>(participant),
+                                     ProbeTopic<formation_msgs_Mission>(participant),
+                                     ProbeTopic<formation_msgs_Ready>(participant)};
   int mismatches = 0;
   for (const Probe& p : probes) {
     const bool w = may_write.count(p.name) > 0, r = may_read.count(p.name) > 0;
     auto matches = [](const std::optional<dds_return_t>& rc, bool allowed) {
-      return allowed ? !rc.has_value() : (rc.has_value() && *rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY);
+      return allowed ? !rc.has_value()
+                     : (rc.has_value() && *rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY);
     };
     const bool ok = matches(p.topic, w || r) && matches(p.writer, w) && matches(p.reader, r);
-    std::printf("%-13s topic=%-6s writer=%-6s reader=%-6s expected writer=%s reader=%s  %s\n", p.name.c_str(),
-                Outcome(p.topic), Outcome(p.writer), Outcome(p.reader), w ? "ok" : "denied", r ? "ok" : "denied",
-                ok ? "OK" : "MISMATCH");
+    std::printf("%-13s topic=%-6s writer=%-6s reader=%-6s expected writer=%s reader=%s  %s\n",
+                p.name.c_str(), Outcome(p.topic), Outcome(p.writer), Outcome(p.reader),
+                w ? "ok" : "denied", r ? "ok" : "denied", ok ? "OK" : "MISMATCH");
     for (const auto& rc : {p.topic, p.writer, p.reader}) {
       if (rc && *rc != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) {
         std::printf("  unexpected error: %s\n", dds_strretcode(*rc));
@@ -193,7 +195,8 @@ class Channel {
   void Report() {
     counts_.received[name_] += 0;
     counts_.written[name_] += 0;
-    counts_.matched[name_] = (reader_ ? std::to_string(max_matched_writers_) : std::string("-")) + "/" +
+    counts_.matched[name_] = (reader_ ? std::to_string(max_matched_writers_) : std::string("-")) +
+                             "/" +
                              (writer_ ? std::to_string(max_matched_readers_) : std::string("-"));
   }
 
@@ -327,7 +330,8 @@ int main(int argc, char** argv) {
       std::printf("participant: created, but it should have been refused\n");
       return 1;
     }
-    if (mode == "intruder") return Intruder(domain, std::stod(opt.count("--seconds") ? opt["--seconds"] : "5"), harmless);
+    if (mode == "intruder")
+      return Intruder(domain, std::stod(opt.count("--seconds") ? opt["--seconds"] : "5"), harmless);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "security_probe: %s\n", e.what());
     return 3;

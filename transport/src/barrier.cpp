@@ -82,7 +82,8 @@ void Barrier::Poll() {
     std::string node = FromName(s.node);
     // The writer's participant; none if that writer is already gone (a
     // dispose caused by its deletion or lease expiry).
-    const std::optional<ParticipantKey> from = directory_.Lookup(reader_.Handle(), info.publication_handle);
+    const std::optional<ParticipantKey> from =
+        directory_.Lookup(reader_.Handle(), info.publication_handle);
     const auto owner = owners_.find(node);
     if (!IsAlive(info)) {
       // A dispose of a name nobody announced yet binds it like an
@@ -107,7 +108,9 @@ void Barrier::Poll() {
     if (owner == owners_.end()) {
       owners_.emplace(node, *from);  // first come binds
     } else if (owner->second != *from) {
-      if (log_) log_->Count(std::string(kReadyTopic), kImpostor, "'" + node + "' announced by a second participant");
+      if (log_)
+        log_->Count(std::string(kReadyTopic), kImpostor,
+                    "'" + node + "' announced by a second participant");
       if (rebindable_.count(node)) candidates_[node][*from] = r;
       return;
     }
