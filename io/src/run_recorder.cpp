@@ -13,13 +13,19 @@ namespace formation::io {
 namespace fs = std::filesystem;
 
 TrajectoryRow NavigationRow(const NavigationModel& model, double t_s, const TeamMember& m) {
+  return NavigationRow(t_s, {m.robot_id, m.agent.p_m, m.agent.v_mps}, m.centre.p_m,
+                       HighestZonePhase(model, m.agent));
+}
+
+TrajectoryRow NavigationRow(double t_s, const PeerState& nav, const Vec2& centre_m,
+                            int zone_phase) {
   TrajectoryRow row;
   row.time_s = t_s;
-  row.robot_id = m.robot_id;
-  row.nav_p_m = m.agent.p_m;
-  row.nav_v_mps = m.agent.v_mps;
-  row.centre_p_m = m.centre.p_m;
-  row.zone_phase = HighestZonePhase(model, m.agent);
+  row.robot_id = nav.robot_id;
+  row.nav_p_m = nav.p_m;
+  row.nav_v_mps = nav.v_mps;
+  row.centre_p_m = centre_m;
+  row.zone_phase = zone_phase;
   return row;
 }
 

@@ -311,52 +311,27 @@ class Rebuilder {
     team.clear();
     for (const Slot& s : slots_) {
       if (!s.active) continue;
-      io::TrajectoryRow row;
-      row.time_s = k * scenario_.navigation.sample_time_s;
-      row.robot_id = s.robot_id;
-      row.nav_p_m = Vec2(s.prev.nav_x_m, s.prev.nav_y_m);
-      row.nav_v_mps = Vec2(s.prev.nav_vx_mps, s.prev.nav_vy_mps);
-      row.centre_p_m = Vec2(s.prev.centre_x_m, s.prev.centre_y_m);
-      row.zone_phase = s.prev.zone_phase;
-      rows.push_back(row);
       team.push_back(tp::PeerFromOutput(s.prev));
+      rows.push_back(io::NavigationRow(k * scenario_.navigation.sample_time_s, team.back(),
+                                       Vec2(s.prev.centre_x_m, s.prev.centre_y_m),
+                                       s.prev.zone_phase));
     }
     recorder_->AddSample(k, rows, team);
   }
 
   MemberSample ToSample(const Slot& s) const {
-    MemberSample m;
-    m.robot_id = s.robot_id;
-    m.pose = s.pose;
-    m.nav = tp::PeerFromOutput(s.prev);
-    m.centre_m = Vec2(s.prev.centre_x_m, s.prev.centre_y_m);
-    m.zone_phase = s.prev.zone_phase;
-    m.out.reference.x_m = s.now.ref_x_m;
-    m.out.reference.y_m = s.now.ref_y_m;
-    m.out.reference.theta_rad = s.now.ref_theta_rad;
-    m.out.tracking.mode = static_cast<TrackingMode>(s.now.mode);
-    m.out.tracking.rho_e_m = s.now.rho_e_m;
-    m.out.tracking.phi_e_rad = s.now.phi_e_rad;
-    m.out.tracking.theta_e_rad = s.now.theta_e_rad;
-    m.out.tracking.torques = {s.now.tau_left_Nm, s.now.tau_right_Nm};
-    return m;
+    return tp::SampleFromOutputs(s.robot_id, s.pose, s.prev, s.now);
   }
 
   void ZoneAndModeEvents(long long k, const Slot& s) {
-    const double t = k * scenario_.navigation.sample_time_s;
-    for (size_t j = 0; j < scenario_.navigation.obstacles.size(); ++j) {
-      const bool was = (s.prev.inside_mask >> j) & 1u, now = (s.now.inside_mask >> j) & 1u;
-      const std::string detail = "obstacle " + std::to_string(scenario_.navigation.obstacles[j].id);
-      if (!was && now) recorder_->AddEvent(t, s.robot_id, "zone_entered", detail);
-      if (was && !now) recorder_->AddEvent(t, s.robot_id, "zone_left", detail);
-    }
-    if (robots_kind() && k > 0 && s.now.mode != s.prev.mode) {
-      recorder_->AddEvent(t, s.robot_id, "mode_switch",
-                          std::string(io::ModeName(s.prev.mode)) + "->" + io::ModeName(s.now.mode));
-    }
+    events_.clear();
+    tp::AppendOutputEvents(scenario_.navigation, robots_kind(), k, s.robot_id, s.prev, s.now,
+                           events_);
+    for (const TeamEvent& e : events_) recorder_->AddEvent(e);
   }
 
   const Scenario& scenario_;
+  std::vector<TeamEvent> events_;  ///< reused by ZoneAndModeEvents
   const RebuildOptions& o_;
   Json index_;
   std::map<long long, Tick> ticks_;

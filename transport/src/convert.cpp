@@ -188,4 +188,50 @@ std::string CheckObstacleSet(const formation_msgs_ObstacleSet& set) {
   return "";
 }
 
+MemberSample SampleFromOutputs(int robot_id, const RobotState& pose,
+                               const formation_msgs_RobotOutput& prev,
+                               const formation_msgs_RobotOutput& now) {
+  MemberSample m;
+  m.robot_id = robot_id;
+  m.pose = pose;
+  m.nav = PeerFromOutput(prev);
+  m.centre_m = Vec2(prev.centre_x_m, prev.centre_y_m);
+  m.zone_phase = prev.zone_phase;
+  m.out.reference.x_m = now.ref_x_m;
+  m.out.reference.y_m = now.ref_y_m;
+  m.out.reference.theta_rad = now.ref_theta_rad;
+  m.out.tracking.mode = static_cast<TrackingMode>(now.mode);
+  m.out.tracking.rho_e_m = now.rho_e_m;
+  m.out.tracking.phi_e_rad = now.phi_e_rad;
+  m.out.tracking.theta_e_rad = now.theta_e_rad;
+  m.out.tracking.torques = {now.tau_left_Nm, now.tau_right_Nm};
+  return m;
+}
+
+void AppendOutputEvents(const NavigationModel& model, bool with_modes, long long k, int robot_id,
+                        const formation_msgs_RobotOutput& prev,
+                        const formation_msgs_RobotOutput& now, std::vector<TeamEvent>& events) {
+  for (size_t j = 0; j < model.obstacles.size(); ++j) {
+    const unsigned bit = 1u << j;
+    const bool was_inside = (prev.inside_mask & bit) != 0;
+    const bool is_inside = (now.inside_mask & bit) != 0;
+    if (was_inside == is_inside) continue;
+    TeamEvent e;
+    e.kind = is_inside ? TeamEvent::Kind::kZoneEntered : TeamEvent::Kind::kZoneLeft;
+    e.step = k;
+    e.robot_id = robot_id;
+    e.obstacle_id = model.obstacles[j].id;
+    events.push_back(e);
+  }
+  if (with_modes && k > 0 && now.mode != prev.mode) {
+    TeamEvent e;
+    e.kind = TeamEvent::Kind::kModeSwitch;
+    e.step = k;
+    e.robot_id = robot_id;
+    e.from_mode = prev.mode;
+    e.to_mode = now.mode;
+    events.push_back(e);
+  }
+}
+
 }  // namespace formation::transport

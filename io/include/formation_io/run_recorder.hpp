@@ -18,6 +18,9 @@ namespace formation::io {
 
 /// Trajectory row of a navigation-only team member at t_s.
 TrajectoryRow NavigationRow(const NavigationModel& model, double t_s, const TeamMember& member);
+/// The same from a published navigation state, centre copy and zone phase
+/// (what a robot's output carries).
+TrajectoryRow NavigationRow(double t_s, const PeerState& nav, const Vec2& centre_m, int zone_phase);
 
 /// Trajectory row of a robot at one sample (tracking and integrated runs).
 TrajectoryRow RobotRow(double t_s, const MemberSample& sample);

@@ -45,6 +45,21 @@ inline PeerState PeerFromOutput(const formation_msgs_RobotOutput& out) {
   return {out.robot_id, Vec2(out.nav_x_m, out.nav_y_m), Vec2(out.nav_vx_mps, out.nav_vy_mps)};
 }
 
+/// A robot's sample as formation_sim records it, rebuilt from what the world
+/// knows: the true pose at t_k, the robot's previous output (its navigation
+/// state and centre copy at t_k) and this step's output (reference, tracking).
+/// Shared by world_node and formation_spy rebuild.
+MemberSample SampleFromOutputs(int robot_id, const RobotState& pose,
+                               const formation_msgs_RobotOutput& prev,
+                               const formation_msgs_RobotOutput& now);
+
+/// The events StepTeam / StepRobotTeam emit for one robot at sample k
+/// (zone entered or left; with `with_modes`, a tracking mode switch),
+/// derived from its two consecutive outputs; appended to `events`.
+void AppendOutputEvents(const NavigationModel& model, bool with_modes, long long k, int robot_id,
+                        const formation_msgs_RobotOutput& prev,
+                        const formation_msgs_RobotOutput& now, std::vector<TeamEvent>& events);
+
 /// Bit j set when the agent is inside obstacle j's influence zone (phase 1).
 std::uint16_t InsideMask(const NavigationModel& model, const AgentState& agent);
 
