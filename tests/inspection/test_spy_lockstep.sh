@@ -133,9 +133,19 @@ import json
 idx = json.load(open('$WORK/rec/recording.json'))
 assert idx['complete'] and idx['stopped_by'] == 'world_finished', idx
 c = {t['name']: t['samples'] for t in idx['topics']}
-assert c['formation/world_tick'] == 6000 and c['formation/robot_output'] == 24000, c
+# A stalled step makes the world repeat its tick and the robots their last
+# outputs (README, hostile input): repeats are on the wire, so the recording
+# may hold more samples than steps, but every step exactly once or more.
+def distinct(name, key):
+    lines = [json.loads(l) for l in open('$WORK/rec/' + name)]
+    seen = [key(d['sample']) for d in lines if 'sample' in d]  # others: state changes
+    return len(seen), len(set(seen))
+ticks = distinct('formation_world_tick.jsonl', lambda s: s['step'])
+outs = distinct('formation_robot_output.jsonl', lambda s: (s['robot_id'], s['step']))
+assert ticks[0] == c['formation/world_tick'] and outs[0] == c['formation/robot_output'], (ticks, outs, c)
+assert ticks[1] == 6000 and outs[1] == 24000, (ticks, outs)
 assert c['formation/mission'] == 1 and c['formation/obstacles'] == 1, c
-print('  samples', c)
+print('  samples', c, 'distinct ticks', ticks[1], 'distinct outputs', outs[1])
 " || fail "recording index: $(cat "$WORK/rec/recording.json")"
 ok "all 6000 ticks and 24000 robot outputs recorded"
 
