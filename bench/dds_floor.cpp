@@ -21,8 +21,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
@@ -45,11 +47,20 @@ struct Options {
   int runs = 1;
   double lease_s = 1.0;
   double timeout_s = 60.0;
-  bool no_peers = false;  ///< robots do not read each other's outputs (world <-> robots only)
+  bool no_peers = false;   ///< robots do not read each other's outputs (world <-> robots only)
+  bool listeners = false;  ///< handle samples in data-available listeners instead of waitsets
 };
 
 tp::Duration Seconds(double s) {
   return std::chrono::duration_cast<tp::Duration>(std::chrono::duration<double>(s));
+}
+
+/// The output reader's QoS: the profile, and, as in robot_node
+/// (qos::RobotOutputReader), a robot does not receive its own outputs.
+tp::Qos OwnOutputsIgnored(tp::Duration lease) {
+  tp::Qos q = tp::qos::RobotOutput(lease);
+  dds_qset_ignorelocal(q.get(), DDS_IGNORELOCAL_PARTICIPANT);
+  return q;
 }
 
 /// One robot: answers every tick once it holds every peer's previous output.
@@ -63,7 +74,7 @@ int RunRobot(const Options& o) {
   // Without the peer exchange there is no output reader at all (a reader
   // that is never read would still receive every peer's samples).
   std::optional<tp::Reader<formation_msgs_RobotOutput>> outputs;
-  if (!o.no_peers) outputs.emplace(participant, out_topic, tp::qos::RobotOutput(lease), 64);
+  if (!o.no_peers) outputs.emplace(participant, out_topic, OwnOutputsIgnored(lease), 64);
   tp::Writer<formation_msgs_RobotOutput> writer(participant, out_topic,
                                                 tp::qos::RobotOutput(lease));
   tp::ReadCondition tick_cond(ticks);
@@ -151,6 +162,100 @@ int RunRobot(const Options& o) {
   return 0;
 }
 
+/// One robot, listener variant: the same exchange, with every sample handled
+/// on Cyclone's receive thread (tp::DataListener) and the main thread only
+/// watching for time-outs and lost samples.
+int RunRobotListeners(const Options& o) {
+  tp::Participant participant(o.domain);
+  const tp::Duration lease = Seconds(o.lease_s);
+  auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
+  auto out_topic =
+      tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
+  tp::Reader<formation_msgs_WorldTick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
+  std::optional<tp::Reader<formation_msgs_RobotOutput>> outputs;
+  if (!o.no_peers) outputs.emplace(participant, out_topic, OwnOutputsIgnored(lease), 64);
+  tp::Writer<formation_msgs_RobotOutput> writer(participant, out_topic,
+                                                tp::qos::RobotOutput(lease));
+  tp::Barrier barrier(participant, tp::Barrier::RobotNodeName(o.id), "robot", o.id);
+  const auto n_peers = static_cast<uint32_t>(o.no_peers ? 0 : o.robots - 1);
+  if (!ticks.WaitForMatched(1, Seconds(o.timeout_s)) ||
+      !writer.WaitForMatched(n_peers + 1, Seconds(o.timeout_s)) ||
+      (outputs && !outputs->WaitForMatched(n_peers, Seconds(o.timeout_s)))) {
+    std::fprintf(stderr, "robot %d: not matched\n", o.id);
+    return 1;
+  }
+  std::mutex mutex;
+  std::condition_variable progress;
+  std::vector<long long> peer_step(static_cast<size_t>(o.robots), -1);
+  long long last = -1, pending = -1;
+  formation_msgs_RobotOutput last_out{};
+  const long long total = o.warmup + o.steps;
+  bool resend = false;
+  // Takes what has arrived and answers the pending tick once every peer's
+  // previous output is in. Our own write re-enters it (our reader is local):
+  // the re-entry returns at once.
+  auto pump = [&] {
+    const tp::ReentryGuard guard;
+    if (!guard.entered()) return;
+    std::lock_guard<std::mutex> lock(mutex);
+    ticks.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+      if (info.valid_data && t.step == last + 1) pending = t.step;
+      if (info.valid_data && t.step == last && last >= 0) resend = true;
+    });
+    if (outputs) {
+      outputs->Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+        if (info.valid_data && out.robot_id >= 0 && out.robot_id < o.robots) {
+          auto& step = peer_step[static_cast<size_t>(out.robot_id)];
+          step = std::max<long long>(step, out.step);
+        }
+      });
+    }
+    if (resend && pending < 0) writer.Write(last_out);
+    resend = false;
+    if (pending < 0) return;
+    for (int j = 0; j < o.robots && !o.no_peers; ++j) {
+      if (j != o.id && peer_step[static_cast<size_t>(j)] < pending - 1) return;
+    }
+    formation_msgs_RobotOutput out{};
+    out.robot_id = o.id;
+    out.step = pending;
+    out.time_s = 0.01 * static_cast<double>(pending);
+    out.nav_x_m = o.id;
+    last_out = out;
+    last = pending;
+    pending = -1;
+    writer.Write(out);
+    progress.notify_one();
+  };
+  tp::DataListener tick_listener(ticks.Handle(), pump);
+  std::optional<tp::DataListener> out_listener;
+  if (outputs) out_listener.emplace(outputs->Handle(), pump);
+  barrier.Announce();
+  pump();  // samples that arrived before the listeners were set
+  long long seen = -1;
+  Clock::time_point since = Clock::now();
+  std::unique_lock<std::mutex> lock(mutex);
+  while (last + 1 < total) {
+    progress.wait_for(lock, std::chrono::milliseconds(100));
+    if (last != seen) {
+      seen = last;
+      since = Clock::now();
+      continue;
+    }
+    if (Clock::now() - since > Seconds(o.timeout_s)) {
+      std::fprintf(stderr, "robot %d: stuck after step %lld\n", o.id, last);
+      return 1;
+    }
+    if (last >= 0 && Clock::now() - since > std::chrono::milliseconds(500)) {
+      writer.Write(last_out);  // a peer may have missed it
+      since = Clock::now();
+    }
+  }
+  lock.unlock();
+  writer.WaitForAcks(std::chrono::seconds(2));
+  return 0;
+}
+
 /// CPU seconds of the terminated children so far.
 double ChildrenCpuSeconds() {
   rusage u{};
@@ -185,7 +290,7 @@ int RunWorld(const Options& o) {
       execl("/proc/self/exe", "formation_dds_floor", "--role", "robot", "--robots", n.c_str(),
             "--id", id.c_str(), "--steps", steps.c_str(), "--warmup", warmup.c_str(), "--domain",
             domain.c_str(), "--lease", lease.c_str(), o.no_peers ? "--no-peers" : "--peers",
-            static_cast<char*>(nullptr));
+            o.listeners ? "--listeners" : "--waitsets", static_cast<char*>(nullptr));
       std::perror("execl");
       _exit(127);
     }
@@ -223,7 +328,74 @@ int RunWorld(const Options& o) {
       Clock::time_point start{};
       const long long total = o.warmup + o.steps;
       long long repeats = 0;
-      for (long long k = 0; k < total && rc == 0; ++k) {
+      if (o.listeners) {
+        // Listener variant: the last output of step k publishes tick k+1 on
+        // the receive thread; this thread only watches for lost samples.
+        std::mutex mutex;
+        std::condition_variable progress;
+        long long k = 0;
+        int missing = o.robots;
+        bool done = false;
+        formation_msgs_WorldTick tick{};
+        auto publish = [&] {
+          if (k == 1) startup_s = std::chrono::duration<double>(Clock::now() - launch).count();
+          if (k == o.warmup) start = Clock::now();
+          tick = {};
+          tick.step = k;
+          tick.time_s = 0.01 * static_cast<double>(k);
+          tick.robots._maximum = tick.robots._length = n;
+          tick.robots._buffer = poses.data();
+          tick.robots._release = false;
+          std::fill(answered.begin(), answered.end(), 0);
+          missing = o.robots;
+          writer.Write(tick);
+        };
+        auto pump = [&] {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (done) return;
+          outputs.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+            if (!info.valid_data || out.step != k || out.robot_id < 0 || out.robot_id >= o.robots)
+              return;
+            char& a = answered[static_cast<size_t>(out.robot_id)];
+            if (!a) {
+              a = 1;
+              --missing;
+            }
+          });
+          if (missing > 0) return;
+          if (k + 1 == total) {
+            done = true;
+          } else {
+            ++k;
+            publish();
+          }
+          progress.notify_one();
+        };
+        tp::DataListener listener(outputs.Handle(), pump);
+        std::unique_lock<std::mutex> lock(mutex);
+        publish();
+        long long seen = 0;
+        Clock::time_point since = Clock::now();
+        while (!done) {
+          progress.wait_for(lock, std::chrono::milliseconds(100));
+          if (k != seen || done) {
+            seen = k;
+            since = Clock::now();
+            continue;
+          }
+          if (Clock::now() - since > Seconds(o.timeout_s)) {
+            std::fprintf(stderr, "world: step %lld: %d robots silent\n", k, missing);
+            rc = 1;
+            break;
+          }
+          if (Clock::now() - since > std::chrono::milliseconds(500)) {
+            writer.Write(tick);  // a lost sample (see the robots): ask again
+            ++repeats;
+            since = Clock::now();
+          }
+        }
+      }
+      for (long long k = 0; k < total && rc == 0 && !o.listeners; ++k) {
         // Start-up: launch to the first step answered by every robot.
         if (k == 1) startup_s = std::chrono::duration<double>(Clock::now() - launch).count();
         if (k == o.warmup) start = Clock::now();
@@ -275,9 +447,9 @@ int RunWorld(const Options& o) {
   const double cpu = ChildrenCpuSeconds() - children_cpu0 + SelfCpuSeconds() - self_cpu0;
   std::printf(
       "{\"robots\": %d, \"steps\": %lld, \"steps_per_s\": %.1f, \"startup_s\": %.3f, "
-      "\"cpu_s_total\": %.3f, \"peers\": %s, \"ok\": %s}\n",
+      "\"cpu_s_total\": %.3f, \"peers\": %s, \"listeners\": %s, \"ok\": %s}\n",
       o.robots, o.steps, rate, startup_s, cpu, o.no_peers ? "false" : "true",
-      rc == 0 ? "true" : "false");
+      o.listeners ? "true" : "false", rc == 0 ? "true" : "false");
   std::fflush(stdout);
   return rc;
 }
@@ -299,9 +471,11 @@ int main(int argc, char** argv) {
   app.add_option("--lease", o.lease_s, "liveliness lease [s]");
   app.add_flag("--no-peers,!--peers", o.no_peers,
                "robots do not read each other's outputs (the world <-> robots exchange alone)");
+  app.add_flag("--listeners,!--waitsets", o.listeners,
+               "handle samples in data-available listeners (default: waitsets, as the nodes)");
   CLI11_PARSE(app, argc, argv);
   tp::ConfigureLoopbackIfUnset(std::min(o.robots + 8, tp::kMaxLoopbackParticipants));
-  if (o.role == "robot") return RunRobot(o);
+  if (o.role == "robot") return o.listeners ? RunRobotListeners(o) : RunRobot(o);
   int rc = 0;
   for (int r = 0; r < o.runs; ++r) rc |= RunWorld(o);
   return rc;

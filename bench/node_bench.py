@@ -2,7 +2,7 @@
 """Benchmark of the real multi-process system (run_scenario.sh, lockstep).
 
 usage: node_bench.py --build-dir DIR --robots 1,2,4 --seconds 20,20,10 --out results.jsonl
-       node_bench.py --build-dir DIR --scenario FILE --label NAME --out results.jsonl
+       node_bench.py --build-dir DIR --scenario FILE [--duration S] --label NAME --out results.jsonl
 
 For each team size: writes the benchmark scenario (formation_sim_bench
 --write-scenario: N robots on a circle, navigation kind, every robot active),
@@ -88,12 +88,18 @@ def run_one(build_dir, scenario, steps, label, workdir):
         if "run complete" in line:
             t_done = seconds_of_day(line, day_start)
     robots = {n: v for n, v in last.items() if n.startswith("robot_")}
-    stepping = (t_done - t_ready) if t_ready and t_done else float("nan")
+    # The world's own timing (metrics.json): the whole stepping, and its
+    # steady part (from step steps/10 on), which is what the DDS floor
+    # measures after its warm-up. The log lines only place the start-up.
+    timing = json.load(open(os.path.join(out, "metrics.json")))["timing"]
+    stepping = timing["wall_s"]
+    steady = timing["steady_steps_per_s"]
     result.update({
         "robots": len(robots),
-        "steps_per_s": steps / stepping,
-        "real_time_factor": steps * 0.01 / stepping,
-        "startup_s": (t_ready - t_launch) + stepping / steps,
+        "steps_per_s": steady,
+        "real_time_factor": steady * 0.01,
+        "steps_per_s_whole_stepping": steps / stepping,
+        "startup_s": (t_ready - t_launch) + stepping / steps if t_ready else float("nan"),
         "stepping_s": stepping,
         "cpu_us_per_robot_step": 1e6 * sum(v[0] for v in robots.values()) / max(len(robots), 1) / steps,
         "cpu_us_world_per_step": 1e6 * last.get("world", (0, 0))[0] / steps,
@@ -117,6 +123,7 @@ def main():
     ap.add_argument("--seconds", default="", help="simulated seconds per team size")
     ap.add_argument("--scenario", help="run this scenario instead of the circle benchmark")
     ap.add_argument("--label", default="scenario")
+    ap.add_argument("--duration", type=float, help="with --scenario: run it for this many simulated seconds")
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--out", required=True, help="JSON lines file to append to")
     a = ap.parse_args()
@@ -124,9 +131,15 @@ def main():
         jobs = []
         if a.scenario:
             text = open(a.scenario).read()
+            path = a.scenario
+            if a.duration:  # a copy with another duration (e.g. a longer N = 1 run)
+                text = re.sub(r"^duration_s:.*$", f"duration_s: {a.duration}", text, count=1, flags=re.M)
+                path = os.path.join(tmp, os.path.basename(a.scenario))
+                with open(path, "w") as f:
+                    f.write(text)
             dur = float(re.search(r"^duration_s:\s*([0-9.]+)", text, re.M).group(1))
             dt = float((re.search(r"^sample_time_s:\s*([0-9.]+)", text, re.M) or [None, "0.01"])[1])
-            jobs.append((a.scenario, int(round(dur / dt)), a.label))
+            jobs.append((path, int(round(dur / dt)), a.label))
         else:
             sizes = [int(x) for x in a.robots.split(",")]
             secs = [float(x) for x in a.seconds.split(",")]

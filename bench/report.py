@@ -57,10 +57,18 @@ def main(argv):
     sweep = json.load(open(os.path.join(res, "sweep.json"))) if os.path.exists(os.path.join(res, "sweep.json")) else {}
     sweep_txt = open(os.path.join(res, "sweep.txt")).read().strip() if os.path.exists(os.path.join(res, "sweep.txt")) else ""
 
-    by_n_floor = {}
+    # The floor of N is the faster of its two variants (waitsets, listeners):
+    # the best the DDS exchange alone reaches here.
+    by_n_mode = {}
     for f in floor:
         if f.get("ok"):
-            by_n_floor.setdefault(f["robots"], []).append(f)
+            by_n_mode.setdefault(f["robots"], {}).setdefault(bool(f.get("listeners")), []).append(f)
+    by_n_floor = {}
+    floor_modes = {}  # N -> {False: median waitsets, True: median listeners}
+    for n, modes in by_n_mode.items():
+        floor_modes[n] = {m: med([x["steps_per_s"] for x in runs]) for m, runs in modes.items()}
+        best = max(modes, key=lambda m: floor_modes[n][m])
+        by_n_floor[n] = modes[best]
     by_n_nodes = {}
     for r in nodes:
         if r.get("ok"):
@@ -132,14 +140,19 @@ def main(argv):
     w("project's topics, QoS profiles and message types: the world publishes a `WorldTick`")
     w("with N poses, each of N robot processes (fork/exec, own domain, loopback")
     w("configuration) waits for it and for every peer's previous `RobotOutput`, publishes")
-    w("its own, and the world waits for all N. *Real*: `launch_scripts/run_scenario.sh`")
+    w("its own, and the world waits for all N. It runs in two variants, the samples")
+    w("handled by a thread woken through a waitset (`--waitsets`) or on Cyclone's receive")
+    w("thread in a data-available listener (`--listeners`, as the nodes do); *floor* is")
+    w("the faster of the two medians, measured after a warm-up of steps/10 + 10 steps.")
+    w("*Real*: `launch_scripts/run_scenario.sh`")
     w("(lockstep, `--no-plots`) on N robots on a circle (navigation kind, every robot")
-    w("active; `formation_sim_bench --write-scenario`), steps per second between the")
-    w("world's \"ready\" and \"run complete\" log lines. CPU per robot per step and VmHWM")
-    w("are sampled from `/proc` every 50 ms. N = 1 real: a navigation scenario needs two")
-    w("robots, so one robot tracking a reference (`forward_tracking.yaml`) stands in.")
+    w("active; `formation_sim_bench --write-scenario`), steps per second from the")
+    w("world's own clock (`metrics.json` `timing.steady_steps_per_s`: from step steps/10")
+    w("to the end, like the floor after its warm-up). CPU per robot per step and VmHWM")
+    w("are sampled from `/proc` every 50 ms (start-up included). N = 1 real: a navigation scenario needs two")
+    w("robots, so one robot tracking a reference (`forward_tracking.yaml`, 60 s) stands in.")
     w("")
-    w("| N | floor steps/s | real steps/s | real / floor | real-time factor (dt = 0.01 s) | "
+    w("| N | floor steps/s (waitsets / listeners) | real steps/s | real / floor | real-time factor (dt = 0.01 s) | "
       "CPU per robot per step [us] | world CPU per step [us] | VmHWM robot / world [MB] | "
       "start-up floor / real [s] | trajectory = formation_sim | floor without peer exchange |")
     w("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -150,7 +163,9 @@ def main(argv):
         r_rate = med([x["steps_per_s"] for x in nd])
         ratio = r_rate / f_rate if fl and nd else float("nan")
         ident = all(x.get("identical_to_formation_sim") for x in nd) if nd else None
-        w(f"| {n} | {fmt(f_rate)} | {fmt(r_rate)} | {fmt(ratio, 2)} | {fmt(r_rate * 0.01)} | "
+        modes = floor_modes.get(n, {})
+        w(f"| {n} | {fmt(f_rate)} ({fmt(modes.get(False))} / {fmt(modes.get(True))}) | {fmt(r_rate)} | "
+          f"{fmt(ratio, 2)} | {fmt(r_rate * 0.01)} | "
           f"{fmt(med([x['cpu_us_per_robot_step'] for x in nd]))} | {fmt(med([x['cpu_us_world_per_step'] for x in nd]))} | "
           f"{fmt(med([x['vmhwm_kb_robot_max'] / 1024 for x in nd]), 3)} / {fmt(med([x['vmhwm_kb_world'] / 1024 for x in nd]), 3)} | "
           f"{fmt(med([x['startup_s'] for x in fl]), 2)} / {fmt(med([x['startup_s'] for x in nd]), 2)} | "

@@ -48,7 +48,8 @@ for d in $(seq 230 -1 120); do
 done
 [ -n "$domain" ] || { echo "run_all: no free DDS domain" >&2; exit 2; }
 
-# 1. DDS floor: lockstep exchange alone, N = 1..64, median of 3 launches.
+# 1. DDS floor: lockstep exchange alone, N = 1..64, median of 3 launches,
+#    with waitsets and with listeners (the floor is the faster of the two).
 log "DDS floor"
 runs=3; [ "$quick" = 1 ] && runs=1
 floor_sizes="1:6000 2:5000 4:3000 8:1500 16:600 32:200 64:60"
@@ -57,8 +58,10 @@ for spec in $floor_sizes; do
   n=${spec%%:*} steps=${spec##*:}
   [ "$quick" = 1 ] && steps=$(( steps / 5 + 20 ))
   r=$runs; [ "$n" -ge 32 ] && r=1  # 33 and 65 processes on 2 cores: one launch is enough
-  "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
-    --runs "$r" --domain "$domain" >>"$results/dds_floor.jsonl" || log "floor N=$n failed"
+  for mode in --waitsets --listeners; do
+    "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
+      --runs "$r" --domain "$domain" "$mode" >>"$results/dds_floor.jsonl" || log "floor N=$n $mode failed"
+  done
 done
 
 # The same without the peer exchange (robots read only the ticks): what
@@ -67,7 +70,7 @@ for spec in 4:3000 8:1500 16:600 32:200; do
   n=${spec%%:*} steps=${spec##*:}
   [ "$quick" = 1 ] && steps=$(( steps / 5 + 20 ))
   "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
-    --runs 1 --domain "$domain" --no-peers >>"$results/dds_floor_no_peers.jsonl" || log "floor N=$n (no peers) failed"
+    --runs 1 --domain "$domain" --no-peers --listeners >>"$results/dds_floor_no_peers.jsonl" || log "floor N=$n (no peers) failed"
 done
 
 # 2. The real nodes (run_scenario.sh, lockstep) on the same team sizes.
@@ -83,7 +86,7 @@ if [ "$quick" != 1 ]; then
 fi
 # N = 1: a navigation scenario needs two robots; one robot tracking a reference.
 "$py" "$root/bench/node_bench.py" --build-dir "$build" --scenario "$root/scenarios/forward_tracking.yaml" \
-  --label tracking_n1 --repeat "$repeat" --out "$results/nodes.jsonl" >/dev/null || log "N=1 failed"
+  --duration 60 --label tracking_n1 --repeat "$repeat" --out "$results/nodes.jsonl" >/dev/null || log "N=1 failed"
 
 # 3. The integrated paper scenario in lockstep (target: real-time factor >= 25).
 log "integrated scenario, lockstep"

@@ -21,7 +21,7 @@
 #
 # Roles, from the node name (each node is granted exactly its own topics):
 #   world            publishes world_tick, obstacles, ready; subscribes robot_output, ready
-#   planner          publishes mission, ready; subscribes world_tick, ready
+#   planner          publishes mission, ready; subscribes obstacles, ready
 #   robot_<N>        publishes robot_output, ready; subscribes world_tick,
 #                    robot_output, obstacles, mission, ready
 #   observer*, tool* (inspection tools) publish ready; subscribe all five topics
@@ -118,7 +118,7 @@ publishes() {
 subscribes() {
   case "$1" in
     world) echo "robot_output ready" ;;
-    planner) echo "world_tick ready" ;;
+    planner) echo "obstacles ready" ;;
     robot|observer) echo "world_tick robot_output obstacles mission ready" ;;
   esac
 }

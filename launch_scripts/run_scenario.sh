@@ -57,22 +57,13 @@ done
 name=$(basename "$scenario" .yaml)
 out=${out:-$root/runs/$name}
 
-# A bad scenario is rejected before anything is created or started:
-# world_node --check prints FILE:LINE:COLUMN: KEY: problem.
-"$build_dir/world_node/world_node" "$scenario" --check --log-level "$log_level" ||
+# A bad scenario is rejected before anything is created or started
+# (world_node prints FILE:LINE:COLUMN: KEY: problem); a valid one gives the
+# robot ids, one per line.
+ids_text=$("$build_dir/world_node/world_node" "$scenario" --list-robots --log-level "$log_level") ||
   die "bad scenario: $scenario (nothing started)"
-
-# Robot ids from the (valid) scenario.
-mapfile -t ids < <(/usr/bin/python3 - "$scenario" <<'PY'
-import sys, yaml
-try:
-    doc = yaml.safe_load(open(sys.argv[1]))
-    for i, r in enumerate(doc.get("robots") or []):
-        print(r.get("id", i + 1))
-except Exception as e:
-    print(f"run_scenario: cannot read robots from {sys.argv[1]}: {e}", file=sys.stderr)
-PY
-)
+mapfile -t ids <<<"$ids_text"
+[ -n "${ids[0]:-}" ] || ids=()
 [ ${#ids[@]} -gt 0 ] || die "no robots in $scenario"
 
 wanted() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
@@ -184,7 +175,7 @@ fi
 for n in planner $(printf 'robot_%s ' "${ids[@]}"); do
   pid=${pids[$n]:-}
   [ -n "$pid" ] || continue
-  for _ in $(seq 1 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+  for _ in $(seq 1 500); do kill -0 "$pid" 2>/dev/null || break; sleep 0.01; done
   if kill -0 "$pid" 2>/dev/null; then
     kill -TERM "$pid" 2>/dev/null; wait "$pid"; rc=$?
     summary+=("$n: stopped ($rc)")

@@ -31,24 +31,27 @@ struct Interrupted : std::runtime_error {
 
 int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSignals& signals) {
   tp::Participant participant(options.node.domain);
-  // Hostile input (README, "Hostile input"): invalid ticks are dropped
-  // before the history, and only the participant that announced "world"
-  // may tell the planner that the run goes on or has ended.
+  // The planner reads no per-step topic: a reader of world_tick would make
+  // every tick go to one more reliable reader and wake this process at
+  // every step (docs/benchmarks.md), for nothing the mission needs. It
+  // learns that the run is over from the world's ready announcement
+  // (withdrawn when the world exits) and from the world's obstacle set,
+  // whose writer offers the run's liveliness lease: its instance goes not
+  // alive within about a lease of a world that exits or crashes.
+  // Hostile input (README, "Hostile input"): only the participant that
+  // announced "world" counts; anyone else's obstacle samples are counted.
   tp::RejectionLog rejections;
-  const std::string tick_name(tp::kWorldTickTopic);
-  tp::SampleFilter<formation_msgs_WorldTick> tick_filter(tick_name, rejections, tp::CheckWorldTick);
+  const std::string obstacles_name(tp::kObstaclesTopic);
   tp::WriterDirectory directory;
   auto mission_topic = tp::MakeTopic<formation_msgs_Mission>(participant);
-  auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(
-      participant, tp::qos::WorldTick(options.node.lease()));
-  tick_filter.Install(tick_topic.Handle());
+  auto obstacle_topic = tp::MakeTopic<formation_msgs_ObstacleSet>(participant);
   tp::Writer<formation_msgs_Mission> mission_writer(participant, mission_topic, tp::qos::Mission());
-  tp::Reader<formation_msgs_WorldTick> tick_reader(
-      participant, tick_topic, tp::qos::WorldTickReader(options.node.lease()), 8);
-  tp::ReadCondition tick_condition(tick_reader);
+  tp::Reader<formation_msgs_ObstacleSet> obstacle_reader(
+      participant, obstacle_topic, tp::qos::ObstacleSetReader(options.node.lease()), 8);
+  tp::ReadCondition obstacle_condition(obstacle_reader);
   tp::GuardCondition shutdown(participant);
   tp::WaitSet waitset(participant);
-  waitset.Attach(tick_condition, 1);
+  waitset.Attach(obstacle_condition, 1);
   waitset.Attach(shutdown, 2);
   const tp::ScopedWatch watch(signals, shutdown);
   tp::Barrier barrier(participant, "planner", "planner");
@@ -62,52 +65,49 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
                scenario.navigation.formation.alpha_m,
                static_cast<int>(scenario.navigation.centre_law.kind), waypoints.size());
 
-  // Stage 2: stay until the world has come and gone. A planner started
-  // late (a restart mid-run) may match the world's tick writer only near the
-  // end of the run and never get a tick: the world's TRANSIENT_LOCAL ready
-  // announcement, which it holds until it exits, tells that it is there (and
-  // its disposal that it has gone).
-  bool world_seen = false, world_announced = false;
-  long long last_step = -1;
+  // Stage 2: stay until the world has come and gone. Both signs are
+  // TRANSIENT_LOCAL, so a planner started late (a restart mid-run) gets them
+  // at once. A crashed world's announcement would stay until its
+  // participant's lease (10 s) expires; its obstacle set goes within the
+  // run's lease.
+  bool world_announced = false, world_left = false;
+  const char* how = "";
   const Clock::time_point give_up = Clock::now() + options.node.startup_timeout();
-  dds_attach_t triggered[4];
+  dds_attach_t triggered[2];
   while (true) {
     if (signals.Requested()) throw Interrupted();
-    bool gone = false;
     barrier.Poll();
     const auto world = barrier.Owner("world");
-    tick_reader.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
-      // Before the world has announced itself its ticks cannot be told
-      // from an outsider's: they are ignored (the announcement suffices).
-      const auto writer = directory.Lookup(tick_reader.Handle(), info.publication_handle);
-      if (!world || !writer) return;
+    obstacle_reader.Take([&](const formation_msgs_ObstacleSet&, const dds_sample_info_t& info) {
+      // Looked up at once: a writer is found (and remembered) while matched.
+      const auto writer = directory.Lookup(obstacle_reader.Handle(), info.publication_handle);
+      if (!world || !writer) return;  // before the world announced itself: cannot tell
       if (*writer != *world) {
-        rejections.Count(tick_name, tp::kImpostor);
-        tick_filter.Deny(info.publication_handle);
+        rejections.Count(obstacles_name, tp::kImpostor);
         return;
       }
-      if (info.valid_data) {
-        world_seen = true;
-        last_step = t.step;
-      } else if (!tp::IsAlive(info)) {
-        gone = true;
-      }
+      if (!info.valid_data && !tp::IsAlive(info)) world_left = true;
     });
-    const bool world_matched =
-        world && tp::WriterDirectory::MatchedParticipants(tick_reader.Handle()).count(*world) > 0;
     const bool announced_now = barrier.Ready().count("world") > 0;
     if (announced_now && !world_announced)
       spdlog::debug("the world is on the domain (ready announcement)");
-    const bool withdrawn = world_announced && !announced_now;
+    if (world_announced && !announced_now) {
+      how = "its ready announcement was withdrawn";
+      break;
+    }
+    if (world_left) {
+      how = "its obstacle writer is gone";
+      break;
+    }
     world_announced = world_announced || announced_now;
-    if (withdrawn || (world_seen && (gone || !world_matched))) break;
-    if (!world_seen && !world_announced && Clock::now() > give_up) {
-      throw std::runtime_error("no world_node ticked within " +
+    if (!world_announced && Clock::now() > give_up) {
+      throw std::runtime_error("no world_node announced itself within " +
                                std::to_string(options.node.startup_timeout_s) + " s");
     }
-    waitset.Wait(triggered, std::chrono::milliseconds(200));
+    // Woken by the obstacle topic's changes; the ready topic is polled.
+    waitset.Wait(triggered, std::chrono::milliseconds(100));
   }
-  spdlog::info("the world has finished (last tick {}); leaving", last_step);
+  spdlog::info("the world has finished ({}); leaving", how);
   mission_writer.WaitForAcks(std::chrono::seconds(1));
   spdlog::info("rejected samples: {}", rejections.Summary());
   return 0;

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <climits>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <thread>
@@ -100,6 +101,7 @@ class RobotNode {
         setup_condition_(mission_reader_),
         obstacle_condition_(obstacle_reader_),
         shutdown_guard_(participant_),
+        wake_(participant_),
         waitset_(participant_),
         presence_(participant_, tp::Barrier::RobotNodeName(options.robot_id) + "/present",
                   "robot_present", options.robot_id),
@@ -136,10 +138,9 @@ class RobotNode {
     // Stage 1: the mission and the environment (TRANSIENT_LOCAL).
     ReceiveSetup();
     // Stage 2: matched with the world and every peer, then ready.
-    // This process's own output reader and writer match each other too (DDS
-    // matches endpoints of the same participant): the writer needs the world,
-    // every peer and itself; the reader every peer and itself. Waits in short
-    // slices, to answer a signal.
+    // The output reader ignores this participant's own writer
+    // (qos::RobotOutputReader): the writer needs the world and every peer,
+    // the reader every peer. Waits in short slices, to answer a signal.
     const auto n_peers = static_cast<uint32_t>(peers_.size());
     const Clock::time_point give_up = Clock::now() + options_.node.startup_timeout();
     const auto matched = [&](const auto& endpoint, uint32_t count) {
@@ -156,9 +157,9 @@ class RobotNode {
       if (Clock::now() > give_up) throw std::runtime_error("start-up: no world_node on the domain");
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    if (!matched(output_writer_, n_peers + 2) || !matched(output_reader_, n_peers + 1)) {
+    if (!matched(output_writer_, n_peers + 1) || !matched(output_reader_, n_peers)) {
       // Counted at once: peers that time out too leave and unmatch.
-      const uint32_t peers_matched = std::max(output_reader_.MatchedCount(), 1u) - 1;
+      const uint32_t peers_matched = output_reader_.MatchedCount();
       throw std::runtime_error("start-up: matched " + std::to_string(peers_matched) + " of " +
                                std::to_string(n_peers) + " peer robots within " +
                                std::to_string(options_.node.startup_timeout_s) + " s");
@@ -396,84 +397,108 @@ class RobotNode {
     }
   }
 
-  /// Waits for the next tick; false when the world is gone.
-  bool NextTick(formation_msgs_WorldTick& tick, std::vector<formation_msgs_RobotPose>& poses) {
+  // --- The run. Samples are handled where they arrive: a DataListener on
+  // the tick and output readers calls Pump() on Cyclone's receive thread
+  // (one thread wake-up per sample less than a waitset: docs/benchmarks.md).
+  // This thread only watches: signals, a lost world, a silent peer, repeats.
+  // Every member the run uses is guarded by mutex_.
+
+  void Loop() {
+    waitset_.Detach(tick_condition_);  // samples wake the listeners, not this thread
+    waitset_.Detach(output_condition_);
+    waitset_.Attach(wake_, 6);
+    progress_at_ = last_repeat_ = Clock::now();
+    const tp::DataListener on_tick(tick_reader_.Handle(), [this] { PumpFromListener(); });
+    const tp::DataListener on_output(output_reader_.Handle(), [this] { PumpFromListener(); });
     dds_attach_t triggered[8];
-    const Clock::time_point give_up = Clock::now() + 20 * options_.node.lease();
     while (true) {
-      bool got = false, world_gone = false;
-      tick_reader_.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
-        const Source from = SourceOf(tick_reader_.Handle(), info, "world");
-        if (!info.valid_data) {
-          if (from == Source::kOther) {
-            rejections_.Count(kTick, tp::kImpostor);  // an outsider's dispose
-            tick_filter_.Deny(info.publication_handle);
-          } else if (!tp::IsAlive(info)) {
-            world_gone = true;
-          }
-          return;
+      {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        if (error_) std::rethrow_exception(error_);
+        if (done_) return;
+        try {
+          Pump();  // what arrived before the listeners, and the setup topics
+          if (done_) return;
+          Watchdog();
+          if (signals_->Requested()) throw Interrupted();
+        } catch (...) {
+          // The run ends here: the listeners do nothing more (they may still
+          // be called until the DataListeners are gone, while this unwinds).
+          done_ = true;
+          throw;
         }
-        if (const std::string why = tp::CheckWorldTick(t); !why.empty()) {
-          rejections_.Count(kTick, why);
-          return;
-        }
-        if (from != Source::kOwner) {
-          // Bound before the barrier: only an outsider (or a writer gone).
-          if (from == Source::kOther) {
-            RejectOutsider(kTick, tick_filter_, info, t.step, last_tick_ + 1,
-                           options_.realtime ? LLONG_MAX : last_tick_ + 1);
-          }
-          return;
-        }
-        if (t.step <= last_tick_) return;  // a repeat (the world repeats a tick it waits on)
-        if (got && t.step < tick.step) return;
-        tick.step = t.step;
-        tick.time_s = t.time_s;
-        poses.assign(t.robots._buffer, t.robots._buffer + t.robots._length);
-        got = true;
-      });
-      DrainOutputs();
-      DrainSetup();
-      barrier_.Poll();  // counts announcements under names already bound
-      if (got) return true;
-      if (world_gone) return false;
-      // No live tick writer: the world is gone only once a writer was seen
-      // (right after start-up the count can still be 0) and the count has
-      // stayed 0 for a lease (a robot resumed after SIGSTOP sees its
-      // liveliness timers fire before the queued ticks are read).
-      if (tick_reader_.AliveWriterCount() > 0) {
-        tick_writer_seen_ = true;
-        no_writer_since_ = Clock::time_point{};
-      } else if (tick_writer_seen_) {
-        const Clock::time_point now = Clock::now();
-        if (no_writer_since_ == Clock::time_point{}) no_writer_since_ = now;
-        if (now - no_writer_since_ >= options_.node.lease()) return false;
       }
-      if (signals_->Requested()) throw Interrupted();
-      if (Clock::now() > give_up) return false;
-      if (waitset_.Wait(triggered, std::chrono::milliseconds(100)) == 0) RepeatOutputs();
+      waitset_.Wait(triggered, std::chrono::milliseconds(100));
+      wake_.Take();
     }
   }
 
-  void Loop() {
-    const long long steps = scenario_.StepCount();
-    const double dt = scenario_.navigation.sample_time_s;
-    formation_msgs_WorldTick tick{};
-    std::vector<formation_msgs_RobotPose> poses;
-    std::vector<PeerState> team;
-    dds_attach_t triggered[8];
-    while (true) {
-      if (!NextTick(tick, poses)) {
-        // The world is gone: stop the wheels (no torque) and leave.
-        throw std::runtime_error(
-            "world_node lost (no live tick writer within the lease): stopping the wheels");
+  void PumpFromListener() {
+    const tp::ReentryGuard reentry;
+    if (!reentry.entered()) return;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (done_ || error_) return;
+    try {
+      Pump();
+    } catch (...) {
+      error_ = std::current_exception();  // rethrown by Loop on this node's thread
+    }
+    if (done_ || error_) wake_.Set(true);
+  }
+
+  /// Takes every pending sample and answers the tick once its exchange is in.
+  void Pump() {
+    TakeTicks();
+    DrainOutputs();
+    DrainSetup();
+    barrier_.Poll();  // counts announcements under names already bound
+    TryStep();
+  }
+
+  /// The newest valid tick of the world beyond the last one accepted.
+  void TakeTicks() {
+    tick_reader_.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+      const Source from = SourceOf(tick_reader_.Handle(), info, "world");
+      if (!info.valid_data) {
+        if (from == Source::kOther) {
+          rejections_.Count(kTick, tp::kImpostor);  // an outsider's dispose
+          tick_filter_.Deny(info.publication_handle);
+        } else if (!tp::IsAlive(info)) {
+          world_gone_ = true;
+        }
+        return;
       }
-      const long long k = tick.step;
+      if (const std::string why = tp::CheckWorldTick(t); !why.empty()) {
+        rejections_.Count(kTick, why);
+        return;
+      }
+      if (from != Source::kOwner) {
+        // Bound before the barrier: only an outsider (or a writer gone).
+        if (from == Source::kOther) {
+          RejectOutsider(kTick, tick_filter_, info, t.step, last_tick_ + 1,
+                         options_.realtime ? LLONG_MAX : last_tick_ + 1);
+        }
+        return;
+      }
+      if (t.step <= last_tick_) return;  // a repeat (the world repeats a tick it waits on)
+      if (has_pending_ && t.step < pending_.step) return;
+      pending_.step = t.step;
+      pending_.time_s = t.time_s;
+      pending_poses_.assign(t.robots._buffer, t.robots._buffer + t.robots._length);
+      has_pending_ = true;
+    });
+  }
+
+  /// Accepts a pending tick and, once every active peer's output of the
+  /// previous step is in (lockstep), runs the on-board step and publishes.
+  void TryStep() {
+    if (has_pending_) {
+      const long long k = pending_.step;
       // Stage 1: membership and own pose from the tick. The world does not
       // wait for a robot it has made inactive, so that robot may miss the
-      // tick that says so (keep-last 1) and see a later one: leave first.
+      // tick that says so (keep-last) and see a later one: leave first.
       const formation_msgs_RobotPose* self = nullptr;
-      for (const auto& p : poses) {
+      for (const auto& p : pending_poses_) {
         if (p.robot_id == options_.robot_id) self = &p;
       }
       if (!self)
@@ -483,6 +508,7 @@ class RobotNode {
         formation_msgs_RobotOutput key{};
         key.robot_id = options_.robot_id;
         output_writer_.Dispose(key);
+        done_ = true;
         return;
       }
       if (last_tick_ >= 0 && k != last_tick_ + 1 && !options_.realtime) {
@@ -490,73 +516,117 @@ class RobotNode {
                                  std::to_string(last_tick_));
       }
       last_tick_ = k;
-      // Stage 2: the exchange of sample k: every active robot's navigation
-      // state after step k-1 (initial states at k = 0), ascending id.
-      team.clear();
-      const Clock::time_point give_up = Clock::now() + 20 * options_.node.lease();
-      for (const auto& p : poses) {
-        if (!p.active) continue;
-        if (p.robot_id == options_.robot_id) {
-          team.push_back({p.robot_id, agent_.p_m, agent_.v_mps});
-          continue;
-        }
-        if (k == 0) {
-          team.push_back({p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
-          continue;
-        }
-        // A peer that died after the world took its output k-1 may not have
-        // sent it here: its latest state then (the run is no longer the
-        // simulator's anyway).
-        PeerHistory& peer = peers_[p.robot_id];
-        const formation_msgs_RobotOutput* out = peer.Find(k - 1);
-        while (!out && !options_.realtime && !peer.gone) {
-          if (signals_->Requested()) throw Interrupted();
-          if (Clock::now() > give_up) {
-            throw std::runtime_error("sample " + std::to_string(k) + ": no output of robot " +
-                                     std::to_string(p.robot_id) + " for step " +
-                                     std::to_string(k - 1));
-          }
-          waitset_.Wait(triggered, std::chrono::milliseconds(50));
-          DrainOutputs();
-          out = peer.Find(k - 1);
-        }
-        if (!out) {
-          out = peer.Latest();
-          ++stale_peers_;
-        }
-        team.push_back(out ? tp::PeerFromOutput(*out)
-                           : PeerState{p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
+      poses_.swap(pending_poses_);
+      has_pending_ = false;
+      accepted_ = true;
+      accepted_at_ = Clock::now();
+    }
+    if (!accepted_) return;
+    const long long k = last_tick_;
+    // Stage 2: the exchange of sample k: every active robot's navigation
+    // state after step k-1 (initial states at k = 0), ascending id.
+    team_.clear();
+    for (const auto& p : poses_) {
+      if (!p.active) continue;
+      if (p.robot_id == options_.robot_id) {
+        team_.push_back({p.robot_id, agent_.p_m, agent_.v_mps});
+        continue;
       }
-      std::sort(team.begin(), team.end(),
-                [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
-      // Stage 3: the on-board step, exactly as the simulator runs it.
-      RobotState pose{self->x_m, self->y_m, self->theta_rad, self->v_mps, self->omega_radps};
-      formation_msgs_RobotOutput out{};
-      if (scenario_.kind == ScenarioKind::kNavigation) {
-        StepNavigation(model_.navigation, options_.robot_id, team, agent_, centre_);
-        out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation,
-                                  nullptr);
-      } else {
-        const OnboardOutput o =
-            scenario_.kind == ScenarioKind::kTracking
-                ? StepTrackingOnly(scenario_, options_.robot_id, onboard_, pose, k * dt)
-                : StepOnboard(model_, options_.robot_id, onboard_, {k, pose, team});
-        agent_ = onboard_.agent;
-        centre_ = onboard_.centre;
-        out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation,
-                                  &o);
+      if (k == 0) {
+        team_.push_back({p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
+        continue;
       }
-      // Stage 4: publish.
-      output_writer_.Write(out);
-      last_outputs_[0] = last_outputs_[1];
-      last_outputs_[1] = out;
-      if (k + 1 >= steps) {
-        spdlog::info("answered the last sample ({}); {} rejected samples, {} stale peer states", k,
-                     rejections_.Total(), stale_peers_);
-        return;
+      // A peer that died after the world took its output k-1 may not have
+      // sent it here: its latest state then (the run is no longer the
+      // simulator's anyway).
+      const PeerHistory& peer = peers_[p.robot_id];
+      const formation_msgs_RobotOutput* out = peer.Find(k - 1);
+      if (!out && !options_.realtime && !peer.gone) return;  // more to come (Watchdog times out)
+      if (!out) {
+        out = peer.Latest();
+        ++stale_peers_;
       }
+      team_.push_back(out ? tp::PeerFromOutput(*out)
+                          : PeerState{p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
+    }
+    std::sort(team_.begin(), team_.end(),
+              [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
+    // Stage 3: the on-board step, exactly as the simulator runs it.
+    const formation_msgs_RobotPose* self = nullptr;
+    for (const auto& p : poses_) {
+      if (p.robot_id == options_.robot_id) self = &p;
+    }
+    const double dt = scenario_.navigation.sample_time_s;
+    RobotState pose{self->x_m, self->y_m, self->theta_rad, self->v_mps, self->omega_radps};
+    formation_msgs_RobotOutput out{};
+    if (scenario_.kind == ScenarioKind::kNavigation) {
+      StepNavigation(model_.navigation, options_.robot_id, team_, agent_, centre_);
+      out = tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation,
+                                nullptr);
+    } else {
+      const OnboardOutput o =
+          scenario_.kind == ScenarioKind::kTracking
+              ? StepTrackingOnly(scenario_, options_.robot_id, onboard_, pose, k * dt)
+              : StepOnboard(model_, options_.robot_id, onboard_, {k, pose, team_});
+      agent_ = onboard_.agent;
+      centre_ = onboard_.centre;
+      out =
+          tp::MakeRobotOutput(options_.robot_id, k, k * dt, agent_, centre_, model_.navigation, &o);
+    }
+    // Stage 4: publish (not delivered to this participant's own reader).
+    output_writer_.Write(out);
+    last_outputs_[0] = last_outputs_[1];
+    last_outputs_[1] = out;
+    accepted_ = false;
+    progress_at_ = Clock::now();
+    if (k + 1 >= scenario_.StepCount()) {
+      spdlog::info("answered the last sample ({}); {} rejected samples, {} stale peer states", k,
+                   rejections_.Total(), stale_peers_);
+      done_ = true;
     }
   }
+
+  /// The node thread's checks, every 100 ms or when woken: a lost world, a
+  /// silent peer, and the repeat of the last outputs when nothing moves.
+  void Watchdog() {
+    const Clock::time_point now = Clock::now();
+    const auto give_up = 20 * options_.node.lease();
+    if (world_gone_) throw WorldLost();
+    // No live tick writer: the world is gone only once a writer was seen
+    // (right after start-up the count can still be 0) and the count has
+    // stayed 0 for a lease (a robot resumed after SIGSTOP sees its
+    // liveliness timers fire before the queued ticks are read).
+    if (tick_reader_.AliveWriterCount() > 0) {
+      tick_writer_seen_ = true;
+      no_writer_since_ = Clock::time_point{};
+    } else if (tick_writer_seen_) {
+      if (no_writer_since_ == Clock::time_point{}) no_writer_since_ = now;
+      if (now - no_writer_since_ >= options_.node.lease()) throw WorldLost();
+    }
+    if (accepted_ && now - accepted_at_ > give_up) {
+      std::string silent;
+      for (const auto& p : poses_) {
+        if (!p.active || p.robot_id == options_.robot_id) continue;
+        if (!peers_[p.robot_id].Find(last_tick_ - 1)) silent = std::to_string(p.robot_id);
+      }
+      throw std::runtime_error("sample " + std::to_string(last_tick_) + ": no output of robot " +
+                               silent + " for step " + std::to_string(last_tick_ - 1));
+    }
+    if (!accepted_ && now - progress_at_ > give_up) throw WorldLost();
+    // Nothing moved for 100 ms: a peer or the world whose copy was pushed
+    // out of its history by an outsider's burst gets it again.
+    if (now - progress_at_ >= std::chrono::milliseconds(100) &&
+        now - last_repeat_ >= std::chrono::milliseconds(100)) {
+      RepeatOutputs();
+      last_repeat_ = now;
+    }
+  }
+
+  struct WorldLost : std::runtime_error {
+    WorldLost()
+        : std::runtime_error(
+              "world_node lost (no live tick writer within the lease): stopping the wheels") {}
+  };
 
   const Scenario& scenario_;
   const RobotOptions& options_;
@@ -584,6 +654,7 @@ class RobotNode {
   tp::ReadCondition setup_condition_;
   tp::ReadCondition obstacle_condition_;
   tp::GuardCondition shutdown_guard_;
+  tp::GuardCondition wake_;  ///< set by a listener when the run has ended or failed
   tp::WaitSet waitset_;
   tp::Barrier presence_;  ///< "robot_<id>/present": this process exists
   tp::Barrier barrier_;   ///< "robot_<id>": matched with the world and every peer
@@ -604,6 +675,18 @@ class RobotNode {
     return a;
   }();
   long long stale_peers_ = 0;
+  // The run (Loop): guarded by mutex_, shared by the listeners and Loop.
+  std::mutex mutex_;
+  std::exception_ptr error_;            ///< what a listener's Pump threw
+  bool done_ = false;                   ///< answered the last sample, or left the formation
+  bool world_gone_ = false;             ///< the world's tick instance went not alive
+  formation_msgs_WorldTick pending_{};  ///< newest tick beyond last_tick_ (poses apart)
+  std::vector<formation_msgs_RobotPose> pending_poses_;
+  bool has_pending_ = false;
+  bool accepted_ = false;  ///< tick last_tick_ accepted, its exchange not complete yet
+  std::vector<formation_msgs_RobotPose> poses_;  ///< of the accepted tick
+  std::vector<PeerState> team_;
+  Clock::time_point accepted_at_{}, progress_at_{}, last_repeat_{};
 };
 
 }  // namespace

@@ -9,6 +9,7 @@ add_library(formation_transport STATIC
   src/entity.cpp
   src/error.cpp
   src/hostile.cpp
+  src/listener.cpp
   src/node_runtime.cpp
   src/participant.cpp
   src/qos.cpp

@@ -13,7 +13,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -36,6 +39,7 @@ struct WorldOptions {
   bool realtime = false;      ///< pace by the wall clock instead of lockstep
   bool no_plots = false;      ///< skip the plots
   bool check = false;         ///< only validate the scenario
+  bool list_robots = false;   ///< only validate and print the robot ids, one per line
   double step_timeout_s =
       0;  ///< lockstep: give up on a silent live robot after this [s]; 0 = 20 leases
   tp::NodeOptions node;
@@ -85,9 +89,10 @@ class World {
         tick_writer_(participant_, tick_topic_, tp::qos::WorldTick(options.node.lease())),
         output_reader_(participant_, output_topic_,
                        tp::qos::RobotOutputReader(options.node.lease()), 64),
-        obstacle_writer_(participant_, obstacle_topic_, tp::qos::ObstacleSet()),
+        obstacle_writer_(participant_, obstacle_topic_, tp::qos::ObstacleSet(options.node.lease())),
         output_condition_(output_reader_),
         shutdown_guard_(participant_),
+        wake_(participant_),
         waitset_(participant_),
         barrier_(participant_, "world", "world") {
     waitset_.Attach(output_condition_, kOutputTag);
@@ -122,7 +127,7 @@ class World {
     // Waits in short slices, to answer a signal and to remember every process
     // that announced itself (robots announce "robot_<id>/present" first),
     // even one that has given up and left by the time this one gives up.
-    // The tick's readers are every robot and the planner.
+    // The tick's readers are the robots (the planner reads no per-step topic).
     const auto n = static_cast<uint32_t>(slots_.size());
     const Clock::time_point give_up = Clock::now() + options_.node.startup_timeout();
     std::set<std::string> seen;
@@ -133,7 +138,7 @@ class World {
       return Clock::now() < give_up;
     };
     while (!output_reader_.WaitForMatched(n, kStartupSlice) ||
-           !tick_writer_.WaitForMatched(n + 1, kStartupSlice)) {
+           !tick_writer_.WaitForMatched(n, kStartupSlice)) {
       if (poll()) continue;
       std::vector<std::string> absent, not_ready;
       for (const std::string& name : expected) {
@@ -154,8 +159,8 @@ class World {
                                tp::Barrier::FormatMissing(missing));
     }
     // The matched counts above would include an outsider's endpoints: every
-    // robot's output writer and every robot's and the planner's tick reader
-    // must be matched from the participant that announced that name.
+    // robot's output writer and tick reader must be matched from the
+    // participant that announced that name (the planner: announced only).
     for (;;) {
       const std::set<tp::ParticipantKey> writers =
           tp::WriterDirectory::MatchedParticipants(output_reader_.Handle());
@@ -164,7 +169,9 @@ class World {
       std::vector<std::string> unmatched;
       for (const std::string& name : expected) {
         const auto owner = barrier_.Owner(name);
-        if (!owner || !readers.count(*owner) || (name != "planner" && !writers.count(*owner))) {
+        if (!owner) {
+          unmatched.push_back(name);
+        } else if (name != "planner" && (!readers.count(*owner) || !writers.count(*owner))) {
           unmatched.push_back(name);
         }
       }
@@ -190,11 +197,21 @@ class World {
       recorder.Fail(e.what());
       throw;
     }
-    const double wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
+    const Clock::time_point wall_end = Clock::now();
+    const double wall_s = std::chrono::duration<double>(wall_end - wall_start).count();
     // Stage 4: the metrics the simulator writes too (docs/run_directory.md), and the DDS ones.
-    recorder.AddMetrics("timing",
-                        "{\"wall_s\": " + std::to_string(wall_s) + ", \"real_time_factor\": " +
-                            std::to_string(scenario_.duration_s / std::max(wall_s, 1e-9)) + "}");
+    // The steady part: from the tick of step StepCount()/10 (discovery
+    // traffic and first-touch page faults have settled) to the end, as the
+    // DDS floor benchmark measures after its warm-up (docs/benchmarks.md).
+    const long long steady_steps = scenario_.StepCount() - steady_from_step_;
+    const double steady_s = std::chrono::duration<double>(wall_end - steady_start_).count();
+    recorder.AddMetrics(
+        "timing", "{\"wall_s\": " + std::to_string(wall_s) + ", \"real_time_factor\": " +
+                      std::to_string(scenario_.duration_s / std::max(wall_s, 1e-9)) +
+                      ", \"steady_from_step\": " + std::to_string(steady_from_step_) +
+                      ", \"steady_steps_per_s\": " +
+                      std::to_string(static_cast<double>(steady_steps) / std::max(steady_s, 1e-9)) +
+                      "}");
     AddDdsMetrics(recorder);
     recorder.Finish(options_.no_plots ? "" : DefaultPlotter());
     spdlog::info("run complete: {}", out);
@@ -208,6 +225,7 @@ class World {
  private:
   static constexpr dds_attach_t kOutputTag = 1;
   static constexpr dds_attach_t kShutdownTag = 2;
+  static constexpr dds_attach_t kWakeTag = 3;
   static constexpr std::chrono::milliseconds kStartupSlice{
       100};  ///< start-up waits, between checks
 
@@ -216,86 +234,191 @@ class World {
   void RunSamples() {
     const double dt = scenario_.navigation.sample_time_s;
     const long long steps = scenario_.StepCount();
-    const ScheduleSteps schedule = ToSteps(scenario_.schedule, dt);
+    schedule_ = ToSteps(scenario_.schedule, dt);
     std::vector<int> ids;
     for (const RobotSlot& s : slots_) ids.push_back(s.robot_id);
-    TrackingMetrics tracking(ids);
-    std::vector<io::TrajectoryRow> rows;
-    std::vector<PeerState> team;
-    std::vector<Vec2> positions;
-    const Clock::time_point start = Clock::now();
-
-    if (!robots_kind()) RecordNavigationSample(0, rows, team);
-    for (long long k = 0; k < steps; ++k) {
-      if (signals_->Requested()) throw Interrupted();
-      // Stage 1: scheduled faults take effect before the tick.
-      for (const FaultSpec& fault : scenario_.faults) {
-        if (FaultStep(fault, dt) != k) continue;
-        RobotSlot& s = slots_[index_.at(fault.robot_id)];
-        if (!s.active) continue;
-        s.active = false;
-        recorder_->AddEvent(k * dt, s.robot_id, "robot_left", "scheduled");
-        spdlog::info("robot {} leaves at sample {} (scheduled)", s.robot_id, k);
-      }
-      // Stage 2: tick k with the true poses.
-      PublishTick(k);
-      barrier_.Poll();  // counts announcements under names already bound
-      // Stage 3: collect the outputs of step k.
-      if (options_.realtime) {
+    tracking_.emplace(ids);
+    steady_from_step_ = steps / 10;
+    if (!robots_kind()) RecordNavigationSample(0, rows_, team_);
+    if (options_.realtime) {
+      const Clock::time_point start = Clock::now();
+      for (long long k = 0; k < steps; ++k) {
+        BeginStep(k);
         const Clock::time_point deadline = start + std::chrono::duration_cast<Clock::duration>(
                                                        std::chrono::duration<double>((k + 1) * dt));
         CollectUntil(k, deadline);
-      } else {
-        CollectAll(k);
+        FinishStep(k);
       }
-      // Stage 4: record sample k (robots) or k+1 (navigation), with the events.
-      if (robots_kind()) {
-        rows.clear();
-        team.clear();
-        positions.clear();
-        const bool batch_end = scenario_.kind == ScenarioKind::kIntegrated &&
-                               LocateStep(schedule, k + 1).j == 0 &&
-                               LocateStep(schedule, k + 1).batch >= 0;
-        bool batch_logged = false;
-        for (RobotSlot& s : slots_) {
-          if (!s.active || !s.has_output) continue;
-          ZoneAndModeEvents(k, s);
-          if (s.now.batch_started && !batch_logged) {
-            recorder_->AddEvent(k * dt, -1, "batch_start", "");
-            batch_logged = true;
-          }
-          const MemberSample sample = ToSample(s);
-          rows.push_back(io::RobotRow(k * dt, sample));
-          team.push_back(sample.nav);
-          positions.push_back(Vec2(s.pose.x_m, s.pose.y_m));
-          tracking.Add(s.robot_id, s.pose, sample.out.reference, sample.out.tracking,
-                       scenario_.robot, dt, batch_end);
-        }
-        tracking.AddTeam(positions, scenario_.navigation.obstacles);
-        recorder_->AddSample(k, rows, team);
-        // Stage 5: integrate every active robot's dynamics to t_{k+1}.
-        for (RobotSlot& s : slots_) {
-          if (!s.active) continue;
-          const WheelTorques torques{s.now.tau_left_Nm, s.now.tau_right_Nm};
-          s.pose = StepRobot(scenario_.robot, s.pose, torques,
-                             DisturbanceTorque(scenario_.disturbance, k * dt, s.robot_id), dt,
-                             scenario_.robot_substeps);
-        }
-      } else {
-        for (RobotSlot& s : slots_) {
-          if (s.active && s.has_output) ZoneAndModeEvents(k, s);
-        }
-      }
-      // Stage 6: this step's outputs become the exchange of the next.
-      for (RobotSlot& s : slots_) {
-        if (s.has_output) s.prev = s.now;
-        s.has_output = false;
-        if (s.leaves_after_step && s.active && k + 1 < steps) RobotLost(k + 1, s);
-        s.leaves_after_step = false;
-      }
-      if (!robots_kind()) RecordNavigationSample(k + 1, rows, team);
+    } else {
+      RunLockstep();
     }
-    if (robots_kind()) recorder_->AddTrackingMetrics(tracking);
+    if (robots_kind()) recorder_->AddTrackingMetrics(*tracking_);
+  }
+
+  /// Stages 1-2 of sample k: scheduled faults, then tick k with the true poses.
+  void BeginStep(long long k) {
+    if (k == steady_from_step_) steady_start_ = Clock::now();
+    if (signals_->Requested()) throw Interrupted();
+    const double dt = scenario_.navigation.sample_time_s;
+    // Stage 1: scheduled faults take effect before the tick.
+    for (const FaultSpec& fault : scenario_.faults) {
+      if (FaultStep(fault, dt) != k) continue;
+      RobotSlot& s = slots_[index_.at(fault.robot_id)];
+      if (!s.active) continue;
+      s.active = false;
+      recorder_->AddEvent(k * dt, s.robot_id, "robot_left", "scheduled");
+      spdlog::info("robot {} leaves at sample {} (scheduled)", s.robot_id, k);
+    }
+    // Stage 2: tick k with the true poses.
+    PublishTick(k);
+    barrier_.Poll();  // counts announcements under names already bound
+    step_started_ = last_repeat_ = Clock::now();
+  }
+
+  /// Stages 4-6 of sample k, once its outputs are in (stage 3, collected
+  /// by CollectUntil or the lockstep listener).
+  void FinishStep(long long k) {
+    const double dt = scenario_.navigation.sample_time_s;
+    const long long steps = scenario_.StepCount();
+    // Stage 4: record sample k (robots) or k+1 (navigation), with the events.
+    if (robots_kind()) {
+      rows_.clear();
+      team_.clear();
+      positions_.clear();
+      const bool batch_end = scenario_.kind == ScenarioKind::kIntegrated &&
+                             LocateStep(schedule_, k + 1).j == 0 &&
+                             LocateStep(schedule_, k + 1).batch >= 0;
+      bool batch_logged = false;
+      for (RobotSlot& s : slots_) {
+        if (!s.active || !s.has_output) continue;
+        ZoneAndModeEvents(k, s);
+        if (s.now.batch_started && !batch_logged) {
+          recorder_->AddEvent(k * dt, -1, "batch_start", "");
+          batch_logged = true;
+        }
+        const MemberSample sample = ToSample(s);
+        rows_.push_back(io::RobotRow(k * dt, sample));
+        team_.push_back(sample.nav);
+        positions_.push_back(Vec2(s.pose.x_m, s.pose.y_m));
+        tracking_->Add(s.robot_id, s.pose, sample.out.reference, sample.out.tracking,
+                       scenario_.robot, dt, batch_end);
+      }
+      tracking_->AddTeam(positions_, scenario_.navigation.obstacles);
+      recorder_->AddSample(k, rows_, team_);
+      // Stage 5: integrate every active robot's dynamics to t_{k+1}.
+      for (RobotSlot& s : slots_) {
+        if (!s.active) continue;
+        const WheelTorques torques{s.now.tau_left_Nm, s.now.tau_right_Nm};
+        s.pose = StepRobot(scenario_.robot, s.pose, torques,
+                           DisturbanceTorque(scenario_.disturbance, k * dt, s.robot_id), dt,
+                           scenario_.robot_substeps);
+      }
+    } else {
+      for (RobotSlot& s : slots_) {
+        if (s.active && s.has_output) ZoneAndModeEvents(k, s);
+      }
+    }
+    // Stage 6: this step's outputs become the exchange of the next.
+    for (RobotSlot& s : slots_) {
+      if (s.has_output) s.prev = s.now;
+      s.has_output = false;
+      if (s.leaves_after_step && s.active && k + 1 < steps) RobotLost(k + 1, s);
+      s.leaves_after_step = false;
+    }
+    if (!robots_kind()) RecordNavigationSample(k + 1, rows_, team_);
+  }
+
+  // --- Lockstep. The outputs are handled where they arrive: a
+  // DataListener on the output reader calls Pump() on Cyclone's receive
+  // thread, and the last output of step k records it and publishes tick
+  // k+1 there (one thread wake-up per sample less than a waitset:
+  // docs/benchmarks.md). This thread only watches: signals, silent robots,
+  // the repeat of a stalled tick. The run's state is guarded by mutex_.
+
+  void RunLockstep() {
+    waitset_.Detach(output_condition_);  // outputs wake the listener, not this thread
+    waitset_.Attach(wake_, kWakeTag);
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      BeginStep(0);
+      Advance();
+    }
+    const tp::DataListener on_output(output_reader_.Handle(), [this] { PumpFromListener(); });
+    dds_attach_t triggered[4];
+    while (true) {
+      {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        if (error_) std::rethrow_exception(error_);
+        if (done_) return;
+        try {
+          Pump();
+          if (done_) return;
+          Watchdog();
+          if (signals_->Requested()) throw Interrupted();
+        } catch (...) {
+          // The run ends here: the listeners do nothing more (they may still
+          // be called until the DataListeners are gone, while this unwinds).
+          done_ = true;
+          throw;
+        }
+      }
+      waitset_.Wait(triggered, std::chrono::milliseconds(100));
+      wake_.Take();
+    }
+  }
+
+  void PumpFromListener() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (done_ || error_) return;
+    try {
+      Pump();
+    } catch (...) {
+      error_ = std::current_exception();  // rethrown by RunLockstep on the node's thread
+    }
+    if (done_ || error_) wake_.Set(true);
+  }
+
+  /// Stage 3 of the current sample: takes the outputs (and losses), then
+  /// finishes every sample whose outputs are all in.
+  void Pump() {
+    Drain(k_);
+    DropLapsedOwners(k_);
+    Advance();
+  }
+
+  void Advance() {
+    while (!done_ && AllAnswered()) {
+      FinishStep(k_);
+      if (++k_ == scenario_.StepCount()) {
+        done_ = true;
+        return;
+      }
+      BeginStep(k_);
+    }
+  }
+
+  /// The node thread's checks: a live robot silent for the step time-out,
+  /// and the repeat of a tick nobody answered for 100 ms (nothing is lost on
+  /// a reliable link, but an outsider's burst can push a tick out of a
+  /// robot's history before the robot identifies it; robots ignore a repeat
+  /// of a tick they already answered).
+  void Watchdog() {
+    const Clock::time_point now = Clock::now();
+    const double timeout_s =
+        options_.step_timeout_s > 0 ? options_.step_timeout_s : 20 * options_.node.lease_s;
+    if (now - step_started_ > std::chrono::duration<double>(timeout_s)) {
+      std::string silent;
+      for (const RobotSlot& s : slots_) {
+        if (s.active && !s.has_output)
+          silent += (silent.empty() ? "" : ", ") + tp::Barrier::RobotNodeName(s.robot_id);
+      }
+      throw std::runtime_error("sample " + std::to_string(k_) + ": no answer within " +
+                               std::to_string(timeout_s) + " s from live robots: " + silent);
+    }
+    if (now - last_repeat_ >= std::chrono::milliseconds(100)) {
+      tick_writer_.Write(last_tick_);
+      last_repeat_ = now;
+    }
   }
 
   /// Navigation runs: sample k holds the navigation states after step k-1.
@@ -349,38 +472,6 @@ class World {
       if (s.active && !s.has_output) return false;
     }
     return true;
-  }
-
-  /// Lockstep: waits for every active robot's output of step k. A robot whose
-  /// writer loses liveliness (or is disposed) is dropped and the rest go on.
-  void CollectAll(long long k) {
-    const double timeout_s =
-        options_.step_timeout_s > 0 ? options_.step_timeout_s : 20 * options_.node.lease_s;
-    const Clock::time_point give_up = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                         std::chrono::duration<double>(timeout_s));
-    dds_attach_t triggered[4];
-    while (true) {
-      Drain(k);
-      DropLapsedOwners(k);
-      if (AllAnswered()) return;
-      if (signals_->Requested()) throw Interrupted();
-      if (Clock::now() > give_up) {
-        std::string silent;
-        for (const RobotSlot& s : slots_) {
-          if (s.active && !s.has_output)
-            silent += (silent.empty() ? "" : ", ") + tp::Barrier::RobotNodeName(s.robot_id);
-        }
-        throw std::runtime_error("sample " + std::to_string(k) + ": no answer within " +
-                                 std::to_string(timeout_s) + " s from live robots: " + silent);
-      }
-      if (waitset_.Wait(triggered, std::chrono::milliseconds(100)) == 0) {
-        // 100 ms without any output: repeat the tick. Nothing is lost on a
-        // reliable link, but an outsider's burst can push a tick out of a
-        // robot's history before the robot identifies it; robots ignore a
-        // repeat of a tick they already answered.
-        tick_writer_.Write(last_tick_);
-      }
-    }
   }
 
   /// Real time: takes what arrives until the deadline; robots that miss it
@@ -565,6 +656,7 @@ class World {
   tp::Writer<formation_msgs_ObstacleSet> obstacle_writer_;
   tp::ReadCondition output_condition_;
   tp::GuardCondition shutdown_guard_;
+  tp::GuardCondition wake_;  ///< set by the listener when the run has ended or failed
   tp::WaitSet waitset_;
   tp::Barrier barrier_;
   std::vector<RobotSlot> slots_;
@@ -574,6 +666,20 @@ class World {
   std::vector<Lost> lost_;
   long long unknown_samples_ = 0;
   io::RunRecorder* recorder_ = nullptr;
+  long long steady_from_step_ = 0;    ///< first step of the steady part of the timing
+  Clock::time_point steady_start_{};  ///< when its tick was about to be published
+  // The run's state (RunSamples); in lockstep guarded by mutex_, shared by
+  // the listener and RunLockstep.
+  std::mutex mutex_;
+  std::exception_ptr error_;  ///< what the listener's Pump threw
+  bool done_ = false;         ///< every sample recorded
+  long long k_ = 0;           ///< the sample being collected (lockstep)
+  Clock::time_point step_started_{}, last_repeat_{};
+  ScheduleSteps schedule_;
+  std::optional<TrackingMetrics> tracking_;
+  std::vector<io::TrajectoryRow> rows_;
+  std::vector<PeerState> team_;
+  std::vector<Vec2> positions_;
 };
 
 }  // namespace
@@ -595,6 +701,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-plots", options.no_plots, "do not make the PNG plots");
   app.add_flag("--check", options.check,
                "only validate the scenario (exit 0, or 2 with FILE:LINE:COLUMN: KEY: problem)");
+  app.add_flag("--list-robots", options.list_robots,
+               "only validate the scenario and print its robot ids, one per line (for scripts)");
   app.add_option(
          "--step-timeout", options.step_timeout_s,
          "lockstep: fail if a live robot does not answer within this many seconds (0: 20 leases)")
@@ -604,8 +712,11 @@ int main(int argc, char** argv) {
   tp::SetUpLogging("world", options.node.log_level);
   try {
     const Scenario scenario = io::LoadScenario(options.scenario_path);
-    if (options.check) {
+    if (options.check || options.list_robots) {
       spdlog::debug("{}: valid scenario", options.scenario_path);
+      for (const RobotSpec& r : scenario.robots) {
+        if (options.list_robots) std::printf("%d\n", r.id);
+      }
       return 0;
     }
     tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));

@@ -15,7 +15,14 @@
 #   - a fresh robot_node --id 2 driven by replay --lockstep --skip-robot 2 answers
 #     every tick with exactly the recorded outputs of robot 2.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
-scenario=$SCENARIOS/fig4_obstacle_alpha1.yaml
+# Fig. 4 for 200 s instead of 60: the checks against the live run (wait-for,
+# echo, list, a recorder stopped by SIGINT) take a few seconds, and the
+# lockstep run must still be going (it runs at ~40x real time here).
+steps=20000
+scenario=$WORK/fig4_obstacle_alpha1_long.yaml
+sed "s/^duration_s: .*/duration_s: $((steps / 100)).0/" "$SCENARIOS/fig4_obstacle_alpha1.yaml" >"$scenario"
+grep -q "^duration_s: $((steps / 100)).0$" "$scenario" && grep -q "^sample_time_s: 0.01$" "$scenario" ||
+  fail "cannot make the long Fig. 4 scenario"
 take_domain domain
 take_domain replay_domain
 log "run on domain $domain, replay on domain $replay_domain"
@@ -143,11 +150,11 @@ def distinct(name, key):
 ticks = distinct('formation_world_tick.jsonl', lambda s: s['step'])
 outs = distinct('formation_robot_output.jsonl', lambda s: (s['robot_id'], s['step']))
 assert ticks[0] == c['formation/world_tick'] and outs[0] == c['formation/robot_output'], (ticks, outs, c)
-assert ticks[1] == 6000 and outs[1] == 24000, (ticks, outs)
+assert ticks[1] == $steps and outs[1] == 4 * $steps, (ticks, outs)
 assert c['formation/mission'] == 1 and c['formation/obstacles'] == 1, c
 print('  samples', c, 'distinct ticks', ticks[1], 'distinct outputs', outs[1])
 " || fail "recording index: $(cat "$WORK/rec/recording.json")"
-ok "all 6000 ticks and 24000 robot outputs recorded"
+ok "all $steps ticks and $((4 * steps)) robot outputs recorded"
 
 check "rebuild RECORDING --scenario --out: the run's own trajectory.csv and events.csv"
 "$SPY" rebuild "$WORK/rec" --scenario "$scenario" --out "$WORK/rebuilt" --no-plots 2>"$WORK/rebuild.err" ||
@@ -181,8 +188,8 @@ robot_pid=$BG
 "$SPY" replay "$WORK/rec" --rate 0 --lockstep --skip-robot 2 --domain "$replay_domain" --linger 0.2 \
   2>"$WORK/replay_robot.err" || { cat "$WORK/replay_robot.err" "$WORK/robot2.log" >&2; fail "replay --lockstep exited $?"; }
 log "$(tail -1 "$WORK/replay_robot.err")"
-grep -q "6000 outputs of the skipped robots, 6000 identical to the recording, 0 different" "$WORK/replay_robot.err" ||
+grep -q "$steps outputs of the skipped robots, $steps identical to the recording, 0 different" "$WORK/replay_robot.err" ||
   fail "replay --lockstep: $(cat "$WORK/replay_robot.err")"
 wait_pid "$robot_pid" 20
 expect_rc 0 "$RC" "robot_node --id 2 against the replay"
-ok "the new robot_2 answered all 6000 ticks with the recorded outputs, bit for bit"
+ok "the new robot_2 answered all $steps ticks with the recorded outputs, bit for bit"

@@ -222,7 +222,7 @@ case "$mode" in
     }
     all=world_tick,robot_output,obstacles,mission,ready
     check world world_tick,obstacles,ready robot_output,ready
-    check planner mission,ready world_tick,ready
+    check planner mission,ready obstacles,ready
     check robot_1 robot_output,ready "$all"
     check observer ready "$all"
     # The observer's certificate with the planner's (validly signed) permissions.

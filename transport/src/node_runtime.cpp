@@ -1,13 +1,18 @@
 #include "formation_transport/node_runtime.hpp"
 
+#include <poll.h>
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <sys/eventfd.h>
+#include <sys/signalfd.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
+#include <system_error>
 
 #include "formation_transport/config.hpp"
 
@@ -32,8 +37,9 @@ void AddNodeOptions(CLI::App& app, NodeOptions& options) {
   app.add_option("--startup-timeout", options.startup_timeout_s,
                  "how long to wait for the other processes at start-up [s]")
       ->check(CLI::Range(0.1, 3600.0));
-  app.add_option("--max-participants", options.max_participants,
-                 "processes that may share the domain on this host (loopback config; 0: robots + 8)")
+  app.add_option(
+         "--max-participants", options.max_participants,
+         "processes that may share the domain on this host (loopback config; 0: robots + 8)")
       ->check(CLI::Range(0, 120));
   app.add_option("--log-level", options.log_level, "trace, debug, info, warn or error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
@@ -63,12 +69,30 @@ ShutdownSignals::ShutdownSignals() {
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
-  thread_ = std::thread([this, set] {
-    const timespec poll{0, 100'000'000};  // re-check stop_ every 100 ms
-    while (!stop_.load()) {
-      const int sig = sigtimedwait(&set, nullptr, &poll);
-      if (sig <= 0) continue;  // timeout or EINTR
-      signal_.store(sig);
+  // The watcher sleeps in poll() on a signalfd (SIGINT, SIGTERM) and an
+  // eventfd the destructor writes to: no periodic wake-up while running and
+  // no wait at exit (a timed sigwait had each process linger up to one
+  // period before it could exit).
+  signal_fd_ = signalfd(-1, &set, SFD_CLOEXEC);
+  if (signal_fd_ < 0) throw std::system_error(errno, std::generic_category(), "signalfd");
+  stop_fd_ = eventfd(0, EFD_CLOEXEC);
+  if (stop_fd_ < 0) {
+    const int err = errno;
+    close(signal_fd_);
+    throw std::system_error(err, std::generic_category(), "eventfd");
+  }
+  thread_ = std::thread([this] {
+    pollfd fds[2] = {{signal_fd_, POLLIN, 0}, {stop_fd_, POLLIN, 0}};
+    while (true) {
+      if (poll(fds, 2, -1) < 0) {
+        if (errno == EINTR) continue;
+        return;  // cannot wait any more: signals stay blocked, Requested() stays false
+      }
+      if (fds[1].revents != 0) return;
+      if ((fds[0].revents & POLLIN) == 0) continue;
+      signalfd_siginfo info{};
+      if (read(signal_fd_, &info, sizeof info) != static_cast<ssize_t>(sizeof info)) continue;
+      signal_.store(static_cast<int>(info.ssi_signo));
       requested_.store(true);
       std::lock_guard<std::mutex> lock(mutex_);
       if (guard_) {
@@ -83,8 +107,14 @@ ShutdownSignals::ShutdownSignals() {
 }
 
 ShutdownSignals::~ShutdownSignals() {
-  stop_.store(true);
+  const uint64_t one = 1;
+  if (write(stop_fd_, &one, sizeof one) != static_cast<ssize_t>(sizeof one)) {
+    // Cannot happen for an eventfd below its maximum; the join would hang.
+    std::abort();
+  }
   if (thread_.joinable()) thread_.join();
+  close(stop_fd_);
+  close(signal_fd_);
 }
 
 void ShutdownSignals::Watch(GuardCondition& guard) {

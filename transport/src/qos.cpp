@@ -34,8 +34,8 @@ Qos Volatile(int32_t depth, Duration lease, Duration deadline) {
 // TRANSIENT_LOCAL is served from the writer's history; Cyclone sizes the part
 // of it kept for late joiners from the durability-service history, so set it
 // to the same KEEP_LAST depth explicitly.
-Qos TransientLocal(int32_t depth) {
-  Qos q = Base(depth, kInfinite, kInfinite);
+Qos TransientLocal(int32_t depth, Duration lease = kInfinite) {
+  Qos q = Base(depth, lease, kInfinite);
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, depth, DDS_LENGTH_UNLIMITED,
                               DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
@@ -79,8 +79,8 @@ Qos RobotOutput(Duration lease, Duration deadline) {
   return Volatile(2, lease, deadline);
 }
 
-Qos ObstacleSet() {
-  return TransientLocal(1);
+Qos ObstacleSet(Duration lease) {
+  return TransientLocal(1, lease);
 }
 
 Qos Mission() {
@@ -106,11 +106,13 @@ Qos WorldTickReader(Duration lease, Duration deadline) {
 }
 
 Qos RobotOutputReader(Duration lease, Duration deadline) {
-  return Deeper(RobotOutput(lease, deadline), kMaxOutputInstances);
+  Qos q = Deeper(RobotOutput(lease, deadline), kMaxOutputInstances);
+  dds_qset_ignorelocal(q.get(), DDS_IGNORELOCAL_PARTICIPANT);
+  return q;
 }
 
-Qos ObstacleSetReader() {
-  return Deeper(ObstacleSet(), 1);
+Qos ObstacleSetReader(Duration lease) {
+  return Deeper(ObstacleSet(lease), 1);
 }
 
 Qos MissionReader() {

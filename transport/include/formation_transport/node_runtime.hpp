@@ -59,8 +59,9 @@ class ShutdownSignals {
  private:
   std::atomic<bool> requested_{false};
   std::atomic<int> signal_{0};
-  std::atomic<bool> stop_{false};
-  std::mutex mutex_;                  ///< guards guard_
+  int signal_fd_ = -1;  ///< signalfd of SIGINT and SIGTERM
+  int stop_fd_ = -1;    ///< eventfd: the destructor wakes the watcher
+  std::mutex mutex_;    ///< guards guard_
   GuardCondition* guard_ = nullptr;
   std::thread thread_;
 };

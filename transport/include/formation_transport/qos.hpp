@@ -105,8 +105,12 @@ Qos RobotOutput(Duration lease = kDefaultLease, Duration deadline = kNoDeadline)
 //   RELIABLE + TRANSIENT_LOCAL: static scene data that a robot starting after
 //     the world must still receive (served from the world's writer history).
 //   KEEP_LAST 1 (history and durability service): only the current set matters.
-//   Liveliness AUTOMATIC, infinite lease: nobody waits on this topic per step.
-Qos ObstacleSet();
+//   Liveliness AUTOMATIC, `lease` (default infinite): the world offers the
+//     run's lease, so a reader requesting it (the planner) sees the instance
+//     go not alive within about a lease of a crashed world, with no per-step
+//     traffic (robots and tools request infinite: compatible, offered <=
+//     requested).
+Qos ObstacleSet(Duration lease = kInfinite);
 
 // "formation/mission" (Mission, no key).
 //   RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1: the planner publishes the current
@@ -147,9 +151,12 @@ inline constexpr int32_t kMaxReadyInstances = 4096;
 Qos WorldTickReader(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
 // RobotOutput: KEEP_LAST kHostileDepth per instance, at most
 // kMaxOutputInstances instances (kHostileDepth * kMaxOutputInstances samples).
+// Ignores the writers of its own participant (DDS_IGNORELOCAL_PARTICIPANT):
+// a robot does not read its own outputs, and a write is never delivered
+// synchronously into the writing robot's own listener (DataListener).
 Qos RobotOutputReader(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
 // ObstacleSet and Mission: KEEP_LAST kHostileDepth, one instance.
-Qos ObstacleSetReader();
+Qos ObstacleSetReader(Duration lease = kInfinite);
 Qos MissionReader();
 
 }  // namespace qos

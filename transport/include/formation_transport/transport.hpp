@@ -7,6 +7,7 @@
 #include "formation_transport/entity.hpp"       // IWYU pragma: export
 #include "formation_transport/error.hpp"        // IWYU pragma: export
 #include "formation_transport/hostile.hpp"      // IWYU pragma: export
+#include "formation_transport/listener.hpp"     // IWYU pragma: export
 #include "formation_transport/participant.hpp"  // IWYU pragma: export
 #include "formation_transport/qos.hpp"          // IWYU pragma: export
 #include "formation_transport/reader.hpp"       // IWYU pragma: export

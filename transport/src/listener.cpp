@@ -1,0 +1,43 @@
+#include "formation_transport/listener.hpp"
+
+#include <new>
+#include <utility>
+
+#include "formation_transport/error.hpp"
+
+namespace formation::transport {
+
+thread_local bool ReentryGuard::active_ = false;
+
+DataListener::DataListener(dds_entity_t reader, std::function<void()> on_data)
+    : reader_(reader), on_data_(std::move(on_data)) {
+  dds_listener_t* listener = dds_create_listener(this);
+  if (listener == nullptr) throw std::bad_alloc();
+  dds_lset_data_available(listener, &DataListener::Trampoline);
+  const dds_return_t rc = dds_set_listener(reader_, listener);
+  dds_delete_listener(listener);  // dds_set_listener copies it
+  Check(rc, "dds_set_listener");
+}
+
+DataListener::~DataListener() {
+  // Waits for a callback in progress; a reader already deleted returns an
+  // error, which changes nothing here.
+  (void)dds_set_listener(reader_, nullptr);
+}
+
+std::exception_ptr DataListener::TakeError() {
+  std::lock_guard<std::mutex> lock(error_mutex_);
+  return std::exchange(error_, nullptr);
+}
+
+void DataListener::Trampoline(dds_entity_t, void* arg) {
+  auto* self = static_cast<DataListener*>(arg);
+  try {
+    self->on_data_();
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(self->error_mutex_);
+    if (!self->error_) self->error_ = std::current_exception();
+  }
+}
+
+}  // namespace formation::transport
