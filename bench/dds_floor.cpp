@@ -225,7 +225,9 @@ int RunRobotListeners(const Options& o) {
     last = pending;
     pending = -1;
     writer.Write(out);
-    progress.notify_one();
+    // Only the end wakes the main thread (a wake-up per step would cost what
+    // the listener saves); it checks for stalls every 100 ms.
+    if (last + 1 == total) progress.notify_one();
   };
   tp::DataListener tick_listener(ticks.Handle(), pump);
   std::optional<tp::DataListener> out_listener;
@@ -365,11 +367,11 @@ int RunWorld(const Options& o) {
           if (missing > 0) return;
           if (k + 1 == total) {
             done = true;
+            progress.notify_one();  // only the end wakes the main thread (see the robots)
           } else {
             ++k;
             publish();
           }
-          progress.notify_one();
         };
         tp::DataListener listener(outputs.Handle(), pump);
         std::unique_lock<std::mutex> lock(mutex);

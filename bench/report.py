@@ -173,10 +173,16 @@ def main(argv):
           f"{fmt(floor_np[n]['steps_per_s']) if n in floor_np else ''} |")
     w("")
     w("*Floor without peer exchange*: the same floor with `--no-peers` (robots read only")
-    w("the ticks, no output reader at all): what relaying the peers' states through the")
-    w("world would give (proposal 1). N = 64 did not start here within the time-outs")
-    w("(65 processes discovering each other on 2 cores, with other jobs running); the")
-    w("table of dds_notes.md has 26 steps/s for it on an idle machine.")
+    w("the ticks, no output reader at all; listeners): what relaying the peers' states")
+    w("through the world would give (proposal 1).")
+    failed64 = [("the floor with " + ("listeners" if f.get("listeners") else "waitsets"))
+                for f in floor if f["robots"] == 64 and not f.get("ok")]
+    failed64 += ["the real nodes" for r in nodes if r.get("robots", 0) == 64 and not r.get("ok")]
+    failed64 += ["the real nodes" for r in nodes if r.get("label") == "circle_n64" and not r.get("ok")]
+    if failed64:
+        w("N = 64: " + ", ".join(sorted(set(failed64))) + " did not start within the time-outs")
+        w("(65 processes discovering each other on 2 cores take tens of seconds here);")
+        w("the table of dds_notes.md has 26 steps/s for the floor on an idle machine.")
     w("")
     below = [n for n, r in ratios.items() if n <= 32 and not (r >= 0.7)]
     w(f"Headline (target real / floor >= 0.7 for every N up to 32): "

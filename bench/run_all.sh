@@ -52,7 +52,7 @@ done
 #    with waitsets and with listeners (the floor is the faster of the two).
 log "DDS floor"
 runs=3; [ "$quick" = 1 ] && runs=1
-floor_sizes="1:6000 2:5000 4:3000 8:1500 16:600 32:200 64:60"
+floor_sizes="1:6000 2:5000 4:3000 8:1500 16:2000 32:1000 64:60"
 [ "$quick" = 1 ] && floor_sizes="1:6000 2:5000 4:3000 8:1500 16:600"
 for spec in $floor_sizes; do
   n=${spec%%:*} steps=${spec##*:}
@@ -66,7 +66,7 @@ done
 
 # The same without the peer exchange (robots read only the ticks): what
 # relaying the peers' states through the world would give (docs: proposals).
-for spec in 4:3000 8:1500 16:600 32:200; do
+for spec in 4:3000 8:1500 16:2000 32:1000; do
   n=${spec%%:*} steps=${spec##*:}
   [ "$quick" = 1 ] && steps=$(( steps / 5 + 20 ))
   "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
@@ -76,12 +76,12 @@ done
 # 2. The real nodes (run_scenario.sh, lockstep) on the same team sizes.
 log "real nodes"
 repeat=2; [ "$quick" = 1 ] && repeat=1
-sizes=2,4,8,16 secs=30,20,10,5
+sizes=2,4,8,16 secs=30,20,10,20
 [ "$quick" = 1 ] && secs=5,4,2,1
 "$py" "$root/bench/node_bench.py" --build-dir "$build" --robots "$sizes" --seconds "$secs" \
   --repeat "$repeat" --out "$results/nodes.jsonl" >/dev/null || log "node bench failed"
 if [ "$quick" != 1 ]; then
-  "$py" "$root/bench/node_bench.py" --build-dir "$build" --robots 32,64 --seconds 2,1 \
+  "$py" "$root/bench/node_bench.py" --build-dir "$build" --robots 32,64 --seconds 10,1 \
     --repeat 1 --out "$results/nodes.jsonl" >/dev/null || log "node bench (32, 64) failed"
 fi
 # N = 1: a navigation scenario needs two robots; one robot tracking a reference.

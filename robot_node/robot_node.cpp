@@ -314,6 +314,7 @@ class RobotNode {
 
   void DrainOutputs() {
     output_reader_.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+      heard_at_ = Clock::now();
       auto it = peers_.find(out.robot_id);
       if (it == peers_.end()) {
         if (out.robot_id != options_.robot_id) rejections_.Count(kOutput, tp::kUnknownRobot);
@@ -408,8 +409,8 @@ class RobotNode {
     waitset_.Detach(output_condition_);
     waitset_.Attach(wake_, 6);
     progress_at_ = last_repeat_ = Clock::now();
-    const tp::DataListener on_tick(tick_reader_.Handle(), [this] { PumpFromListener(); });
-    const tp::DataListener on_output(output_reader_.Handle(), [this] { PumpFromListener(); });
+    const tp::DataListener on_tick(tick_reader_.Handle(), [this] { PumpFromListener(true); });
+    const tp::DataListener on_output(output_reader_.Handle(), [this] { PumpFromListener(false); });
     dds_attach_t triggered[8];
     while (true) {
       {
@@ -433,13 +434,20 @@ class RobotNode {
     }
   }
 
-  void PumpFromListener() {
+  /// A tick (once per step) takes everything, as Loop does; a peer's output
+  /// (N - 1 per step) only the outputs: fewer takes per step at large N.
+  void PumpFromListener(bool tick) {
     const tp::ReentryGuard reentry;
     if (!reentry.entered()) return;
     const std::lock_guard<std::mutex> lock(mutex_);
     if (done_ || error_) return;
     try {
-      Pump();
+      if (tick) {
+        Pump();
+      } else {
+        DrainOutputs();
+        TryStep();
+      }
     } catch (...) {
       error_ = std::current_exception();  // rethrown by Loop on this node's thread
     }
@@ -458,6 +466,7 @@ class RobotNode {
   /// The newest valid tick of the world beyond the last one accepted.
   void TakeTicks() {
     tick_reader_.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+      heard_at_ = Clock::now();
       const Source from = SourceOf(tick_reader_.Handle(), info, "world");
       if (!info.valid_data) {
         if (from == Source::kOther) {
@@ -520,11 +529,22 @@ class RobotNode {
       has_pending_ = false;
       accepted_ = true;
       accepted_at_ = Clock::now();
+      scan_from_ = 0;
     }
     if (!accepted_) return;
     const long long k = last_tick_;
     // Stage 2: the exchange of sample k: every active robot's navigation
-    // state after step k-1 (initial states at k = 0), ascending id.
+    // state after step k-1 (initial states at k = 0), ascending id. Called
+    // once per arriving output: the scan for missing peers resumes where
+    // the last call stopped (outputs, once in, stay).
+    if (k > 0 && !options_.realtime) {
+      for (; scan_from_ < poses_.size(); ++scan_from_) {
+        const formation_msgs_RobotPose& p = poses_[scan_from_];
+        if (!p.active || p.robot_id == options_.robot_id) continue;
+        const PeerHistory& peer = peers_[p.robot_id];
+        if (!peer.Find(k - 1) && !peer.gone) return;  // more to come (Watchdog times out)
+      }
+    }
     team_.clear();
     for (const auto& p : poses_) {
       if (!p.active) continue;
@@ -613,10 +633,11 @@ class RobotNode {
                                silent + " for step " + std::to_string(last_tick_ - 1));
     }
     if (!accepted_ && now - progress_at_ > give_up) throw WorldLost();
-    // Nothing moved for 100 ms: a peer or the world whose copy was pushed
-    // out of its history by an outsider's burst gets it again.
-    if (now - progress_at_ >= std::chrono::milliseconds(100) &&
-        now - last_repeat_ >= std::chrono::milliseconds(100)) {
+    // Nothing arrived and nothing moved for 100 ms: a peer or the world
+    // whose copy was pushed out of its history by an outsider's burst gets
+    // it again. (Not merely "no step for 100 ms": with many robots a step
+    // can take longer, and repeats would then only add load.)
+    if (now - std::max({progress_at_, heard_at_, last_repeat_}) >= std::chrono::milliseconds(100)) {
       RepeatOutputs();
       last_repeat_ = now;
     }
@@ -687,6 +708,8 @@ class RobotNode {
   std::vector<formation_msgs_RobotPose> poses_;  ///< of the accepted tick
   std::vector<PeerState> team_;
   Clock::time_point accepted_at_{}, progress_at_{}, last_repeat_{};
+  Clock::time_point heard_at_{};  ///< when the last tick or output was taken
+  std::size_t scan_from_ = 0;     ///< poses_ before it have their exchange in
 };
 
 }  // namespace

@@ -3,11 +3,12 @@
 // the robots' torques, paces the run (lockstep or real time), and writes the
 // run directory with the same recorder as the single-process simulator.
 //
-// Lockstep protocol, per sample k (docs/architecture.md):
+// Lockstep protocol, per sample k (README.md, "Clocks"):
 //   world  -> WorldTick{k, poses at t_k, active flags}
 //   robots -> RobotOutput{k} (navigation state after the step, torques)
 //   world waits for every active robot's output k (or its loss), records
-//   sample k, integrates the dynamics to t_{k+1} and publishes tick k+1.
+//   sample k, integrates the dynamics to t_{k+1} and publishes tick k+1 —
+//   in a DDS listener, on the thread that received the last output.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -398,7 +399,7 @@ class World {
   }
 
   /// The node thread's checks: a live robot silent for the step time-out,
-  /// and the repeat of a tick nobody answered for 100 ms (nothing is lost on
+  /// and the repeat of a tick when no output arrived for 100 ms (nothing is lost on
   /// a reliable link, but an outsider's burst can push a tick out of a
   /// robot's history before the robot identifies it; robots ignore a repeat
   /// of a tick they already answered).
@@ -415,7 +416,8 @@ class World {
       throw std::runtime_error("sample " + std::to_string(k_) + ": no answer within " +
                                std::to_string(timeout_s) + " s from live robots: " + silent);
     }
-    if (now - last_repeat_ >= std::chrono::milliseconds(100)) {
+    if (now - std::max({step_started_, heard_at_, last_repeat_}) >=
+        std::chrono::milliseconds(100)) {
       tick_writer_.Write(last_tick_);
       last_repeat_ = now;
     }
@@ -501,6 +503,7 @@ class World {
   /// ones counted, lost writers end their robot.
   void Drain(long long k) {
     output_reader_.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+      heard_at_ = Clock::now();
       auto it = index_.find(out.robot_id);
       if (it == index_.end()) {
         rejections_.Count(std::string(tp::kRobotOutputTopic), tp::kUnknownRobot);
@@ -675,6 +678,7 @@ class World {
   bool done_ = false;         ///< every sample recorded
   long long k_ = 0;           ///< the sample being collected (lockstep)
   Clock::time_point step_started_{}, last_repeat_{};
+  Clock::time_point heard_at_{};  ///< when the last output (or loss) was taken
   ScheduleSteps schedule_;
   std::optional<TrackingMetrics> tracking_;
   std::vector<io::TrajectoryRow> rows_;

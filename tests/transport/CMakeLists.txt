@@ -8,6 +8,7 @@ add_executable(formation_transport_tests
   crossprocess_test.cpp
   error_test.cpp
   hostile_test.cpp
+  listener_test.cpp
   output_events_test.cpp
   lifecycle_test.cpp
   roundtrip_test.cpp
