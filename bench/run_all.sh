@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs every benchmark of docs/benchmarks.md and rewrites it (tables, plots in
-# docs/img/). Takes about 7.5 minutes on the 2-core reference machine (most
+# docs/img/). Takes about 6.5 - 9 minutes on the 2-core reference machine (most
 # of it the 33- and 65-process runs); needs a
 # Release build with DDS and the benchmarks:
 #
@@ -48,53 +48,17 @@ for d in $(seq 230 -1 120); do
 done
 [ -n "$domain" ] || { echo "run_all: no free DDS domain" >&2; exit 2; }
 
-# 1. DDS floor: lockstep exchange alone, N = 1..64, median of 3 launches,
-#    with waitsets and with listeners (the floor is the faster of the two).
-log "DDS floor"
-runs=3; [ "$quick" = 1 ] && runs=1
-floor_sizes="1:6000 2:5000 4:3000 8:1500 16:2000 32:1000 64:60"
-[ "$quick" = 1 ] && floor_sizes="1:6000 2:5000 4:3000 8:1500 16:600"
-for spec in $floor_sizes; do
-  n=${spec%%:*} steps=${spec##*:}
-  [ "$quick" = 1 ] && steps=$(( steps / 5 + 20 ))
-  r=$runs; [ "$n" -ge 32 ] && r=1  # 33 and 65 processes on 2 cores: one launch is enough
-  for mode in --waitsets --listeners; do
-    "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
-      --runs "$r" --domain "$domain" "$mode" >>"$results/dds_floor.jsonl" || log "floor N=$n $mode failed"
-  done
-done
+# The single-process and the 4-robot measurements come first: the 33- and
+# 65-process runs below leave this 2-core machine loaded for minutes.
+runs=3 repeat=2; [ "$quick" = 1 ] && runs=1 repeat=1  # launches per N (floor), runs (real nodes)
 
-# The same without the peer exchange (robots read only the ticks): what
-# relaying the peers' states through the world would give (docs: proposals).
-for spec in 4:3000 8:1500 16:2000 32:1000; do
-  n=${spec%%:*} steps=${spec##*:}
-  [ "$quick" = 1 ] && steps=$(( steps / 5 + 20 ))
-  "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
-    --runs 1 --domain "$domain" --no-peers --listeners >>"$results/dds_floor_no_peers.jsonl" || log "floor N=$n (no peers) failed"
-done
-
-# 2. The real nodes (run_scenario.sh, lockstep) on the same team sizes.
-log "real nodes"
-repeat=2; [ "$quick" = 1 ] && repeat=1
-sizes=2,4,8,16 secs=30,20,10,20
-[ "$quick" = 1 ] && secs=5,4,2,1
-"$py" "$root/bench/node_bench.py" --build-dir "$build" --robots "$sizes" --seconds "$secs" \
-  --repeat "$repeat" --out "$results/nodes.jsonl" >/dev/null || log "node bench failed"
-if [ "$quick" != 1 ]; then
-  "$py" "$root/bench/node_bench.py" --build-dir "$build" --robots 32,64 --seconds 10,1 \
-    --repeat 1 --out "$results/nodes.jsonl" >/dev/null || log "node bench (32, 64) failed"
-fi
-# N = 1: a navigation scenario needs two robots; one robot tracking a reference.
-"$py" "$root/bench/node_bench.py" --build-dir "$build" --scenario "$root/scenarios/forward_tracking.yaml" \
-  --duration 60 --label tracking_n1 --repeat "$repeat" --out "$results/nodes.jsonl" >/dev/null || log "N=1 failed"
-
-# 3. The integrated paper scenario in lockstep (target: real-time factor >= 25).
+# 1. The integrated paper scenario in lockstep (target: real-time factor >= 25).
 log "integrated scenario, lockstep"
 "$py" "$root/bench/node_bench.py" --build-dir "$build" --scenario "$root/scenarios/integrated_alpha3_obstacle.yaml" \
   --label integrated_alpha3_obstacle --repeat "$repeat" --out "$results/integrated_nodes.jsonl" >/dev/null ||
   log "integrated lockstep failed"
 
-# 4. The single-process simulator: the integrated scenario with its default
+# 2. The single-process simulator: the integrated scenario with its default
 #    output (target >= 2000x real time), and navigation teams N = 4..1000.
 log "formation_sim"
 tmp=$(mktemp -d /tmp/formation_bench_sim.XXXXXX)
@@ -140,7 +104,7 @@ done
 "$build/bench/formation_sim_bench" --robots 250,1000 --seconds $([ "$quick" = 1 ] && echo 0.5 || echo 5) --far-field 3 --compare \
   --offset 0.2 >>"$results/far_field.jsonl"
 
-# 5. The paper's alpha = 1 tuning search (Section III.B) as a sweep.
+# 3. The paper's alpha = 1 tuning search (Section III.B) as a sweep.
 log "sweep"
 sweep_cmd=("$build/sweep/formation_sweep" "$root/scenarios/fig2_n4_alpha1.yaml"
            --grid formation.k_sk=0.1:50:1 --grid formation.k_r=1:500:10 --set duration_s=5
@@ -150,7 +114,45 @@ t0=$(date +%s.%N)
 t1=$(date +%s.%N)
 echo "{\"wall_s\": $("$py" -c "print($t1 - $t0)")}" >"$results/sweep.json"
 
-# 6. The report.
+# 4. For each N: the DDS floor (the lockstep exchange alone, with
+#    waitsets and with listeners; the floor is the faster of the two) and
+#      the real nodes (run_scenario.sh, lockstep), interleaved launch by
+#      launch, so that both see the same state of this shared machine.
+#      Steps / simulated seconds per N; the real nodes run 2 of the 3 rounds.
+log "DDS floor and real nodes, interleaved"
+sizes="1:6000:60 2:5000:30 4:3000:20 8:1500:10 16:2000:20 32:1000:10 64:60:1"
+[ "$quick" = 1 ] && sizes="1:1220:12 2:1020:5 4:620:4 8:320:2 16:140:1"
+real_n() {  # real_n N SECONDS: one run of the real nodes
+  if [ "$1" = 1 ]; then  # a navigation scenario needs two robots; one robot tracking a reference
+    "$py" "$root/bench/node_bench.py" --build-dir "$build" --scenario "$root/scenarios/forward_tracking.yaml" \
+      --duration "$2" --label tracking_n1 --out "$results/nodes.jsonl" >/dev/null || log "real N=1 failed"
+  else
+    "$py" "$root/bench/node_bench.py" --build-dir "$build" --robots "$1" --seconds "$2" \
+      --out "$results/nodes.jsonl" >/dev/null || log "real N=$1 failed"
+  fi
+}
+for spec in $sizes; do
+  IFS=: read -r n steps secs <<<"$spec"
+  r=$runs rr=$repeat; [ "$n" -ge 32 ] && r=1 rr=1  # 33 and 65 processes on 2 cores: one round
+  for round in $(seq 1 "$r"); do
+    for mode in --waitsets --listeners; do
+      "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
+        --runs 1 --domain "$domain" "$mode" >>"$results/dds_floor.jsonl" || log "floor N=$n $mode failed"
+    done
+    if [ "$round" -le "$rr" ]; then real_n "$n" "$secs"; fi
+  done
+done
+
+# The floor without the peer exchange (robots read only the ticks): what
+# relaying the peers' states through the world would give (docs: proposals).
+for spec in 4:3000 8:1500 16:2000 32:1000; do
+  n=${spec%%:*} steps=${spec##*:}
+  [ "$quick" = 1 ] && steps=$(( steps / 5 + 20 ))
+  "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
+    --runs 1 --domain "$domain" --no-peers --listeners >>"$results/dds_floor_no_peers.jsonl" || log "floor N=$n (no peers) failed"
+done
+
+# 5. The report.
 log "report"
 mkdir -p "$root/docs/img"
 cp "$results/sweep_alpha1/heatmap.png" "$root/docs/img/sweep_alpha1.png"
