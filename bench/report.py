@@ -177,7 +177,6 @@ def main(argv):
     w("through the world would give (proposal 1).")
     failed64 = [("the floor with " + ("listeners" if f.get("listeners") else "waitsets"))
                 for f in floor if f["robots"] == 64 and not f.get("ok")]
-    failed64 += ["the real nodes" for r in nodes if r.get("robots", 0) == 64 and not r.get("ok")]
     failed64 += ["the real nodes" for r in nodes if r.get("label") == "circle_n64" and not r.get("ok")]
     if failed64:
         w("N = 64: " + ", ".join(sorted(set(failed64))) + " did not start within the time-outs")

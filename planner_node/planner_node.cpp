@@ -81,12 +81,19 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
     obstacle_reader.Take([&](const formation_msgs_ObstacleSet&, const dds_sample_info_t& info) {
       // Looked up at once: a writer is found (and remembered) while matched.
       const auto writer = directory.Lookup(obstacle_reader.Handle(), info.publication_handle);
-      if (!world || !writer) return;  // before the world announced itself: cannot tell
-      if (*writer != *world) {
+      if (world && writer && *writer != *world) {
         rejections.Count(obstacles_name, tp::kImpostor);
         return;
       }
-      if (!info.valid_data && !tp::IsAlive(info)) world_left = true;
+      // The world's obstacle set gone (instance not alive; the sample may
+      // still carry the set if it was never read). A short run can come and
+      // go between two polls: its announcement and writers are then gone
+      // when read, so the world is never bound and the writer cannot be
+      // looked up; that counts too, as a writer that is gone does for the
+      // world's robot outputs (without --secure an outsider's obstacle
+      // writer leaving first could make the planner leave early; the
+      // robots keep the mission they hold).
+      if (!tp::IsAlive(info)) world_left = true;
     });
     const bool announced_now = barrier.Ready().count("world") > 0;
     if (announced_now && !world_announced)

@@ -490,9 +490,8 @@ class RobotNode {
         return;
       }
       if (t.step <= last_tick_) return;  // a repeat (the world repeats a tick it waits on)
-      if (has_pending_ && t.step < pending_.step) return;
-      pending_.step = t.step;
-      pending_.time_s = t.time_s;
+      if (has_pending_ && t.step < pending_step_) return;
+      pending_step_ = t.step;
       pending_poses_.assign(t.robots._buffer, t.robots._buffer + t.robots._length);
       has_pending_ = true;
     });
@@ -502,7 +501,7 @@ class RobotNode {
   /// previous step is in (lockstep), runs the on-board step and publishes.
   void TryStep() {
     if (has_pending_) {
-      const long long k = pending_.step;
+      const long long k = pending_step_;
       // Stage 1: membership and own pose from the tick. The world does not
       // wait for a robot it has made inactive, so that robot may miss the
       // tick that says so (keep-last) and see a later one: leave first.
@@ -560,8 +559,7 @@ class RobotNode {
       // sent it here: its latest state then (the run is no longer the
       // simulator's anyway).
       const PeerHistory& peer = peers_[p.robot_id];
-      const formation_msgs_RobotOutput* out = peer.Find(k - 1);
-      if (!out && !options_.realtime && !peer.gone) return;  // more to come (Watchdog times out)
+      const formation_msgs_RobotOutput* out = peer.Find(k - 1);  // in, or gone (scan above)
       if (!out) {
         out = peer.Latest();
         ++stale_peers_;
@@ -698,10 +696,10 @@ class RobotNode {
   long long stale_peers_ = 0;
   // The run (Loop): guarded by mutex_, shared by the listeners and Loop.
   std::mutex mutex_;
-  std::exception_ptr error_;            ///< what a listener's Pump threw
-  bool done_ = false;                   ///< answered the last sample, or left the formation
-  bool world_gone_ = false;             ///< the world's tick instance went not alive
-  formation_msgs_WorldTick pending_{};  ///< newest tick beyond last_tick_ (poses apart)
+  std::exception_ptr error_;     ///< what a listener's Pump threw
+  bool done_ = false;            ///< answered the last sample, or left the formation
+  bool world_gone_ = false;      ///< the world's tick instance went not alive
+  long long pending_step_ = -1;  ///< newest tick beyond last_tick_ (its poses: pending_poses_)
   std::vector<formation_msgs_RobotPose> pending_poses_;
   bool has_pending_ = false;
   bool accepted_ = false;  ///< tick last_tick_ accepted, its exchange not complete yet
