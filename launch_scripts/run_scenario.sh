@@ -6,6 +6,8 @@
 # Usage: launch_scripts/run_scenario.sh SCENARIO [options]
 #   --out DIR           run directory (default runs/<scenario file name>)
 #   --realtime          pace by the wall clock (default: lockstep, deterministic)
+#   --pace X            lockstep (deterministic, the same output), but sim time
+#                       never runs ahead of X times the wall clock (1: real time)
 #   --domain N          DDS domain id (default: the first free one from 1 up)
 #   --lease S           liveliness lease [s] (default 1)
 #   --startup-timeout S how long processes wait for each other (default 30)
@@ -32,12 +34,13 @@ build_dir=${BUILD_DIR:-$root/build}
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 die() { echo "run_scenario: $*" >&2; exit 2; }
 
-scenario="" out="" domain="" realtime=0 lease=1 startup=30 plots=1 log_level=info only="" secure=""
+scenario="" out="" domain="" realtime=0 pace="" lease=1 startup=30 plots=1 log_level=info only="" secure=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
     --out) out=${2:?--out needs a directory}; shift 2 ;;
     --realtime) realtime=1; shift ;;
+    --pace) pace=${2:?--pace needs a factor, e.g. 1 for real time}; shift 2 ;;
     --domain) domain=${2:?--domain needs a number}; shift 2 ;;
     --lease) lease=${2:?--lease needs seconds}; shift 2 ;;
     --startup-timeout) startup=${2:?--startup-timeout needs seconds}; shift 2 ;;
@@ -50,6 +53,11 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -n "$scenario" ] || { usage >&2; exit 2; }
+if [ -n "$pace" ]; then
+  [ $realtime -eq 0 ] || die "--pace and --realtime exclude each other: --pace X paces a deterministic lockstep run, --realtime runs on the wall clock"
+  [[ "$pace" =~ ^[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?$ ]] && awk "BEGIN { exit !($pace > 0) }" ||
+    die "--pace needs a positive number (got '$pace')"
+fi
 [ -f "$scenario" ] || die "no such scenario file: $scenario"
 for b in world_node planner_node robot_node; do
   [ -x "$build_dir/$b/$b" ] || die "missing $build_dir/$b/$b: build first (launch_scripts/build.sh)"
@@ -147,6 +155,7 @@ start() {  # start NAME COMMAND...
 
 world_args=("$scenario" --out "$out" "${common[@]}" "${rt[@]}")
 [ $plots -eq 0 ] && world_args+=(--no-plots)
+[ -n "$pace" ] && world_args+=(--pace "$pace")
 start world "$build_dir/world_node/world_node" "${world_args[@]}"
 start planner "$build_dir/planner_node/planner_node" "$scenario" "${common[@]}"
 for id in "${ids[@]}"; do

@@ -38,6 +38,7 @@ struct WorldOptions {
   std::string scenario_path;  ///< scenario YAML file
   std::string out_dir;        ///< run directory (default runs/<name>)
   bool realtime = false;      ///< pace by the wall clock instead of lockstep
+  double pace = 0;  ///< lockstep: sim time never ahead of pace x wall time; 0 = unpaced
   bool no_plots = false;      ///< skip the plots
   bool check = false;         ///< only validate the scenario
   bool list_robots = false;   ///< only validate and print the robot ids, one per line
@@ -270,7 +271,14 @@ class World {
       recorder_->AddEvent(k * dt, s.robot_id, "robot_left", "scheduled");
       spdlog::info("robot {} leaves at sample {} (scheduled)", s.robot_id, k);
     }
-    // Stage 2: tick k with the true poses.
+    // Stage 2: tick k with the true poses; a paced lockstep run holds it
+    // until the wall clock has caught up (t_k <= pace * wall time since tick 0).
+    if (options_.pace > 0) {
+      if (k == 0) pace_start_ = Clock::now();
+      std::this_thread::sleep_until(
+          pace_start_ + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(k * dt / options_.pace)));
+    }
     PublishTick(k);
     barrier_.Poll();  // counts announcements under names already bound
     step_started_ = last_repeat_ = Clock::now();
@@ -671,6 +679,7 @@ class World {
   io::RunRecorder* recorder_ = nullptr;
   long long steady_from_step_ = 0;    ///< first step of the steady part of the timing
   Clock::time_point steady_start_{};  ///< when its tick was about to be published
+  Clock::time_point pace_start_{};    ///< --pace: wall time of tick 0
   // The run's state (RunSamples); in lockstep guarded by mutex_, shared by
   // the listener and RunLockstep.
   std::mutex mutex_;
@@ -700,8 +709,14 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("-o,--out", options.out_dir,
                  "run directory to write (default: runs/<scenario name>)");
-  app.add_flag("--realtime", options.realtime,
-               "pace by the wall clock at the sample time (default: lockstep, deterministic)");
+  CLI::Option* realtime =
+      app.add_flag("--realtime", options.realtime,
+                   "pace by the wall clock at the sample time (default: lockstep, deterministic)");
+  app.add_option("--pace", options.pace,
+                 "lockstep, but sim time never runs ahead of X times the wall clock (1: real "
+                 "time, still deterministic; default: as fast as the robots answer)")
+      ->check(CLI::PositiveNumber)
+      ->excludes(realtime);
   app.add_flag("--no-plots", options.no_plots, "do not make the PNG plots");
   app.add_flag("--check", options.check,
                "only validate the scenario (exit 0, or 2 with FILE:LINE:COLUMN: KEY: problem)");
