@@ -1,4 +1,4 @@
-# Benchmarks and the tests of issue 6 (speed without changing a bit).
+# Benchmarks and the tests that the speed-ups change no bit (docs/benchmarks.md).
 #   formation_bench_tests  the formatter is snprintf's %.10g, the team step is
 #                          the single-agent step bit for bit, far-field error
 #   formation_alloc_tests  no operator new per step (core and recorder)
@@ -23,6 +23,8 @@ endif()
 
 add_executable(formation_bench_tests core_equivalence_test.cpp)
 target_link_libraries(formation_bench_tests PRIVATE formation_io formation_core GTest::gtest_main)
+# It also tests the core's internal lane functions (core/src/repulsion.hpp).
+target_include_directories(formation_bench_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
 add_executable(formation_alloc_tests alloc_test.cpp)
 target_link_libraries(formation_alloc_tests PRIVATE formation_io formation_core GTest::gtest_main)

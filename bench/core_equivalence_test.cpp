@@ -1,4 +1,4 @@
-// The speed-ups of issue 6 must not change a single bit:
+// The speed-ups of docs/benchmarks.md must not change a single bit:
 //   - the fast number formatter prints exactly what snprintf("%.10g") prints;
 //   - StepTeam (all agents at once, SIMD lanes) gives every agent exactly the
 //     state StepNavigation (one agent, what a robot_node runs) gives it, on
@@ -11,16 +11,18 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <random>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "formation/navigation.hpp"
-#include "formation/repulsion.hpp"
 #include "formation/team.hpp"
 #include "formation_io/run_directory.hpp"
 #include "formation_io/scenario_file.hpp"
+#include "repulsion.hpp"  // the core's internal lane functions (core/src)
 
 namespace formation {
 namespace {
@@ -152,6 +154,14 @@ bool SameBits(const Vec2& a, const Vec2& b) {
   return std::memcmp(a.data(), b.data(), sizeof(double) * 2) == 0;
 }
 
+/// The peer sum of Eq. 3 (RepulsionForce with unit gain and charge: the
+/// products with 1 are exact).
+Vec2 PeerSum(std::span<const PeerState> team, int self_id, const Vec2& p_m) {
+  FormationParams unit;
+  unit.k_r = 1.0;
+  return RepulsionForce(unit, 1.0, self_id, p_m, team);
+}
+
 /// Runs the team with StepTeam and, side by side, each robot with
 /// StepNavigation on the same exchange; every state must match bit for bit.
 void ExpectTeamEqualsSingles(const Scenario& s) {
@@ -180,8 +190,8 @@ void ExpectTeamEqualsSingles(const Scenario& s) {
       ASSERT_TRUE(SameBits(a.agent.p_m, b.agent.p_m) && SameBits(a.agent.v_mps, b.agent.v_mps) &&
                   SameBits(a.centre.p_m, b.centre.p_m) && SameBits(a.centre.v_mps, b.centre.v_mps))
           << "robot " << a.robot_id << " differs at step " << k << " ("
-          << repulsion::InstructionSet() << ", far_field " << s.navigation.repulsion.far_field_m
-          << ")";
+          << InstructionSetName(s.navigation.repulsion.instruction_set) << ", far_field "
+          << s.navigation.repulsion.far_field_m << ")";
       for (size_t j = 0; j < s.navigation.obstacles.size(); ++j) {
         ASSERT_EQ(a.agent.contacts[j].phase, b.agent.contacts[j].phase);
       }
@@ -192,17 +202,24 @@ void ExpectTeamEqualsSingles(const Scenario& s) {
 class EveryInstructionSet : public ::testing::TestWithParam<const char*> {
  protected:
   void SetUp() override {
-    if (!repulsion::UseInstructionSet(GetParam())) GTEST_SKIP() << GetParam() << " not on this CPU";
+    const std::optional<InstructionSet> isa = ParseInstructionSet(GetParam());
+    if (!isa) GTEST_SKIP() << GetParam() << " not on this CPU";
+    isa_ = *isa;
   }
-  void TearDown() override { repulsion::UseInstructionSet("best"); }
+  /// The scenario, its team step on this instruction set.
+  Scenario On(Scenario s) const {
+    s.navigation.repulsion.instruction_set = isa_;
+    return s;
+  }
+  InstructionSet isa_ = InstructionSet::kScalar;
 };
 
 TEST_P(EveryInstructionSet, TeamStepEqualsSingleAgentSteps) {
-  for (int n : {2, 3, 5, 8, 9, 17, 40}) ExpectTeamEqualsSingles(MakeScenario(n, 0.0, 7u + n));
+  for (int n : {2, 3, 5, 8, 9, 17, 40}) ExpectTeamEqualsSingles(On(MakeScenario(n, 0.0, 7u + n)));
 }
 
 TEST_P(EveryInstructionSet, TeamStepEqualsSingleAgentStepsWithFarField) {
-  for (int n : {2, 9, 40}) ExpectTeamEqualsSingles(MakeScenario(n, 1.5, 11u + n));
+  for (int n : {2, 9, 40}) ExpectTeamEqualsSingles(On(MakeScenario(n, 1.5, 11u + n)));
 }
 
 INSTANTIATE_TEST_SUITE_P(Isa, EveryInstructionSet,
@@ -226,18 +243,18 @@ TEST(InstructionSets, AllGiveTheSameLaneSums) {
     id[l] = self;
   }
   std::vector<std::vector<double>> results;
-  for (const char* isa : {"scalar", "sse2", "avx2", "avx512"}) {
-    if (!repulsion::UseInstructionSet(isa)) continue;
+  for (const char* name : {"scalar", "sse2", "avx2", "avx512"}) {
+    const std::optional<InstructionSet> isa = ParseInstructionSet(name);
+    if (!isa) continue;
     double sx[8], sy[8];
-    repulsion::SumLanes(columns, px, py, id, sx, sy);
+    repulsion::SumLanes(*isa, columns, px, py, id, sx, sy);
     results.push_back(std::vector<double>(sx, sx + 8));
     results.back().insert(results.back().end(), sy, sy + 8);
     for (int l = 0; l < 8; ++l) {
-      const Vec2 ref = repulsion::Sum(team, static_cast<int>(id[l]), Vec2(px[l], py[l]));
-      EXPECT_TRUE(SameBits(ref, Vec2(sx[l], sy[l]))) << isa << " lane " << l;
+      const Vec2 ref = PeerSum(team, static_cast<int>(id[l]), Vec2(px[l], py[l]));
+      EXPECT_TRUE(SameBits(ref, Vec2(sx[l], sy[l]))) << name << " lane " << l;
     }
   }
-  repulsion::UseInstructionSet("best");
   for (const auto& r : results)
     EXPECT_EQ(std::memcmp(r.data(), results[0].data(), 16 * sizeof(double)), 0);
 }
@@ -262,7 +279,8 @@ TEST(FarField, IsCloseToTheExactSum) {
     p0y[l] = team[l * 50].p_m.y();
   }
   const double radius = 2.0;
-  repulsion::ExpandLanes(columns, p0x, p0y, id, radius * radius, far, near);
+  const InstructionSet isa = BestInstructionSet();
+  repulsion::ExpandLanes(isa, columns, p0x, p0y, id, radius * radius, far, near);
   // Displace by 1.5 cm (a fast agent over a sample): error relative to the
   // far-field magnitude ~ (delta / radius)^2.
   double px[8], py[8], sx[8], sy[8];
@@ -270,9 +288,9 @@ TEST(FarField, IsCloseToTheExactSum) {
     px[l] = p0x[l] + 0.015 * std::cos(l);
     py[l] = p0y[l] + 0.015 * std::sin(l);
   }
-  repulsion::ApproximateSumLanes(columns, far, near, px, py, sx, sy);
+  repulsion::ApproximateSumLanes(isa, columns, far, near, px, py, sx, sy);
   for (int l = 0; l < 8; ++l) {
-    const Vec2 exact = repulsion::Sum(team, static_cast<int>(id[l]), Vec2(px[l], py[l]));
+    const Vec2 exact = PeerSum(team, static_cast<int>(id[l]), Vec2(px[l], py[l]));
     const double far_scale = std::hypot(far.fx[l], far.fy[l]) + 1.0;
     EXPECT_LT((exact - Vec2(sx[l], sy[l])).norm(), 1e-3 * far_scale) << "lane " << l;
   }

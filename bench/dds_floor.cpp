@@ -110,8 +110,8 @@ int RunRobot(const Options& o) {
       if (info.valid_data && t.step == last + 1) tick = t.step;
       if (info.valid_data && t.step == last && last >= 0) repeated = true;
     });
-    // A repeated tick: someone missed our last output (a sample written just
-    // after matching can be lost, dds_notes.md): send it again.
+    // A repeated tick: someone missed our last output (a volatile sample
+    // written just after matching can be lost, docs/dds.md): send it again.
     if (repeated && tick < 0) writer.Write(last_out);
     auto drain = [&] {
       if (!outputs) return;

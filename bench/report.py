@@ -181,7 +181,7 @@ def main(argv):
     if failed64:
         w("N = 64: " + ", ".join(sorted(set(failed64))) + " did not start within the time-outs")
         w("(65 processes discovering each other on 2 cores take tens of seconds here);")
-        w("the table of dds_notes.md has 26 steps/s for the floor on an idle machine.")
+        w("on an idle machine the floor was measured at about 26 steps/s (docs/dds.md).")
     w("")
     below = [n for n, r in ratios.items() if n <= 32 and not (r >= 0.7)]
     w(f"Headline (target real / floor >= 0.7 for every N up to 32): "

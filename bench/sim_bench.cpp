@@ -13,12 +13,12 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "formation/navigation.hpp"
-#include "formation/repulsion.hpp"
 #include "formation/team.hpp"
 #include "formation_io/scenario_file.hpp"
 
@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
   double seconds = 1.0, far_field = 0.0;
   bool compare = false;
   std::string write_scenario;
-  std::string isa = "best";
+  std::string isa_name = "best";
   CLI::App app{"formation_sim_bench: StepTeam throughput for N robots on a circle (no I/O)"};
   app.add_option("--robots", robots, "team sizes")->delimiter(',');
   app.add_option("--seconds", seconds, "simulated time per team size [s]");
@@ -79,13 +79,14 @@ int main(int argc, char** argv) {
                  "start this far inside the predicted radius [m] (default 0.002)");
   app.add_flag("--compare", compare,
                "also run the exact sums side by side and report the far-field error");
-  app.add_option("--isa", isa,
+  app.add_option("--isa", isa_name,
                  "instruction set of the lane sums: best, avx512, avx2, sse2, scalar");
   app.add_option("--write-scenario", write_scenario,
                  "write the scenario of the (single) team size to this file and exit");
   CLI11_PARSE(app, argc, argv);
-  if (!repulsion::UseInstructionSet(isa)) {
-    std::fprintf(stderr, "instruction set %s not available\n", isa.c_str());
+  const std::optional<InstructionSet> isa = ParseInstructionSet(isa_name);
+  if (!isa) {
+    std::fprintf(stderr, "instruction set %s not available\n", isa_name.c_str());
     return 2;
   }
   if (!write_scenario.empty()) {
@@ -97,7 +98,8 @@ int main(int argc, char** argv) {
     return 0;
   }
   for (int n : robots) {
-    const Scenario s = io::ParseScenario(CircleScenario(n, seconds, far_field), "bench");
+    Scenario s = io::ParseScenario(CircleScenario(n, seconds, far_field), "bench");
+    s.navigation.repulsion.instruction_set = *isa;
     TeamState state = MakeTeamState(s);
     std::vector<TeamEvent> events;
     Scenario exact_s = s;
@@ -123,7 +125,7 @@ int main(int argc, char** argv) {
         "{\"robots\": %d, \"steps\": %lld, \"wall_s\": %.6f, \"robot_steps_per_s\": %.1f, "
         "\"real_time_factor\": %.4f, \"far_field_m\": %g, \"isa\": \"%s\"",
         n, steps, wall, robot_steps / wall, s.duration_s / wall, far_field,
-        repulsion::InstructionSet());
+        InstructionSetName(*isa));
     if (compare) {
       // Radius about the centre at the end, exact vs approximate.
       double r_exact = 0.0, r_approx = 0.0;

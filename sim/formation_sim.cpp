@@ -23,6 +23,7 @@ struct SimOptions {
   bool quiet = false;         ///< no progress or summary on stderr/stdout
   std::string plotter;        ///< plotting command; default: the project's tools/plot_run.py
   int threads = 0;            ///< threads for large navigation teams (0: one per core)
+  std::string simd = "best";  ///< instruction set of the team step's peer sums (same bits)
 };
 
 std::string DefaultPlotter() {
@@ -119,7 +120,11 @@ void RunRobots(const formation::Scenario& scenario, formation::io::RunRecorder& 
 
 int Run(const SimOptions& options) {
   using namespace formation;
-  const Scenario scenario = io::LoadScenario(options.scenario_path);
+  Scenario scenario = io::LoadScenario(options.scenario_path);
+  // The code path of the team step's peer sums, chosen here once (main has
+  // checked the name); every choice gives the same bits.
+  scenario.navigation.repulsion.instruction_set =
+      ParseInstructionSet(options.simd).value_or(InstructionSet::kScalar);
   const std::string out = options.out_dir.empty() ? "runs/" + scenario.name : options.out_dir;
   io::RunRecorder recorder(scenario, options.scenario_path, out);
 
@@ -173,6 +178,13 @@ int main(int argc, char** argv) {
                  "threads for navigation teams of 256 robots or more (default 0: one per core;\n"
                  "the trajectory is the same bits with any number)")
       ->check(CLI::Range(0, 256));
+  app.add_option("--simd", options.simd,
+                 "instruction set of the navigation team step: best (default: the best this CPU\n"
+                 "runs), avx512, avx2, sse2 or scalar; the trajectory is the same bits with any")
+      ->check([](const std::string& name) -> std::string {
+        if (formation::ParseInstructionSet(name)) return "";
+        return "not an instruction set this CPU runs (best, avx512, avx2, sse2, scalar): " + name;
+      });
   CLI11_PARSE(app, argc, argv);
   try {
     return Run(options);

@@ -6,12 +6,11 @@
 
 namespace formation {
 
-FormationShape MeasureShape(const FormationParams& formation, double charge_C,
-                            std::span<const PeerState> team, const Vec2& c_m,
-                            std::vector<double>& scratch) {
+FormationShape MeasureShape(double predicted_radius_m, std::span<const PeerState> team,
+                            const Vec2& c_m, std::vector<double>& scratch) {
   FormationShape shape;
   const int n = static_cast<int>(team.size());
-  shape.predicted_radius_m = EquilibriumRadius(formation, charge_C, n);
+  shape.predicted_radius_m = predicted_radius_m;
   scratch.clear();
   // Closest pair by squared distance, one square root at the end: sqrt is
   // correctly rounded and monotonic, so sqrt(min d^2) == min sqrt(d^2), the
@@ -41,6 +40,13 @@ FormationShape MeasureShape(const FormationParams& formation, double charge_C,
   return shape;
 }
 
+FormationShape MeasureShape(const FormationParams& formation, double charge_C,
+                            std::span<const PeerState> team, const Vec2& c_m,
+                            std::vector<double>& scratch) {
+  return MeasureShape(EquilibriumRadius(formation, charge_C, static_cast<int>(team.size())), team,
+                      c_m, scratch);
+}
+
 double MinObstacleClearance(std::span<const Obstacle> obstacles, std::span<const PeerState> team) {
   double clearance = std::numeric_limits<double>::infinity();
   for (const PeerState& agent : team) {
@@ -53,7 +59,17 @@ double MinObstacleClearance(std::span<const Obstacle> obstacles, std::span<const
 
 void RunMetrics::Add(const NavigationModel& model, double t_s, std::span<const PeerState> team,
                      const Vec2& c_m) {
-  last_shape_ = MeasureShape(model.formation, model.agent.charge_C, team, c_m, scratch_);
+  const FormationParams& f = model.formation;
+  const int n = static_cast<int>(team.size());
+  if (n != radius_n_agents_ || model.agent.charge_C != radius_charge_C_ ||
+      f.alpha_m != radius_formation_.alpha_m || f.k_sk != radius_formation_.k_sk ||
+      f.k_r != radius_formation_.k_r) {
+    radius_formation_ = f;
+    radius_charge_C_ = model.agent.charge_C;
+    radius_n_agents_ = n;
+    radius_m_ = EquilibriumRadius(f, model.agent.charge_C, n);
+  }
+  last_shape_ = MeasureShape(radius_m_, team, c_m, scratch_);
   min_pair_distance_m_ = std::min(min_pair_distance_m_, last_shape_.min_pair_distance_m);
   min_clearance_m_ = std::min(min_clearance_m_, MinObstacleClearance(model.obstacles, team));
   const bool ok = last_shape_.max_radius_error_m <=

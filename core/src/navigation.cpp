@@ -1,3 +1,7 @@
+// The navigation layer: the laws of Eqs. 1-7 (docs/model.md), the plain
+// single-agent step built from them (StepNavigation, what a robot_node runs)
+// and the fast team step (StepNavigationTeam, what the simulator runs),
+// which gives every agent the bits of the plain step.
 #include "formation/navigation.hpp"
 
 #include <algorithm>
@@ -5,16 +9,38 @@
 #include <limits>
 #include <numbers>
 
+#include "repulsion.hpp"
+
 namespace formation {
 
 // ---------------------------------------------------------------------------
 // Formation control (Eqs. 2-3)
 // ---------------------------------------------------------------------------
 
+namespace {
+
+/// The peer sum of Eq. 3: sum over i != k of (p_k - p_i) / |p_k - p_i|^3,
+/// in the order of `team`. A peer at the agent's own position has no
+/// direction and is skipped. The SIMD lanes of repulsion.cpp reproduce
+/// these operations exactly.
+Vec2 PeerSum(std::span<const PeerState> team, int self_id, const Vec2& p_m) {
+  Vec2 sum = Vec2::Zero();
+  for (const PeerState& peer : team) {
+    if (peer.robot_id == self_id) continue;
+    const Vec2 d = p_m - peer.p_m;
+    const double r2 = d.squaredNorm();
+    if (r2 <= 0.0) continue;
+    sum += d / (r2 * std::sqrt(r2));
+  }
+  return sum;
+}
+
+}  // namespace
+
 Vec2 RepulsionForce(const FormationParams& formation, double charge_C, int self_id, const Vec2& p_m,
                     std::span<const PeerState> team) {
   // Eq. 3, with q_ki read as q_i: k_r q_k q_i (p_k - p_i) / |p_k - p_i|^3.
-  return formation.k_r * charge_C * charge_C * repulsion::Sum(team, self_id, p_m);
+  return formation.k_r * charge_C * charge_C * PeerSum(team, self_id, p_m);
 }
 
 Vec2 AttractionForce(const FormationParams& formation, const Vec2& p_m, const Vec2& c_m) {
@@ -36,11 +62,11 @@ Vec2 FormationForceFromSum(const FormationParams& formation, double charge_C, co
 
 Vec2 FormationForce(const FormationParams& formation, double charge_C, int self_id, const Vec2& p_m,
                     const Vec2& c_m, std::span<const PeerState> team) {
-  return FormationForceFromSum(formation, charge_C, p_m, c_m, repulsion::Sum(team, self_id, p_m));
+  return FormationForceFromSum(formation, charge_C, p_m, c_m, PeerSum(team, self_id, p_m));
 }
 
 // ---------------------------------------------------------------------------
-// Obstacle avoidance (Eq. 5, three-phase reading of model notes 2)
+// Obstacle avoidance (Eq. 5, three phases: docs/model.md#eq-5-obstacle-avoidance)
 // ---------------------------------------------------------------------------
 
 Vec2 AvoidanceForce(const AvoidanceParams& avoidance, const Obstacle& obstacle,
@@ -122,7 +148,7 @@ Vec2 CentreForce(const NavigationModel& model, const CentreState& centre,
 }
 
 // ---------------------------------------------------------------------------
-// Step
+// Shared by both steppers: the RK4 state and the discrete phase updates
 // ---------------------------------------------------------------------------
 
 namespace {
@@ -140,34 +166,8 @@ Joint Add(const Joint& x, const JointRate& k, double h) {
   return {x.p + h * k.dp, x.v + h * k.dv, x.c + h * k.dc, x.cv + h * k.dcv};
 }
 
-/// Net force on the agent: f^FC (from the peer sum) passed through each
-/// obstacle's law in turn.
-Vec2 AgentForce(const NavigationModel& model, const AgentState& agent, const Vec2& p, const Vec2& c,
-                const Vec2& repulsion_sum) {
-  Vec2 f = FormationForceFromSum(model.formation, model.agent.charge_C, p, c, repulsion_sum);
-  for (size_t j = 0; j < model.obstacles.size(); ++j) {
-    const ObstacleContact& contact = agent.contacts[j];
-    if (contact.phase == ZonePhase::kNeverInside) continue;
-    const BoundaryDistance bd = DistanceToBoundary(model.obstacles[j], p);
-    const double r = std::max(bd.distance_m, model.avoidance.min_distance_m);
-    f = AvoidanceForce(model.avoidance, model.obstacles[j], contact, r, bd.normal, f);
-  }
-  return f;
-}
-
-JointRate Rate(const NavigationModel& model, const TeamObstacleSummary& summary,
-               const CentreCorrection& correction, const AgentState& agent,
-               const CentreState& centre_held, const Joint& x, const Vec2& repulsion_sum) {
-  CentreState centre = centre_held;
-  centre.p_m = x.c;
-  centre.v_mps = x.cv;
-  const Vec2 f_agent = AgentForce(model, agent, x.p, x.c, repulsion_sum);
-  const Vec2 f_centre = CorrectedCentreForce(model, centre, summary, correction);
-  return {x.v, PointMassAcceleration(model.agent, f_agent, x.v), x.cv,
-          PointMassAcceleration(model.agent, f_centre, x.cv)};
-}
-
-/// Phase transitions of model notes 2, evaluated at a substep boundary.
+/// Phase transitions of Eq. 5 (docs/model.md#eq-5-obstacle-avoidance),
+/// evaluated at a substep boundary from the agent's own position.
 void UpdateContacts(const NavigationModel& model, int self_id, std::span<const PeerState> team,
                     AgentState& agent, const Vec2& c) {
   for (size_t j = 0; j < model.obstacles.size(); ++j) {
@@ -193,13 +193,196 @@ void UpdateContacts(const NavigationModel& model, int self_id, std::span<const P
   }
 }
 
+/// The optional speed limit of the navigation agent
+/// (docs/model.md#integrated-system-section-v); 0 = none, the paper.
+void LimitSpeed(const AgentParams& agent_params, Vec2& v_mps) {
+  const double max_speed = agent_params.max_speed_mps;
+  if (!(max_speed > 0.0)) return;
+  const double speed = v_mps.norm();
+  if (speed > max_speed) v_mps *= max_speed / speed;
+}
+
 // ---------------------------------------------------------------------------
-// The stepper, for one agent (robot_node) or many (simulator): the same
-// per-agent code in the same order, with the peer sums of all the agents of
-// a stage evaluated together by `sums` (scalar loop, SIMD lanes or the
-// far-field approximation). Each agent's arithmetic is the same whichever
-// `sums` is used for the exact evaluation, so its bits are too.
+// The far-field option for one agent (an APPROXIMATION, off unless a
+// scenario sets formation.far_field_m; docs/benchmarks.md). The same
+// operations, in the same order, as one lane of repulsion.cpp's
+// ExpandLanes / ApproximateSumLanes.
 // ---------------------------------------------------------------------------
+
+/// The peers farther than the radius from p0 (the agent's position at the
+/// start of the sample), linearised about p0: F_far(p0) and J_far(p0).
+struct FarFieldExpansion {
+  Vec2 p0 = Vec2::Zero();
+  double radius2 = 0.0;  ///< far_field_m^2
+  double fx = 0.0, fy = 0.0;
+  double jxx = 0.0, kxy = 0.0, jyy = 0.0;  ///< J_far = [[jxx, -kxy], [-kxy, jyy]]
+};
+
+FarFieldExpansion ExpandFarField(std::span<const PeerState> team, int self_id, const Vec2& p0,
+                                 double far_field_m) {
+  FarFieldExpansion e;
+  e.p0 = p0;
+  e.radius2 = far_field_m * far_field_m;
+  for (const PeerState& peer : team) {
+    const double dx = p0.x() - peer.p_m.x(), dy = p0.y() - peer.p_m.y();
+    const double r2 = dx * dx + dy * dy;
+    if (r2 <= 0.0 || peer.robot_id == self_id) continue;
+    if (!(r2 > e.radius2)) continue;  // near: summed exactly at every stage
+    const double inv = 1.0 / (r2 * std::sqrt(r2));
+    const double k = 3.0 / r2;
+    e.fx += dx * inv;
+    e.fy += dy * inv;
+    e.jxx += (1.0 - k * dx * dx) * inv;
+    e.kxy += k * dx * dy * inv;
+    e.jyy += (1.0 - k * dy * dy) * inv;
+  }
+  return e;
+}
+
+/// The approximate peer sum at p: the far peers' expansion plus the near
+/// peers (chosen at p0) summed exactly.
+Vec2 ApproximatePeerSum(const FarFieldExpansion& e, std::span<const PeerState> team, int self_id,
+                        const Vec2& p) {
+  const double ddx = p.x() - e.p0.x(), ddy = p.y() - e.p0.y();
+  const double ax = e.fx + (e.jxx * ddx - e.kxy * ddy);
+  const double ay = e.fy + (e.jyy * ddy - e.kxy * ddx);
+  double nx = 0.0, ny = 0.0;
+  for (const PeerState& peer : team) {
+    const double d0x = e.p0.x() - peer.p_m.x(), d0y = e.p0.y() - peer.p_m.y();
+    const double r0 = d0x * d0x + d0y * d0y;
+    if (r0 <= 0.0 || peer.robot_id == self_id || r0 > e.radius2) continue;  // not a near peer
+    const double dx = p.x() - peer.p_m.x(), dy = p.y() - peer.p_m.y();
+    const double r2 = dx * dx + dy * dy;
+    if (r2 <= 0.0) continue;
+    const double s = r2 * std::sqrt(r2);
+    nx += dx / s;
+    ny += dy / s;
+  }
+  return {ax + nx, ay + ny};
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// The plain step: one agent, scalar, stage by stage as the paper writes it
+// ---------------------------------------------------------------------------
+
+void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
+                    AgentState& agent, CentreState& centre) {
+  const FormationParams& formation = model.formation;
+  const double q = model.agent.charge_C;
+  // Eq. 6: mean position x_m and closest approach r_m of the team, from the
+  // exchange, which is held over the sample.
+  const TeamObstacleSummary summary = SummariseTeam(model, team);
+  // Far-field option: the expansion about the position at the start of the
+  // sample (unused when the option is off).
+  const bool far_field = model.repulsion.far_field_m > 0.0;
+  const FarFieldExpansion expansion =
+      far_field ? ExpandFarField(team, self_id, agent.p_m, model.repulsion.far_field_m)
+                : FarFieldExpansion{};
+
+  // d/dt of (p, p', c, c') at the stage state y, with the obstacle phases
+  // and the peers held.
+  auto rate = [&](const Joint& y) -> JointRate {
+    // Eq. 3: f^E = k_r q^2 sum_{i != k} (p_k - p_i) / |p_k - p_i|^3.
+    const Vec2 f_e = far_field
+                         ? formation.k_r * q * q * ApproximatePeerSum(expansion, team, self_id, y.p)
+                         : RepulsionForce(formation, q, self_id, y.p, team);
+    // Eq. 2: f^FC = f^E - k_sk (p - c)(|p - c|^2 - alpha^2).
+    Vec2 f = f_e + AttractionForce(formation, y.p, y.c);
+    // Eq. 5: each obstacle whose zone the agent has entered bends f in turn.
+    for (size_t j = 0; j < model.obstacles.size(); ++j) {
+      const ObstacleContact& contact = agent.contacts[j];
+      if (contact.phase == ZonePhase::kNeverInside) continue;
+      const BoundaryDistance bd = DistanceToBoundary(model.obstacles[j], y.p);
+      const double r = std::max(bd.distance_m, model.avoidance.min_distance_m);
+      f = AvoidanceForce(model.avoidance, model.obstacles[j], contact, r, bd.normal, f);
+    }
+    // Eqs. 4 and 7: the planner's force on the centre, corrected towards x_m
+    // while the team is near an obstacle.
+    CentreState c = centre;
+    c.p_m = y.c;
+    c.v_mps = y.cv;
+    const Vec2 f_cv = CentreForce(model, c, summary);
+    // Eq. 1 for the agent and Eq. 4 for the centre: M p'' = f - (B + k_d) p'.
+    return {y.v, PointMassAcceleration(model.agent, f, y.v), y.cv,
+            PointMassAcceleration(model.agent, f_cv, y.cv)};
+  };
+
+  const double h = model.sample_time_s / model.substeps;
+  for (int i = 0; i < model.substeps; ++i) {
+    // Discrete updates at the substep boundary: obstacle phases (Eq. 5) and
+    // the planner's waypoint.
+    UpdateContacts(model, self_id, team, agent, centre.p_m);
+    AdvanceWaypoint(model.centre_law, centre);
+    // Classical RK4 on (agent, centre).
+    const Joint x{agent.p_m, agent.v_mps, centre.p_m, centre.v_mps};
+    const JointRate k1 = rate(x);
+    const JointRate k2 = rate(Add(x, k1, h / 2));
+    const JointRate k3 = rate(Add(x, k2, h / 2));
+    const JointRate k4 = rate(Add(x, k3, h));
+    agent.p_m = x.p + h / 6 * (k1.dp + 2 * k2.dp + 2 * k3.dp + k4.dp);
+    agent.v_mps = x.v + h / 6 * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
+    centre.p_m = x.c + h / 6 * (k1.dc + 2 * k2.dc + 2 * k3.dc + k4.dc);
+    centre.v_mps = x.cv + h / 6 * (k1.dcv + 2 * k2.dcv + 2 * k3.dcv + k4.dcv);
+    LimitSpeed(model.agent, agent.v_mps);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// The fast team step: the plain step's arithmetic for every agent, with the
+// team summary computed once and the peer sums of groups of agents in SIMD
+// lanes (one agent per lane), so each agent's bits are unchanged.
+// ---------------------------------------------------------------------------
+
+struct NavigationScratch::Buffers {
+  repulsion::TeamColumns columns;             ///< the exchange in columns
+  std::vector<repulsion::NearList> job_near;  ///< far-field option: near peers, one per job
+};
+
+NavigationScratch::NavigationScratch() : buffers_(std::make_unique<Buffers>()) {}
+NavigationScratch::~NavigationScratch() = default;
+NavigationScratch::NavigationScratch(const NavigationScratch&)
+    : buffers_(std::make_unique<Buffers>()) {}
+NavigationScratch& NavigationScratch::operator=(const NavigationScratch&) {
+  return *this;  // the contents are never state: keep our own buffers
+}
+NavigationScratch::NavigationScratch(NavigationScratch&&) noexcept = default;
+NavigationScratch& NavigationScratch::operator=(NavigationScratch&&) noexcept = default;
+
+NavigationScratch::Buffers& NavigationScratch::buffers() {
+  if (!buffers_) buffers_ = std::make_unique<Buffers>();  // moved from
+  return *buffers_;
+}
+
+namespace {
+
+/// Net force on the agent: f^FC (from the peer sum) passed through each
+/// obstacle's law in turn (as in StepNavigation).
+Vec2 AgentForce(const NavigationModel& model, const AgentState& agent, const Vec2& p, const Vec2& c,
+                const Vec2& repulsion_sum) {
+  Vec2 f = FormationForceFromSum(model.formation, model.agent.charge_C, p, c, repulsion_sum);
+  for (size_t j = 0; j < model.obstacles.size(); ++j) {
+    const ObstacleContact& contact = agent.contacts[j];
+    if (contact.phase == ZonePhase::kNeverInside) continue;
+    const BoundaryDistance bd = DistanceToBoundary(model.obstacles[j], p);
+    const double r = std::max(bd.distance_m, model.avoidance.min_distance_m);
+    f = AvoidanceForce(model.avoidance, model.obstacles[j], contact, r, bd.normal, f);
+  }
+  return f;
+}
+
+JointRate Rate(const NavigationModel& model, const TeamObstacleSummary& summary,
+               const CentreCorrection& correction, const AgentState& agent,
+               const CentreState& centre_held, const Joint& x, const Vec2& repulsion_sum) {
+  CentreState centre = centre_held;
+  centre.p_m = x.c;
+  centre.v_mps = x.cv;
+  const Vec2 f_agent = AgentForce(model, agent, x.p, x.c, repulsion_sum);
+  const Vec2 f_centre = CorrectedCentreForce(model, centre, summary, correction);
+  return {x.v, PointMassAcceleration(model.agent, f_agent, x.v), x.cv,
+          PointMassAcceleration(model.agent, f_centre, x.cv)};
+}
 
 /// One agent advanced by StepLanes.
 struct Lane {
@@ -211,7 +394,8 @@ struct Lane {
   JointRate k[4]{};  ///< RK4 rates
 };
 
-/// `sums(lanes, count, out)` writes the peer sum at lanes[l].y.p to out[l].
+/// StepNavigation's substeps for `count` agents at once. `sums(lanes, count,
+/// out)` writes the peer sum at lanes[l].y.p to out[l].
 template <typename Sums>
 void StepLanes(const NavigationModel& model, std::span<const PeerState> team,
                const TeamObstacleSummary& summary, const CentreCorrection& correction, Lane* lanes,
@@ -221,12 +405,10 @@ void StepLanes(const NavigationModel& model, std::span<const PeerState> team,
   for (int i = 0; i < model.substeps; ++i) {
     for (int l = 0; l < count; ++l) {
       Lane& a = lanes[l];
-      // Stage 1: discrete updates at the substep boundary.
       UpdateContacts(model, a.self_id, team, *a.agent, a.centre->p_m);
       AdvanceWaypoint(model.centre_law, *a.centre);
       a.x = {a.agent->p_m, a.agent->v_mps, a.centre->p_m, a.centre->v_mps};
     }
-    // Stage 2: classical RK4 on (agent, centre) with the peers held.
     for (int stage = 0; stage < 4; ++stage) {
       for (int l = 0; l < count; ++l) {
         Lane& a = lanes[l];
@@ -248,24 +430,18 @@ void StepLanes(const NavigationModel& model, std::span<const PeerState> team,
       agent.v_mps = x.v + h / 6 * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
       centre.p_m = x.c + h / 6 * (k1.dc + 2 * k2.dc + 2 * k3.dc + k4.dc);
       centre.v_mps = x.cv + h / 6 * (k1.dcv + 2 * k2.dcv + 2 * k3.dcv + k4.dcv);
-
-      // Stage 3: optional speed limit of the navigation agent (model notes 5).
-      const double max_speed = model.agent.max_speed_mps;
-      if (max_speed > 0.0) {
-        const double speed = agent.v_mps.norm();
-        if (speed > max_speed) agent.v_mps *= max_speed / speed;
-      }
+      LimitSpeed(model.agent, agent.v_mps);
     }
   }
 }
 
-/// One group of at most kLanes agents, exact (SIMD lanes) or with the
-/// far-field option.
+/// One group of at most kLanes agents, exact or with the far-field option.
 void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
                const TeamObstacleSummary& summary, const CentreCorrection& correction,
                const repulsion::TeamColumns& columns, repulsion::NearList& near, Lane* lanes,
                int count) {
   constexpr int kLanes = repulsion::kLanes;
+  const InstructionSet isa = model.repulsion.instruction_set;
   double self_id[kLanes];
   for (int l = 0; l < kLanes; ++l) {
     // Unused lanes repeat the last agent; their results are dropped.
@@ -289,7 +465,7 @@ void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
               [&](const Lane* ls, int n, Vec2* out) {
                 alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
                 positions(ls, px, py);
-                repulsion::SumLanes(columns, px, py, self_id, sx, sy);
+                repulsion::SumLanes(isa, columns, px, py, self_id, sx, sy);
                 for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
               });
     return;
@@ -304,45 +480,26 @@ void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
       p0x[l] = p.x();
       p0y[l] = p.y();
     }
-    repulsion::ExpandLanes(columns, p0x, p0y, self_id, far * far, expansion, near);
+    repulsion::ExpandLanes(isa, columns, p0x, p0y, self_id, far * far, expansion, near);
   }
   StepLanes(model, team, summary, correction, lanes, count, [&](const Lane* ls, int n, Vec2* out) {
     alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
     positions(ls, px, py);
-    repulsion::ApproximateSumLanes(columns, expansion, near, px, py, sx, sy);
+    repulsion::ApproximateSumLanes(isa, columns, expansion, near, px, py, sx, sy);
     for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
   });
 }
 
 }  // namespace
 
-void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
-                    AgentState& agent, CentreState& centre) {
-  const TeamObstacleSummary summary = SummariseTeam(model, team);
-  const CentreCorrection correction = MakeCentreCorrection(model, summary);
-  Lane lane;
-  lane.self_id = self_id;
-  lane.agent = &agent;
-  lane.centre = &centre;
-  if (model.repulsion.far_field_m > 0.0) {
-    // The far-field option runs on the lane functions, as in the team step.
-    thread_local NavigationScratch scratch;
-    scratch.columns.Assign(team);
-    StepGroup(model, team, summary, correction, scratch.columns, scratch.near, &lane, 1);
-    return;
-  }
-  StepLanes(model, team, summary, correction, &lane, 1, [&](const Lane* lanes, int, Vec2* out) {
-    out[0] = repulsion::Sum(team, lanes[0].self_id, lanes[0].y.p);
-  });
-}
-
 void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState> team,
                         std::span<const AgentSlot> agents, NavigationScratch& scratch,
                         ParallelJobs* parallel) {
   if (agents.empty()) return;
+  NavigationScratch::Buffers& buffers = scratch.buffers();
   const TeamObstacleSummary summary = SummariseTeam(model, team);
   const CentreCorrection correction = MakeCentreCorrection(model, summary);
-  scratch.columns.Assign(team);
+  buffers.columns.Assign(team);
   constexpr int kLanes = repulsion::kLanes;
   const int groups = static_cast<int>((agents.size() + kLanes - 1) / kLanes);
   // Groups are independent given the exchange: each job takes a contiguous
@@ -350,7 +507,7 @@ void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState>
   const int jobs = parallel && static_cast<int>(agents.size()) >= parallel->min_agents
                        ? std::min(parallel->Concurrency(), groups)
                        : 1;
-  if (scratch.job_near.size() < static_cast<size_t>(jobs)) scratch.job_near.resize(jobs);
+  if (buffers.job_near.size() < static_cast<size_t>(jobs)) buffers.job_near.resize(jobs);
   auto run_job = [&](int job) {
     const int first_group = groups * job / jobs, end_group = groups * (job + 1) / jobs;
     for (int g = first_group; g < end_group; ++g) {
@@ -363,8 +520,8 @@ void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState>
         lanes[l].agent = slot.agent;
         lanes[l].centre = slot.centre;
       }
-      StepGroup(model, team, summary, correction, scratch.columns,
-                scratch.job_near[static_cast<size_t>(job)], lanes, count);
+      StepGroup(model, team, summary, correction, buffers.columns,
+                buffers.job_near[static_cast<size_t>(job)], lanes, count);
     }
   };
   if (jobs == 1) {
@@ -383,9 +540,8 @@ AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps) {
   return s;
 }
 
-namespace {
-
-double SolveEquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents) {
+double EquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents) {
+  if (n_agents < 2) return formation.alpha_m;
   double csc_sum = 0.0;
   for (int j = 1; j < n_agents; ++j) csc_sum += 1.0 / std::sin(std::numbers::pi * j / n_agents);
   const double rhs = formation.k_r * charge_C * charge_C * csc_sum / 4.0;
@@ -399,28 +555,6 @@ double SolveEquilibriumRadius(const FormationParams& formation, double charge_C,
     (g(mid) < 0.0 ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
-}
-
-}  // namespace
-
-double EquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents) {
-  if (n_agents < 2) return formation.alpha_m;
-  // The metrics ask for it at every sample with the same arguments: keep the
-  // last answer (per thread, so that parallel sweeps do not share it). The
-  // bisection is deterministic, so the cached value is the same bits.
-  struct Entry {
-    double alpha_m = 0, k_sk = 0, k_r = 0, charge_C = 0;
-    int n_agents = -1;
-    double radius_m = 0;
-  };
-  thread_local Entry last;
-  if (last.n_agents != n_agents || last.alpha_m != formation.alpha_m ||
-      last.k_sk != formation.k_sk || last.k_r != formation.k_r || last.charge_C != charge_C) {
-    last = {formation.alpha_m, formation.k_sk,
-            formation.k_r,     charge_C,
-            n_agents,          SolveEquilibriumRadius(formation, charge_C, n_agents)};
-  }
-  return last.radius_m;
 }
 
 }  // namespace formation

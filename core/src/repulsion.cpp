@@ -1,11 +1,9 @@
 // SIMD sums of Eq. 3 across agents (see formation/repulsion.hpp for why the
 // lanes give the bits of the scalar loop).
-#include "formation/repulsion.hpp"
+#include "repulsion.hpp"
 
 #include <cmath>
 #include <string_view>
-
-#include "formation/navigation.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
 // GCC 12's own _mm512_undefined_pd trips -Wmaybe-uninitialized in sqrt.
@@ -14,7 +12,8 @@
 #define FORMATION_X86 1
 #endif
 
-namespace formation::repulsion {
+namespace formation {
+namespace repulsion {
 
 void TeamColumns::Assign(std::span<const PeerState> team) {
   x.resize(team.size());
@@ -25,18 +24,6 @@ void TeamColumns::Assign(std::span<const PeerState> team) {
     y[j] = team[j].p_m.y();
     id[j] = static_cast<double>(team[j].robot_id);
   }
-}
-
-Vec2 Sum(std::span<const PeerState> team, int self_id, const Vec2& p_m) {
-  Vec2 sum = Vec2::Zero();
-  for (const PeerState& peer : team) {
-    if (peer.robot_id == self_id) continue;
-    const Vec2 d = p_m - peer.p_m;
-    const double r2 = d.squaredNorm();
-    if (r2 <= 0.0) continue;  // coincident agents: no defined direction
-    sum += d / (r2 * std::sqrt(r2));
-  }
-  return sum;
 }
 
 namespace {
@@ -294,86 +281,121 @@ __attribute__((target("avx512f"))) void ApproximateAvx512(const TeamColumns& tea
   _mm512_storeu_pd(sum_y, _mm512_add_pd(ay, NY));
 }
 
-struct Dispatch {
-  LanesFn fn;
-  const char* name;
-  ExpandFn expand = ExpandScalar;
-  ApproximateFn approximate = ApproximateScalar;
-};
-
-Dispatch Choose() {
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) {
-    return {LanesAvx512, "avx512", ExpandAvx512, ApproximateAvx512};
-  }
-  if (__builtin_cpu_supports("avx2")) return {LanesAvx2, "avx2"};
-  return {LanesSse2, "sse2"};
-}
-
-#else
-
-struct Dispatch {
-  LanesFn fn;
-  const char* name;
-  ExpandFn expand = ExpandScalar;
-  ApproximateFn approximate = ApproximateScalar;
-};
-Dispatch Choose() {
-  return {LanesScalar, "scalar"};
-}
-
-#endif
-
-Dispatch& Chosen() {
-  static Dispatch d = Choose();
-  return d;
-}
-
-}  // namespace
-
-void SumLanes(const TeamColumns& team, const double* px, const double* py, const double* self_id,
-              double* sum_x, double* sum_y) {
-  Chosen().fn(team, px, py, self_id, sum_x, sum_y);
-}
-
-void ExpandLanes(const TeamColumns& team, const double* p0x, const double* p0y,
-                 const double* self_id, double radius2, FarField& far, NearList& near) {
-  Chosen().expand(team, p0x, p0y, self_id, radius2, far, near);
-}
-
-void ApproximateSumLanes(const TeamColumns& team, const FarField& far, const NearList& near,
-                         const double* px, const double* py, double* sum_x, double* sum_y) {
-  Chosen().approximate(team, far, near, px, py, sum_x, sum_y);
-}
-
-const char* InstructionSet() {
-  return Chosen().name;
-}
-
-bool UseInstructionSet(std::string_view name) {
-  if (name == "scalar") {
-    Chosen() = {LanesScalar, "scalar"};
-    return true;
-  }
-#if FORMATION_X86
-  if (name == "sse2") {
-    Chosen() = {LanesSse2, "sse2"};
-    return true;
-  }
-  if (name == "avx2" && __builtin_cpu_supports("avx2")) {
-    Chosen() = {LanesAvx2, "avx2"};
-    return true;
-  }
-  if (name == "avx512" && __builtin_cpu_supports("avx512f")) {
-    Chosen() = {LanesAvx512, "avx512", ExpandAvx512, ApproximateAvx512};
-    return true;
-  }
-#endif
-  if (name == "best") {
-    Chosen() = Choose();
-    return true;
+bool CpuHas(InstructionSet isa) {
+  switch (isa) {
+    case InstructionSet::kScalar:
+    case InstructionSet::kSse2:
+      return true;
+    case InstructionSet::kAvx2:
+      return __builtin_cpu_supports("avx2");
+    case InstructionSet::kAvx512:
+      return __builtin_cpu_supports("avx512f");
   }
   return false;
 }
 
-}  // namespace formation::repulsion
+#else
+
+bool CpuHas(InstructionSet isa) {
+  return isa == InstructionSet::kScalar;
+}
+
+#endif
+
+/// `isa` if this CPU runs it, else the best it has (the same bits).
+InstructionSet Usable(InstructionSet isa) {
+  return CpuHas(isa) ? isa : BestInstructionSet();
+}
+
+}  // namespace
+
+void SumLanes(InstructionSet isa, const TeamColumns& team, const double* px, const double* py,
+              const double* self_id, double* sum_x, double* sum_y) {
+  switch (Usable(isa)) {
+#if FORMATION_X86
+    case InstructionSet::kAvx512:
+      return LanesAvx512(team, px, py, self_id, sum_x, sum_y);
+    case InstructionSet::kAvx2:
+      return LanesAvx2(team, px, py, self_id, sum_x, sum_y);
+    case InstructionSet::kSse2:
+      return LanesSse2(team, px, py, self_id, sum_x, sum_y);
+#endif
+    default:
+      return LanesScalar(team, px, py, self_id, sum_x, sum_y);
+  }
+}
+
+// The far-field option has lanes in AVX-512 only; every other instruction
+// set runs the portable version (the same bits).
+void ExpandLanes(InstructionSet isa, const TeamColumns& team, const double* p0x, const double* p0y,
+                 const double* self_id, double radius2, FarField& far, NearList& near) {
+#if FORMATION_X86
+  if (Usable(isa) == InstructionSet::kAvx512) {
+    return ExpandAvx512(team, p0x, p0y, self_id, radius2, far, near);
+  }
+#endif
+  ExpandScalar(team, p0x, p0y, self_id, radius2, far, near);
+}
+
+void ApproximateSumLanes(InstructionSet isa, const TeamColumns& team, const FarField& far,
+                         const NearList& near, const double* px, const double* py, double* sum_x,
+                         double* sum_y) {
+#if FORMATION_X86
+  if (Usable(isa) == InstructionSet::kAvx512) {
+    return ApproximateAvx512(team, far, near, px, py, sum_x, sum_y);
+  }
+#endif
+  ApproximateScalar(team, far, near, px, py, sum_x, sum_y);
+}
+
+}  // namespace repulsion
+
+// ---------------------------------------------------------------------------
+// Choosing an instruction set (public, navigation.hpp)
+// ---------------------------------------------------------------------------
+
+InstructionSet BestInstructionSet() {
+#if FORMATION_X86
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return InstructionSet::kAvx512;
+  if (__builtin_cpu_supports("avx2")) return InstructionSet::kAvx2;
+  return InstructionSet::kSse2;
+#else
+  return InstructionSet::kScalar;
+#endif
+}
+
+bool IsAvailable(InstructionSet isa) {
+#if FORMATION_X86
+  __builtin_cpu_init();
+#endif
+  return repulsion::CpuHas(isa);
+}
+
+const char* InstructionSetName(InstructionSet isa) {
+  switch (isa) {
+    case InstructionSet::kScalar:
+      return "scalar";
+    case InstructionSet::kSse2:
+      return "sse2";
+    case InstructionSet::kAvx2:
+      return "avx2";
+    case InstructionSet::kAvx512:
+      return "avx512";
+  }
+  return "unknown";
+}
+
+std::optional<InstructionSet> ParseInstructionSet(std::string_view name) {
+  if (name == "best") return BestInstructionSet();
+  for (InstructionSet isa : {InstructionSet::kScalar, InstructionSet::kSse2, InstructionSet::kAvx2,
+                             InstructionSet::kAvx512}) {
+    if (name == InstructionSetName(isa)) {
+      if (!IsAvailable(isa)) return std::nullopt;
+      return isa;
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace formation

@@ -20,8 +20,13 @@ struct FormationShape {
   double min_pair_distance_m = std::numeric_limits<double>::infinity();
 };
 
-/// Measures the shape of `team` about centre c_m. `scratch` is reused to
-/// avoid allocation.
+/// Measures the shape of `team` about centre c_m against the predicted
+/// radius r* (EquilibriumRadius for team.size() agents). `scratch` is reused
+/// to avoid allocation.
+FormationShape MeasureShape(double predicted_radius_m, std::span<const PeerState> team,
+                            const Vec2& c_m, std::vector<double>& scratch);
+
+/// The same, computing r* from the formation's gains (a bisection per call).
 FormationShape MeasureShape(const FormationParams& formation, double charge_C,
                             std::span<const PeerState> team, const Vec2& c_m,
                             std::vector<double>& scratch);
@@ -55,6 +60,13 @@ class RunMetrics {
  private:
   ConvergenceTolerance tolerance_;
   std::vector<double> scratch_;
+  // r* of the last team size seen, and the gains it was computed for: the
+  // team size changes only when a robot leaves, so r* is solved a few times
+  // per run instead of at every sample.
+  FormationParams radius_formation_;
+  double radius_charge_C_ = 0.0;
+  int radius_n_agents_ = -1;
+  double radius_m_ = 0.0;
   double min_pair_distance_m_ = std::numeric_limits<double>::infinity();
   double min_clearance_m_ = std::numeric_limits<double>::infinity();
   bool in_tolerance_ = false;

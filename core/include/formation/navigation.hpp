@@ -4,12 +4,15 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "formation/centre_law.hpp"
 #include "formation/obstacle.hpp"
-#include "formation/repulsion.hpp"
 #include "formation/types.hpp"
 
 namespace formation {
@@ -34,8 +37,9 @@ struct FormationParams {
   double k_r = 111.1;    ///< repulsion gain [N m^2/C^2]
 };
 
-/// Paper's scaling of the gains with alpha (model notes 1: use the numbers,
-/// k_sk = 33.3 alpha, k_r = 111.1 alpha^2).
+/// Paper's scaling of the gains with alpha, as its numbers give it (not as
+/// its sentence says): k_sk = 33.3 alpha, k_r = 111.1 alpha^2
+/// (docs/model.md#gains-scaling-with-alpha).
 inline double ScaledAttractionGain(double alpha_m) {
   return 33.3 * alpha_m;
 }
@@ -46,7 +50,7 @@ inline double ScaledRepulsionGain(double alpha_m) {
 /// What an agent freezes when it first enters an obstacle's influence zone.
 enum class EntryForce : std::uint8_t {
   kFormation = 0,  ///< f^FC at entry (paper Eq. 5)
-  kDamping = 1,    ///< (B + k_d) p' at entry (model notes 5 variant)
+  kDamping = 1,    ///< (B + k_d) p' at entry (docs/model.md#integrated-system-section-v)
 };
 
 /// Obstacle avoidance of Eqs. 5-7.
@@ -58,6 +62,30 @@ struct AvoidanceParams {
   EntryForce entry_force = EntryForce::kFormation;
 };
 
+/// Code path of the peer sums of StepNavigationTeam (SIMD lanes, one agent
+/// per lane). Every one gives the same bits (docs/model.md#one-result-on-every-instruction-set);
+/// they differ only in speed.
+enum class InstructionSet : std::uint8_t {
+  kScalar = 0,  ///< portable C++, any CPU
+  kSse2 = 1,    ///< x86-64
+  kAvx2 = 2,    ///< x86-64 with AVX2
+  kAvx512 = 3,  ///< x86-64 with AVX-512F (also runs the far-field option in lanes)
+};
+
+/// The fastest instruction set this CPU runs. Asks the CPU at every call and
+/// keeps nothing: a program calls it once, at configuration.
+InstructionSet BestInstructionSet();
+
+/// Whether this CPU and build run `isa`.
+bool IsAvailable(InstructionSet isa);
+
+/// "scalar", "sse2", "avx2" or "avx512".
+const char* InstructionSetName(InstructionSet isa);
+
+/// One of the names above, or "best" (BestInstructionSet()); nullopt for an
+/// unknown name or an instruction set this CPU lacks.
+std::optional<InstructionSet> ParseInstructionSet(std::string_view name);
+
 /// How the peer sum of Eq. 3 is evaluated inside a sample.
 struct RepulsionEvaluation {
   /// 0 (default): exact, every peer at every RK4 stage. > 0: APPROXIMATION
@@ -67,6 +95,10 @@ struct RepulsionEvaluation {
   /// sample); nearer peers stay exact. The error is second order in the
   /// agent's displacement over a sample (docs/benchmarks.md measures it).
   double far_field_m = 0.0;
+  /// Code path of StepNavigationTeam's peer sums; not a scenario setting but
+  /// the program's choice at configuration (formation_sim --simd). Same
+  /// bits on every one. One this CPU lacks is replaced by the best it has.
+  InstructionSet instruction_set = InstructionSet::kScalar;
 };
 
 /// Everything the navigation layer of one robot needs; identical on every robot.
@@ -85,7 +117,8 @@ struct NavigationModel {
 // State
 // ---------------------------------------------------------------------------
 
-/// Phase of one agent with respect to one obstacle (model notes 2).
+/// Phase of one agent with respect to one obstacle
+/// (docs/model.md#eq-5-obstacle-avoidance).
 enum class ZonePhase : std::uint8_t {
   kNeverInside = 0,  ///< f = f^FC
   kInside = 1,       ///< rotating field around the frozen entry force
@@ -162,7 +195,9 @@ inline Vec2 PointMassAcceleration(const AgentParams& agent, const Vec2& force_N,
 // ---------------------------------------------------------------------------
 
 /// Advances one agent and its own copy of the virtual centre over one sample
-/// time with `model.substeps` RK4 substeps.
+/// time with `model.substeps` RK4 substeps. The plain scalar definition of
+/// the step, written stage by stage after the paper's equations; it keeps
+/// nothing between calls and allocates nothing.
 ///
 /// Information flow (decentralised): `team` holds the states every active
 /// agent (self included) published at the start of the step, sorted by
@@ -180,12 +215,24 @@ struct AgentSlot {
   CentreState* centre = nullptr;
 };
 
-/// Buffers StepNavigationTeam reuses from sample to sample (no allocation
-/// once they have grown to the team size).
-struct NavigationScratch {
-  repulsion::TeamColumns columns;             ///< the exchange in columns
-  repulsion::NearList near;                   ///< far-field option: near peers of a group of agents
-  std::vector<repulsion::NearList> job_near;  ///< the same, one per parallel job
+/// Buffers StepNavigationTeam reuses from sample to sample, owned by the
+/// caller (no allocation once they have grown to the team size). What they
+/// hold between calls is never state: a step overwrites it before reading
+/// it, so a copy starts empty and any scratch gives the same bits.
+class NavigationScratch {
+ public:
+  NavigationScratch();
+  ~NavigationScratch();
+  NavigationScratch(const NavigationScratch& other);  ///< empty buffers
+  NavigationScratch& operator=(const NavigationScratch& other);
+  NavigationScratch(NavigationScratch&& other) noexcept;
+  NavigationScratch& operator=(NavigationScratch&& other) noexcept;
+
+  struct Buffers;  ///< defined inside the core (the exchange in columns, near lists)
+  Buffers& buffers();
+
+ private:
+  std::unique_ptr<Buffers> buffers_;
 };
 
 /// Someone who can run independent jobs at once. The core has no threads:
@@ -206,11 +253,13 @@ class ParallelJobs {
   int min_agents = kDefaultMinAgents;
 };
 
-/// StepNavigation for several agents of one team on the same exchange. The
-/// O(N) peer sums of groups of agents run in SIMD lanes (one agent per lane),
-/// and the team summary is computed once; every agent gets exactly the bits
-/// StepNavigation would give it (a unit test checks this), so the
-/// single-process simulator and one robot_node per robot still agree.
+/// StepNavigation for several agents of one team on the same exchange: the
+/// fast stepper. The O(N) peer sums of groups of agents run in SIMD lanes
+/// (one agent per lane, `model.repulsion.instruction_set`), and the team
+/// summary is computed once; every agent gets exactly the bits
+/// StepNavigation would give it (tests/unit/test_scalar_step.cpp checks every
+/// state bit on every instruction set), so the single-process simulator and
+/// one robot_node per robot agree.
 void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState> team,
                         std::span<const AgentSlot> agents, NavigationScratch& scratch,
                         ParallelJobs* parallel = nullptr);
@@ -218,8 +267,10 @@ void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState>
 /// Initial navigation state of an agent at rest at p_m.
 AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps = Vec2::Zero());
 
-/// Equilibrium radius r* of a regular N-gon under the force balance of
-/// model notes 1: k_sk r (r^2 - alpha^2) = k_r q^2 / (4 r^2) sum csc(pi j/N).
+/// Equilibrium radius r* of a regular N-gon under the force balance
+/// k_sk r (r^2 - alpha^2) = k_r q^2 / (4 r^2) sum csc(pi j/N)
+/// (docs/model.md#equilibrium-radius-r). A 200-step bisection, computed
+/// afresh at every call: a caller that needs it often keeps the value.
 double EquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents);
 
 }  // namespace formation
