@@ -3,7 +3,7 @@ description: >
   Paper Fig. 4: obstacle avoidance at alpha = 1 m. Rectangle centred at
   (5, 5.8) with half sides (1, 1), influence r_a = 1 m, constant centre force
   (2, 2) N, k_p = 3.3, tau = 0.05 (paper). k_OA is not given by the paper:
-  1 (model notes 2). Agents and centre start as in the alpha = 1 swarming case.
+  1 (docs/model.md#eq-5-obstacle-avoidance). Agents and centre start as in the alpha = 1 swarming case.
 kind: navigation
 duration_s: 60.0
 sample_time_s: 0.01

@@ -2,7 +2,7 @@ name: fixed_centre_alpha3
 description: >
   alpha = 3 m with the paper's gains for alpha = 3 (k_sk = 100, k_r = 1000, as
   in its reference [7]; the scaling rule gives 99.9 and 999.9), centre fixed
-  at (4, 5), the four agents of Section III.C. Expected (model notes 6): a
+  at (4, 5), the four agents of Section III.C. Expected (docs/model.md#properties-the-tests-check): a
   square of radius r* = 3.055 m with 90-degree gaps within about 1.5 s.
 kind: navigation
 duration_s: 4.0

@@ -7,7 +7,7 @@ description: >
   inside it), so its geometry is scaled by alpha: rectangle at (16, 19.4)
   with half sides (3, 3) and r_a = 3 m. The centre force is the Fig. 4
   force scaled by alpha, (6, 6) N. Gains 100 / 1000 as in [7].
-  Departure from the printed scheme (model notes 5): with the raw scheme a
+  Departure from the printed scheme (docs/model.md#integrated-system-section-v): with the raw scheme a
   navigation agent stalls at the zone and the lagging robots cut into the
   obstacle (see integrated_alpha3_obstacle_paper.yaml, the paper's
   behaviour); here the agents' speed is limited to 1.5 m/s and the force

@@ -178,7 +178,7 @@ double Gain(Fields& f, const std::string& name, double scaled) {
 
 void ParseFormation(Fields f, FormationParams& p, RepulsionEvaluation& repulsion) {
   p.alpha_m = f.Double("alpha_m", p.alpha_m, 0.0, kBig, true);
-  // Default "auto": the paper's scaling with alpha (model notes 1).
+  // Default "auto": the paper's scaling with alpha (docs/model.md#gains-scaling-with-alpha).
   p.k_sk = Gain(f, "k_sk", ScaledAttractionGain(p.alpha_m));
   p.k_r = Gain(f, "k_r", ScaledRepulsionGain(p.alpha_m));
   if (p.k_sk <= 0.0) f.Fail(f.node()["k_sk"], f.Key("k_sk"), "must be > 0");

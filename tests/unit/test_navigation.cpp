@@ -1,5 +1,5 @@
 // Properties of the navigation layer that follow from the math of paper
-// Section III (and model notes 1-2), not numbers copied from a run.
+// Section III as docs/model.md reads it, not numbers copied from a run.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -182,7 +182,8 @@ TEST(Swarming, CentreReachesTheTerminalSpeedOfItsForce) {
 
 TEST(Swarming, SinusoidalLawKeepsTheRadiiNearTheEquilibrium) {
   // Paper alpha = 3 swarming: the centre's mean x-speed tends to
-  // f_x / (B + k_d) = 0.8 m/s and the agents stay near r* (model notes 6).
+  // f_x / (B + k_d) = 0.8 m/s and the agents stay near r*
+  // (docs/model.md#properties-the-tests-check).
   Scenario s = io::LoadScenario(test::SourcePath("scenarios/swarm_alpha3.yaml"));
   s.faults.clear();
   TeamState state = MakeTeamState(s);
@@ -273,7 +274,8 @@ TEST(ObstacleAvoidance, Fig4NoAgentEntersTheObstacleAndTheFormationReforms) {
   }
   EXPECT_TRUE(any_entered) << "the scenario must actually exercise the avoidance law";
   EXPECT_GT(metrics.min_obstacle_clearance_m(), 0.0);  // never inside the rectangle
-  // The team went past the obstacle and re-formed (model notes 6: within 5 % of r*, 10 degrees).
+  // The team went past the obstacle and re-formed (within 5 % of r*, 10 degrees:
+  // docs/model.md#properties-the-tests-check).
   EXPECT_GT(state.members.front().centre.p_m.y(), s.navigation.obstacles[0].centre_m.y() + 2.0);
   ExpectRegularPolygon(s, state, 0.05, 10.0 * std::numbers::pi / 180.0);
 }

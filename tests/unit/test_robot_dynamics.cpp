@@ -1,5 +1,5 @@
-// Robot dynamics (Eqs. 8-10, model notes 3): properties of the model and of
-// the integration scheme of StepRobot, checked against closed forms.
+// Robot dynamics (Eqs. 8-10, docs/tracking.md#1-robot-dynamics-eqs-8-10): properties of the model
+// and of the integration scheme of StepRobot, checked against closed forms.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,7 +1,7 @@
-// Sliding-mode tracking in polar coordinates (Eqs. 11-14, model notes 4,
-// docs/tracking.md): the closed loop obeys s' = -Q s - P sgn(s) in every
-// mode, and the tracker converges. Bounds come from the reaching law and
-// the step size, not from recorded runs.
+// Sliding-mode tracking in polar coordinates (Eqs. 11-14,
+// docs/tracking.md#4-position-modes-eqs-12-13 on): the closed loop obeys s' = -Q s - P sgn(s) in
+// every mode, and the tracker converges. Bounds come from the reaching law and the step size, not
+// from recorded runs.
 #include <gtest/gtest.h>
 
 #include <algorithm>

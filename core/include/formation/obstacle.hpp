@@ -1,5 +1,5 @@
 // Obstacles of the environment and the geometry the avoidance law needs
-// (paper Section III.D; model notes section 2).
+// (paper Section III.D; docs/model.md#eq-5-obstacle-avoidance).
 #pragma once
 
 #include "formation/types.hpp"
@@ -24,8 +24,9 @@ struct BoundaryDistance {
   Vec2 normal = Vec2::UnitX();  ///< outward unit normal at the nearest boundary point
 };
 
-/// Distance from p_m to the obstacle's boundary (model notes 2: r_k is the
-/// distance to the boundary, not to the centre) with the outward normal.
+/// Distance from p_m to the obstacle's boundary (r_k is the distance to the
+/// boundary, not to the centre: docs/model.md#eq-5-obstacle-avoidance) with
+/// the outward normal.
 BoundaryDistance DistanceToBoundary(const Obstacle& obstacle, const Vec2& p_m);
 
 /// True when p_m lies strictly inside the obstacle.

@@ -14,7 +14,7 @@
 
 namespace formation {
 
-/// The batch schedule of Section V (model notes 5).
+/// The batch schedule of Section V (docs/model.md#integrated-system-section-v).
 struct IntegratedSchedule {
   double hold_s = 20.0;            ///< reference held at the initial pose so the heading aligns [s]
   double batch_s = 3.0;            ///< length of one batch [s]

@@ -1,6 +1,6 @@
 // Execution layer, part 1: dynamics of a differential-drive robot (paper
-// Section IV-A, Eqs. 8-10, read as in docs/model_notes.md section 3 and
-// derived in docs/tracking.md). Plain functions of (parameters, state); no
+// Section IV-A, Eqs. 8-10, read and derived in
+// docs/tracking.md#1-robot-dynamics-eqs-8-10). Plain functions of (parameters, state); no
 // allocation, no I/O.
 #pragma once
 

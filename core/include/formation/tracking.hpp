@@ -1,6 +1,6 @@
 // Execution layer, part 2: sliding-mode trajectory tracking in polar
-// coordinates (paper Section IV-B, Eqs. 11-14, read as in
-// docs/model_notes.md section 4). The law is derived in docs/tracking.md;
+// coordinates (paper Section IV-B, Eqs. 11-14). The law is derived in
+// docs/tracking.md (from docs/tracking.md#2-polar-coordinates-and-the-desired-trajectory on);
 // every departure from the printed equations is listed there. Plain
 // functions of (parameters, state); no allocation, no I/O.
 #pragma once
