@@ -1,6 +1,7 @@
 // No allocation per step once running: counts every operator new while the
-// core steps a team (StepTeam, StepRobotTeam, StepNavigation) and while the
-// recorder records samples, after a warm-up of a few steps. Its own binary,
+// core steps a team (StepTeam on the portable and the best instruction set,
+// StepRobotTeam, StepNavigation) and while the recorder records samples,
+// after a warm-up of a few steps (none for StepNavigation). Its own binary,
 // since it replaces the global operator new.
 #include <gtest/gtest.h>
 
@@ -92,18 +93,22 @@ Scenario NavigationScenario(double far_field_m) {
 
 TEST(NoAllocationPerStep, StepTeam) {
   for (double far : {0.0, 1.0}) {
-    const Scenario s = NavigationScenario(far);
-    TeamState state = MakeTeamState(s);
-    std::vector<TeamEvent> events;
-    for (int k = 0; k < 5; ++k) StepTeam(s, state, events);  // warm-up: buffers grow once
-    const long before = g_allocations.load();
-    long zone_events = 0;
-    while (state.step < s.StepCount()) {
-      StepTeam(s, state, events);
-      zone_events += static_cast<long>(events.size());
+    for (InstructionSet isa : {InstructionSet::kScalar, BestInstructionSet()}) {
+      Scenario s = NavigationScenario(far);
+      s.navigation.repulsion.instruction_set = isa;
+      TeamState state = MakeTeamState(s);
+      std::vector<TeamEvent> events;
+      for (int k = 0; k < 5; ++k) StepTeam(s, state, events);  // warm-up: buffers grow once
+      const long before = g_allocations.load();
+      long zone_events = 0;
+      while (state.step < s.StepCount()) {
+        StepTeam(s, state, events);
+        zone_events += static_cast<long>(events.size());
+      }
+      EXPECT_EQ(g_allocations.load() - before, 0)
+          << "far_field " << far << ", " << InstructionSetName(isa);
+      EXPECT_GT(zone_events, 0);  // the run did produce events without allocating
     }
-    EXPECT_EQ(g_allocations.load() - before, 0) << "far_field " << far;
-    EXPECT_GT(zone_events, 0);  // the run did produce events without allocating
   }
 }
 
@@ -112,7 +117,7 @@ TEST(NoAllocationPerStep, StepNavigation) {
     const Scenario s = NavigationScenario(far);
     TeamState state = MakeTeamState(s);
     TeamMember& m = state.members[0];
-    StepNavigation(s.navigation, m.robot_id, state.exchange, m.agent, m.centre);  // warm-up
+    // No warm-up: the plain step has no buffers, not even on its first call.
     const long before = g_allocations.load();
     for (int k = 0; k < 500; ++k)
       StepNavigation(s.navigation, m.robot_id, state.exchange, m.agent, m.centre);

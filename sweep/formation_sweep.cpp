@@ -423,6 +423,8 @@ int main(int argc, char** argv) {
         jobs > 0 ? static_cast<unsigned>(jobs) : std::max(1u, std::thread::hardware_concurrency());
     std::vector<Result> results(points.size());
     std::atomic<size_t> next{0};
+    // The team step's instruction set, chosen once here (same bits with any).
+    const InstructionSet isa = BestInstructionSet();
     const auto t0 = std::chrono::steady_clock::now();
     auto worker = [&] {
       for (size_t r; (r = next.fetch_add(1)) < points.size();) {
@@ -430,7 +432,8 @@ int main(int argc, char** argv) {
         try {
           YAML::Node doc = YAML::Clone(base);
           for (size_t i = 0; i < axes.size(); ++i) SetNumber(doc, axes[i].key, points[r][i]);
-          const Scenario s = io::ParseScenario(YAML::Dump(doc), "run " + std::to_string(r));
+          Scenario s = io::ParseScenario(YAML::Dump(doc), "run " + std::to_string(r));
+          s.navigation.repulsion.instruction_set = isa;
           out = RunOne(s);
         } catch (const std::exception& e) {
           out.ok = false;

@@ -1,4 +1,4 @@
-// SIMD sums of Eq. 3 across agents (see formation/repulsion.hpp for why the
+// SIMD sums of Eq. 3 across agents (see repulsion.hpp for why the
 // lanes give the bits of the scalar loop).
 #include "repulsion.hpp"
 
