@@ -16,6 +16,9 @@ add_compile_options(-Wall -Wextra -ffp-contract=off)
 
 option(FORMATION_BUILD_TESTS "Build the tests" ON)
 option(FORMATION_BUILD_DDS "Build the DDS transport and the nodes" ON)
+# CI (launch_scripts/run_tests.sh with FORMATION_REQUIRE_ALL=1): configure
+# fails when a test group of tests/expected_groups.txt is not built.
+option(FORMATION_REQUIRE_ALL "Fail configure when an expected test group is not built" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -48,4 +51,8 @@ if(FORMATION_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+  if(FORMATION_REQUIRE_ALL)
+    include(tests/check_groups.cmake)
+    formation_check_test_groups()
+  endif()
 endif()

@@ -5,7 +5,7 @@ target_link_libraries(formation_unit_tests PRIVATE formation_io formation_core f
 target_compile_definitions(formation_unit_tests PRIVATE
   FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
-gtest_discover_tests(formation_unit_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(formation_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/transport/CMakeLists.txt AND FORMATION_BUILD_DDS)
   add_subdirectory(transport)

@@ -12,7 +12,8 @@
 #   FUZZ_JOBS      build parallelism (default 2)
 # Exit: 0 clean, 1 a target crashed (the input is kept in
 # BUILD_DIR/artifacts/ and printed), 2 usage or build error, 77 (skip) when
-# clang or libFuzzer is not installed.
+# clang or libFuzzer is not installed (1 instead with FORMATION_REQUIRE_ALL=1,
+# tests/prerequisites.sh).
 # New inputs found by the run stay in BUILD_DIR/new/<target>/ (never in the
 # source tree); copy the interesting ones into the corpus by hand
 # (tests/fuzz/README.md).
@@ -24,7 +25,9 @@ seconds=${FUZZ_SECONDS:-3}
 targets=${FUZZ_TARGETS:-"scenario world_tick robot_output obstacles mission ready number_format"}
 jobs=${FUZZ_JOBS:-2}
 
-skip() { echo "run_fuzzers: SKIP: $*"; exit 77; }
+# shellcheck source=../prerequisites.sh
+source "$here/../prerequisites.sh"
+skip() { missing_prerequisite "run_fuzzers: $*"; }
 cxx="" cc=""
 for v in "" -14 -15 -16 -13; do
   if command -v "clang++$v" >/dev/null && command -v "clang$v" >/dev/null; then cxx=clang++$v; cc=clang$v; break; fi

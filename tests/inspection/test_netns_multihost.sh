@@ -11,12 +11,12 @@
 # sees the robots of the other hosts (wait-for, list). The lockstep
 # trajectory.csv must be byte-identical to formation_sim's (which the loopback
 # run equals too). Everything is removed on exit.
-# Skipped (exit 77) without root / CAP_NET_ADMIN / iproute2 / unshare.
+# Skipped (exit 77) without root / CAP_NET_ADMIN / iproute2 / unshare; fails
+# instead with FORMATION_REQUIRE_ALL=1 (tests/prerequisites.sh).
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
-skip() {
-  echo "SKIP: $*"
-  exit 77
-}
+# shellcheck source=../prerequisites.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../prerequisites.sh"
+skip() { missing_prerequisite "$@"; }
 scenario=$SCENARIOS/fig4_obstacle_alpha1.yaml  # 6000 steps: long enough to look at
 domain=7  # private to these namespaces: no other process can be on it
 [ "$(id -u)" -eq 0 ] || skip "needs root (CAP_NET_ADMIN) to create network namespaces"

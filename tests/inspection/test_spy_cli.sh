@@ -60,8 +60,11 @@ ok "exit 1 / 2 with a message"
 
 check "a foreign DDS application (ddsperf pub): list shows it, echo reports the type and exits 4"
 if ! command -v ddsperf >/dev/null; then
-  echo "  (ddsperf not installed: part skipped)"
-  exit 0
+  # The checks above passed, but this one cannot run: the test is a skip
+  # (or a failure with FORMATION_REQUIRE_ALL=1), never a pass.
+  # shellcheck source=../prerequisites.sh
+  source "$SRC/tests/prerequisites.sh"
+  missing_prerequisite "ddsperf (Debian: cyclonedds-tools) for the foreign-application check"
 fi
 bg "$WORK/ddsperf.log" env CYCLONEDDS_URI=file://$LOOPBACK_XML ddsperf -i "$domain" -D 20 pub 10Hz
 "$SPY" list --json --domain "$domain" --timeout 1 >"$WORK/list.json" || fail "list exited $?"

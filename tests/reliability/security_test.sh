@@ -22,7 +22,8 @@
 #                a participant.
 # Usage: security_test.sh MODE. Environment: BUILD_DIR, SOURCE_DIR (both
 # required), SECURITY_DIR (default BUILD_DIR/tests/reliability/security).
-# Exit 77 (ctest skip) without openssl or Debian's security plugins.
+# Exit 77 (ctest skip) without openssl or Debian's security plugins; a
+# failure instead with FORMATION_REQUIRE_ALL=1 (tests/prerequisites.sh).
 set -euo pipefail
 mode=${1:?usage: security_test.sh material|run|intruders|permissions}
 build=${BUILD_DIR:?BUILD_DIR must point at the build directory}
@@ -34,7 +35,9 @@ probe=$build/tests/reliability/security_probe
 loopback="file://$src/transport/config/loopback.xml"
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
-skip() { echo "SKIP: $*"; exit 77; }
+# shellcheck source=../prerequisites.sh
+source "$src/tests/prerequisites.sh"
+skip() { missing_prerequisite "$@"; }
 command -v openssl >/dev/null || skip "no openssl"
 # shellcheck source=../../launch_scripts/secure_env.sh
 . "$src/launch_scripts/secure_env.sh"

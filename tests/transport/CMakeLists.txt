@@ -23,4 +23,4 @@ include(GoogleTest)
 # under ctest -j, so two of them never share a domain by pid coincidence.
 gtest_discover_tests(formation_transport_tests
   DISCOVERY_TIMEOUT 60
-  PROPERTIES RESOURCE_LOCK formation_dds TIMEOUT 30)
+  PROPERTIES RESOURCE_LOCK formation_dds TIMEOUT 30 LABELS transport)

@@ -3,6 +3,8 @@
 // I/O errors reach the caller.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -61,7 +63,15 @@ TEST(TrajectoryWriter, WritesTheBytesOfCsvFileInOrder) {
 }
 
 TEST(TrajectoryWriter, AnIoErrorReachesTheCaller) {
-  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  if (!fs::exists("/dev/full")) {
+    // A skip on a developer's machine; with FORMATION_REQUIRE_ALL=1 (CI) every
+    // test must run (docs/testing.md).
+    const char* require_all = std::getenv("FORMATION_REQUIRE_ALL");
+    if (require_all != nullptr && std::string(require_all) == "1") {
+      FAIL() << "missing prerequisite: /dev/full";
+    }
+    GTEST_SKIP() << "missing prerequisite: /dev/full";
+  }
   bool thrown = false;
   try {
     TrajectoryWriter w("/dev/full", "header");

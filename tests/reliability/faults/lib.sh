@@ -6,10 +6,11 @@ source "$(dirname "${BASH_SOURCE[0]}")/../../integration/lib.sh"
 FAULT_SCENARIOS=$SRC/tests/reliability/faults/scenarios
 SPY=$BUILD_DIR/tools/formation_spy/formation_spy
 
-skip() {
-  echo "SKIP: $*"
-  exit 77
-}
+# skip WHAT: a missing prerequisite (tests/prerequisites.sh): exit 77, or a
+# failure with FORMATION_REQUIRE_ALL=1.
+# shellcheck source=../../prerequisites.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../../prerequisites.sh"
+skip() { missing_prerequisite "$@"; }
 
 # Extra clean-up steps (functions) run before the integration clean-up, in
 # order; the exit code of the test is kept.

@@ -1,0 +1,61 @@
+# formation_check_test_groups(): with FORMATION_REQUIRE_ALL, configure fails
+# when a test group of tests/expected_groups.txt was not built: its
+# directory was never added (FORMATION_BUILD_DDS=OFF, an `if(EXISTS ...)`
+# guard) or defines no test (a tool it needs was not built). Called at the
+# end of the top-level CMakeLists.txt, once every directory is processed.
+
+function(_formation_added_dirs dir out)
+  set(all ${dir})
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(s IN LISTS subdirs)
+    _formation_added_dirs(${s} below)
+    list(APPEND all ${below})
+  endforeach()
+  set(${out} ${all} PARENT_SCOPE)
+endfunction()
+
+function(formation_check_test_groups)
+  _formation_added_dirs(${PROJECT_SOURCE_DIR} added)
+  set(normal "")
+  foreach(d IN LISTS added)
+    cmake_path(NORMAL_PATH d)
+    string(REGEX REPLACE "/$" "" d "${d}")
+    list(APPEND normal ${d})
+  endforeach()
+  file(STRINGS ${PROJECT_SOURCE_DIR}/tests/expected_groups.txt lines REGEX "^[^#]")
+  set(missing "")
+  foreach(line IN LISTS lines)
+    string(REGEX MATCH "^([^ \t]+)[ \t]+([^ \t]+)" _ "${line}")
+    set(label ${CMAKE_MATCH_1})
+    set(dir ${CMAKE_MATCH_2})
+    if(NOT dir)
+      continue()
+    endif()
+    set(abs ${PROJECT_SOURCE_DIR}/${dir})
+    cmake_path(NORMAL_PATH abs)
+    string(REGEX REPLACE "/$" "" abs "${abs}")
+    if(NOT abs IN_LIST normal)
+      list(APPEND missing "${label} (${dir}: directory not added)")
+      continue()
+    endif()
+    get_property(tests DIRECTORY ${abs} PROPERTY TESTS)
+    get_property(discovered DIRECTORY ${abs} PROPERTY TEST_INCLUDE_FILES)
+    if(NOT tests AND NOT discovered)
+      list(APPEND missing "${label} (${dir}: defines no test)")
+    endif()
+  endforeach()
+  if(missing)
+    set(spy no)
+    if(TARGET formation_spy)
+      set(spy yes)
+    endif()
+    list(JOIN missing "\n  " text)
+    message(FATAL_ERROR
+      "FORMATION_REQUIRE_ALL: test groups of tests/expected_groups.txt not built:\n  ${text}\n"
+      "(FORMATION_BUILD_DDS=${FORMATION_BUILD_DDS}; formation_spy built: "
+      "${spy}). Configure with -DFORMATION_BUILD_DDS=ON "
+      "and every tool, or without FORMATION_REQUIRE_ALL to build a subset.")
+  endif()
+  list(LENGTH lines n)
+  message(STATUS "FORMATION_REQUIRE_ALL: all ${n} expected test groups are built")
+endfunction()
