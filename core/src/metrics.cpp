@@ -51,6 +51,112 @@ double MinObstacleClearance(std::span<const Obstacle> obstacles, std::span<const
   return clearance;
 }
 
+const char* EndStateName(EndStateKind kind) {
+  switch (kind) {
+    case EndStateKind::kPolygon:
+      return "polygon";
+    case EndStateKind::kCentreTrapped:
+      return "centre_trapped";
+    case EndStateKind::kOtherEquilibrium:
+      return "other_equilibrium";
+    case EndStateKind::kNotConverged:
+      return "not_converged";
+  }
+  return "?";
+}
+
+double RingEquilibriumRadius(const FormationParams& formation, double charge_C, int ring_size,
+                             int centre_agents) {
+  // Radial balance on one agent of a regular M-ring of radius r: the ring's
+  // other agents at chords 2 r sin(pi j / M) push it outwards with
+  // k_r q^2 / (4 r^2) sum_j csc(pi j / M), an agent at the centre with
+  // k_r q^2 / r^2; the attraction of Eq. 2 pulls it in with k_sk r (r^2 - alpha^2).
+  const double a = formation.alpha_m;
+  double csc_sum = 0.0;
+  for (int j = 1; j < ring_size; ++j) csc_sum += 1.0 / std::sin(std::numbers::pi * j / ring_size);
+  const double push = formation.k_r * charge_C * charge_C * (csc_sum / 4.0 + centre_agents);
+  if (ring_size < 1 || push <= 0.0 || formation.k_sk <= 0.0) return a;
+  // g(r) = k_sk r^3 (r^2 - alpha^2) - push: negative at alpha, increasing above it.
+  auto g = [&](double r) { return formation.k_sk * r * r * r * (r * r - a * a) - push; };
+  double lo = a, hi = std::max(2.0 * a, 1.0);
+  while (g(hi) < 0.0) hi *= 2.0;
+  for (int it = 0; it < 200 && hi - lo > 1e-14 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (g(mid) < 0.0 ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+namespace {
+
+/// Radius and angular-gap errors of the agents `ring` (indices into team)
+/// about c_m against a regular ring of radius `radius_m`.
+void MeasureRing(std::span<const PeerState> team, const std::vector<int>& ring, const Vec2& c_m,
+                 double radius_m, EndState& out) {
+  std::vector<double> angles;
+  angles.reserve(ring.size());
+  for (int k : ring) {
+    const Vec2 d = team[k].p_m - c_m;
+    out.max_ring_radius_error_m =
+        std::max(out.max_ring_radius_error_m, std::abs(d.norm() - radius_m));
+    angles.push_back(std::atan2(d.y(), d.x()));
+  }
+  const int m = static_cast<int>(angles.size());
+  if (m < 2) return;
+  std::sort(angles.begin(), angles.end());
+  const double ideal = 2.0 * std::numbers::pi / m;
+  for (int i = 0; i < m; ++i) {
+    const double gap =
+        i + 1 < m ? angles[i + 1] - angles[i] : angles[0] + 2.0 * std::numbers::pi - angles[i];
+    out.max_ring_gap_error_rad = std::max(out.max_ring_gap_error_rad, std::abs(gap - ideal));
+  }
+}
+
+}  // namespace
+
+EndState ClassifyEndState(const FormationParams& formation, double charge_C,
+                          std::span<const PeerState> team, const Vec2& c_m, const Vec2& v_c_mps,
+                          const EndStateTolerance& tolerance) {
+  EndState state;
+  const int n = static_cast<int>(team.size());
+  const double alpha = formation.alpha_m;
+  std::vector<int> at_centre, ring;
+  for (int k = 0; k < n; ++k) {
+    state.max_relative_speed_mps =
+        std::max(state.max_relative_speed_mps, (team[k].v_mps - v_c_mps).norm());
+    ((team[k].p_m - c_m).norm() <= tolerance.centre_fraction * alpha ? at_centre : ring)
+        .push_back(k);
+  }
+  const bool at_rest =
+      n > 0 && state.max_relative_speed_mps <= tolerance.rest_speed_fraction * alpha;
+  // A centre-trapped team needs exactly one agent at the centre and a ring
+  // of at least two (a regular ring's repulsion on the centre vanishes only
+  // then); otherwise the whole team is measured as one ring.
+  const bool trapped_shape = at_centre.size() == 1 && ring.size() >= 2;
+  if (!trapped_shape) {
+    ring.resize(n);
+    for (int k = 0; k < n; ++k) ring[k] = k;
+  }
+  state.ring_size = static_cast<int>(ring.size());
+  state.predicted_ring_radius_m =
+      RingEquilibriumRadius(formation, charge_C, state.ring_size, trapped_shape ? 1 : 0);
+  MeasureRing(team, ring, c_m, state.predicted_ring_radius_m, state);
+  const bool regular =
+      state.max_ring_radius_error_m <= tolerance.radius_fraction * state.predicted_ring_radius_m &&
+      state.max_ring_gap_error_rad <= tolerance.gap_rad;
+  if (at_rest && regular && trapped_shape) {
+    state.kind = EndStateKind::kCentreTrapped;
+    state.trapped_robots.push_back(team[at_centre.front()].robot_id);
+  } else if (at_rest && regular) {
+    state.kind = EndStateKind::kPolygon;
+  } else if (at_rest) {
+    state.kind = EndStateKind::kOtherEquilibrium;
+  } else {
+    state.kind = EndStateKind::kNotConverged;
+  }
+  return state;
+}
+
 void RunMetrics::Add(const NavigationModel& model, double t_s, std::span<const PeerState> team,
                      const Vec2& c_m) {
   last_shape_ = MeasureShape(model.formation, model.agent.charge_C, team, c_m, scratch_);

@@ -112,6 +112,10 @@ void RunRecorder::AddSample(long long step, std::span<const TrajectoryRow> rows,
   }
   const Vec2 c = rows.empty() ? last_centre_m_ : rows.front().centre_p_m;
   metrics_.Add(scenario_.navigation, t, team, c);
+  // The centre's velocity over the last sample (the end state is measured
+  // in the centre's frame); zero before a second sample.
+  if (samples_ > 0 && t > last_time_s_)
+    last_centre_v_mps_ = (c - last_centre_m_) / (t - last_time_s_);
   last_team_.assign(team.begin(), team.end());
   last_centre_m_ = c;
   last_time_s_ = t;
@@ -197,6 +201,20 @@ void RunRecorder::Finish(const std::string& plotter) {
       {"min_inter_robot_distance_m", finite_or_null(metrics_.min_pair_distance_m())},
       {"min_obstacle_clearance_m", finite_or_null(metrics_.min_obstacle_clearance_m())},
   };
+  if (scenario_.kind == ScenarioKind::kNavigation) {
+    // What the team settled into (docs/model.md, "End states").
+    const EndState end =
+        ClassifyEndState(scenario_.navigation.formation, scenario_.navigation.agent.charge_C,
+                         last_team_, last_centre_m_, last_centre_v_mps_);
+    doc["end_state"] = {
+        {"kind", EndStateName(end.kind)},
+        {"trapped_robots", end.trapped_robots},
+        {"ring_size", end.ring_size},
+        {"predicted_ring_radius_m", end.predicted_ring_radius_m},
+        {"max_ring_radius_error_m", end.max_ring_radius_error_m},
+        {"max_ring_gap_error_deg", end.max_ring_gap_error_rad * 180.0 / std::numbers::pi},
+        {"max_relative_speed_mps", end.max_relative_speed_mps}};
+  }
   for (const auto& [key, text] : extra_metrics_) doc[key] = nlohmann::json::parse(text);
   dir_.WriteJson("metrics.json", doc);
 

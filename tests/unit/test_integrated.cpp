@@ -100,6 +100,8 @@ struct IntegratedRun {
   double max_speed_mps = 0, max_turn_rate_radps = 0;
   double worst_batch_end_excess_m = -1e9;  ///< batch-end error minus its deadband bound
   double max_hold_end_heading_error_rad = 0;
+  int batch_end_samples = 0;  ///< robot samples the batch-end check looked at
+  int hold_end_samples = 0;   ///< robot samples the hold-end check looked at
 };
 
 IntegratedRun RunIntegrated(const Scenario& s) {
@@ -135,8 +137,10 @@ IntegratedRun RunIntegrated(const Scenario& s) {
         const double bound = 2.0 * s.tracking.rho_deadband_m + rho * s.tracking.phi_deadband_rad;
         run.worst_batch_end_excess_m =
             std::max(run.worst_batch_end_excess_m, (p - ref).norm() - bound);
+        ++run.batch_end_samples;
       }
       if (k + 1 == steps.hold) {
+        ++run.hold_end_samples;
         run.max_hold_end_heading_error_rad =
             std::max(run.max_hold_end_heading_error_rad, std::abs(m.out.tracking.theta_e_rad));
       }
@@ -151,6 +155,15 @@ TEST(Integrated, PaperScenarioMeetsItsBoundsEndToEnd) {
   const Scenario s =
       io::LoadScenario(test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml"));
   const IntegratedRun run = RunIntegrated(s);
+  // Both checks below ran, as often as the schedule implies: the hold ends
+  // once, and batches 2, 3, ... start at hold + b * batch within the run
+  // (the first batch, from rest, is not checked), each for every robot.
+  const int robots = static_cast<int>(s.robots.size());
+  const int last_batch =  // index of the last batch that starts within the run
+      static_cast<int>(std::floor((s.duration_s - s.schedule.hold_s) / s.schedule.batch_s + 1e-9));
+  ASSERT_GE(last_batch, 2);
+  EXPECT_EQ(run.hold_end_samples, robots);
+  EXPECT_EQ(run.batch_end_samples, robots * (last_batch - 1));
   // The hold aligns every robot's heading with its first navigation segment.
   EXPECT_LT(run.max_hold_end_heading_error_rad, 0.05);
   // Batch ends: every robot has caught up with its last waypoint to within

@@ -3,9 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
 #include <numbers>
 #include <random>
+#include <string>
 
 #include "formation/metrics.hpp"
 #include "formation/navigation.hpp"
@@ -40,17 +45,99 @@ Scenario FixedCentreScenario(int n, double alpha, std::mt19937& rng) {
   return s;
 }
 
+// Independent oracle of a regular polygon: the agents sorted by angle about
+// c_m are the vertices of a convex polygon; a regular M-gon of circumradius
+// R has every side 2 R sin(pi / M) and every interior angle pi (M - 2) / M.
+// Returns the largest side error (a fraction of the ideal side) and the
+// largest interior-angle error [rad]; (inf, inf) for fewer than 3 agents.
+struct PolygonDefects {
+  double side_fraction = std::numeric_limits<double>::infinity();
+  double interior_angle_rad = std::numeric_limits<double>::infinity();
+};
+PolygonDefects RegularPolygonDefects(std::vector<Vec2> p, const Vec2& c_m, double radius_m) {
+  PolygonDefects d;
+  const int m = static_cast<int>(p.size());
+  if (m < 3) return d;
+  std::sort(p.begin(), p.end(), [&](const Vec2& a, const Vec2& b) {
+    return std::atan2(a.y() - c_m.y(), a.x() - c_m.x()) <
+           std::atan2(b.y() - c_m.y(), b.x() - c_m.x());
+  });
+  const double side = 2.0 * radius_m * std::sin(std::numbers::pi / m);
+  const double interior = std::numbers::pi * (m - 2) / m;
+  d.side_fraction = d.interior_angle_rad = 0.0;
+  for (int k = 0; k < m; ++k) {
+    const Vec2& prev = p[(k + m - 1) % m];
+    const Vec2& next = p[(k + 1) % m];
+    d.side_fraction = std::max(d.side_fraction, std::abs((next - p[k]).norm() - side) / side);
+    const Vec2 a = prev - p[k], b = next - p[k];
+    const double angle = std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
+    d.interior_angle_rad = std::max(d.interior_angle_rad, std::abs(std::abs(angle) - interior));
+  }
+  return d;
+}
+
+std::vector<Vec2> Positions(std::span<const PeerState> team) {
+  std::vector<Vec2> p;
+  for (const PeerState& a : team) p.push_back(a.p_m);
+  return p;
+}
+
 // A regular N-gon about the centre, of the radius r* that solves the force
-// balance k_sk r (r^2 - alpha^2) = k_r q^2 / (4 r^2) sum csc(pi j / N).
+// balance k_sk r (r^2 - alpha^2) = k_r q^2 / (4 r^2) sum csc(pi j / N)
+// (EquilibriumRadius, checked against that balance below): side lengths and
+// interior angles (the oracle above), and MeasureShape agrees.
 void ExpectRegularPolygon(const Scenario& s, const TeamState& state, double radius_tol_fraction,
                           double gap_tol_rad) {
-  std::vector<double> scratch;
   const Vec2 c = state.members.front().centre.p_m;
+  const int n = static_cast<int>(state.exchange.size());
+  const double r_star = EquilibriumRadius(s.navigation.formation, s.navigation.agent.charge_C, n);
+  const PolygonDefects d = RegularPolygonDefects(Positions(state.exchange), c, r_star);
+  EXPECT_LE(d.side_fraction, radius_tol_fraction) << "N=" << n << " r*=" << r_star;
+  EXPECT_LE(d.interior_angle_rad, gap_tol_rad) << "N=" << n;
+  std::vector<double> scratch;
   const FormationShape shape =
       MeasureShape(s.navigation.formation, s.navigation.agent.charge_C, state.exchange, c, scratch);
   EXPECT_LE(shape.max_radius_error_m, radius_tol_fraction * shape.predicted_radius_m)
-      << "N=" << state.exchange.size() << " r*=" << shape.predicted_radius_m;
-  EXPECT_LE(shape.max_gap_error_rad, gap_tol_rad) << "N=" << state.exchange.size();
+      << "N=" << n << " r*=" << shape.predicted_radius_m;
+  EXPECT_LE(shape.max_gap_error_rad, gap_tol_rad) << "N=" << n;
+}
+
+std::vector<PeerState> RegularRing(int n, double r, const Vec2& c, double phase) {
+  std::vector<PeerState> team;
+  for (int k = 0; k < n; ++k) {
+    const double a = phase + 2.0 * std::numbers::pi * k / n;
+    team.push_back({k, c + r * Vec2(std::cos(a), std::sin(a)), Vec2::Zero()});
+  }
+  return team;
+}
+
+TEST(PolygonOracle, AcceptsRegularPolygonsAndRejectsDistortedOnes) {
+  const FormationParams f{1.0, 33.3, 111.1};
+  const Vec2 c(2.0, -1.0);
+  for (int n = 3; n <= 12; ++n) {
+    const double r = EquilibriumRadius(f, 1.0, n);
+    std::vector<double> scratch;
+    const auto regular = RegularRing(n, r, c, 0.3);
+    const PolygonDefects ok = RegularPolygonDefects(Positions(regular), c, r);
+    EXPECT_LT(ok.side_fraction, 1e-12);
+    EXPECT_LT(ok.interior_angle_rad, 1e-12);
+    // One vertex 2 % further out: both the oracle and MeasureShape see it.
+    auto out = regular;
+    out[1].p_m = c + 1.02 * (out[1].p_m - c);
+    const PolygonDefects d_out = RegularPolygonDefects(Positions(out), c, r);
+    EXPECT_GT(std::max(d_out.side_fraction, d_out.interior_angle_rad), 1e-2) << "N=" << n;
+    EXPECT_GT(MeasureShape(f, 1.0, out, c, scratch).max_radius_error_m, 1e-2 * r);
+    // One vertex 3 degrees along the circle.
+    auto along = regular;
+    along[2].p_m = c + Eigen::Rotation2Dd(3.0 * std::numbers::pi / 180.0) * (along[2].p_m - c);
+    const PolygonDefects d_along = RegularPolygonDefects(Positions(along), c, r);
+    EXPECT_GT(d_along.interior_angle_rad, 1e-2) << "N=" << n;
+    EXPECT_GT(MeasureShape(f, 1.0, along, c, scratch).max_gap_error_rad, 1e-2);
+    // The regular polygon of another radius.
+    const PolygonDefects d_r =
+        RegularPolygonDefects(Positions(RegularRing(n, 1.05 * r, c, 0.3)), c, r);
+    EXPECT_GT(d_r.side_fraction, 1e-2);
+  }
 }
 
 TEST(EquilibriumRadius, SolvesTheForceBalance) {
@@ -125,22 +212,121 @@ TEST(FormationForce, InvariantUnderRotationAndTranslation) {
   }
 }
 
-TEST(Formation, RandomTeamsConvergeToTheRegularPolygonOfThePredictedRadius) {
-  std::mt19937 rng(2024);
-  std::uniform_int_distribution<int> n_dist(3, 8);
-  std::uniform_real_distribution<double> alpha_dist(0.5, 3.0);
-  for (int trial = 0; trial < 12; ++trial) {
-    const int n = n_dist(rng);
-    const double alpha = alpha_dist(rng);
-    Scenario s = FixedCentreScenario(n, alpha, rng);
-    s.duration_s = 30.0;
-    const TeamState end = RunTeam(s);
-    SCOPED_TRACE("trial " + std::to_string(trial) + ": N=" + std::to_string(n) +
-                 " alpha=" + std::to_string(alpha));
-    ExpectRegularPolygon(s, end, 1e-3, 1e-2);
-    // The centre has no force on it: it stays where it started.
-    EXPECT_LT((end.members.front().centre.p_m - s.centre_initial.p_m).norm(), 1e-12);
+// Largest formation force (Eqs. 2-3) on any agent of `team` about c_m.
+double MaxFormationForce(const Scenario& s, std::span<const PeerState> team, const Vec2& c_m) {
+  double max_force = 0.0;
+  for (const PeerState& p : team) {
+    max_force =
+        std::max(max_force, FormationForce(s.navigation.formation, s.navigation.agent.charge_C,
+                                           p.robot_id, p.p_m, c_m, team)
+                                .norm());
   }
+  return max_force;
+}
+
+TEST(Formation, RandomTeamsEndInANamedEquilibrium) {
+  // Random starts of N = 3..12 agents, alpha = 0.3..3, from several seeds.
+  // Eqs. 2-3 have more than one stable equilibrium, so a team may end as
+  // the regular N-gon of radius r* or centre-trapped (one agent at the
+  // centre, a regular (N-1)-ring around it); ClassifyEndState must name the
+  // one it reached, and each kind is confirmed independently: no formation
+  // force left on any agent, and the polygon oracle (sides and interior
+  // angles) on the ring. "Not converged" after the run is a failure.
+  std::map<std::string, int> count;
+  for (unsigned seed : {2024u, 7u, 4242u}) {
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> n_dist(3, 12);
+    std::uniform_real_distribution<double> alpha_dist(0.3, 3.0);
+    for (int trial = 0; trial < 12; ++trial) {
+      const int n = n_dist(rng);
+      const double alpha = alpha_dist(rng);
+      Scenario s = FixedCentreScenario(n, alpha, rng);
+      // 40 s, then up to 300 s in steps of 10 s until the team is in the
+      // polygon or the trap, or has come to rest elsewhere: equilibria away
+      // from those two can take minutes to settle.
+      s.duration_s = 300.0;
+      TeamState end = MakeTeamState(s);
+      std::vector<TeamEvent> events;
+      const FormationParams& f = s.navigation.formation;
+      EndState e;
+      for (long long until = 4000; until <= s.StepCount(); until += 1000) {
+        while (end.step < until) StepTeam(s, end, events);
+        e = ClassifyEndState(f, 1.0, end.exchange, end.members.front().centre.p_m, Vec2::Zero());
+        if (e.kind == EndStateKind::kPolygon || e.kind == EndStateKind::kCentreTrapped ||
+            e.max_relative_speed_mps < 1e-9 * alpha) {
+          break;
+        }
+      }
+      SCOPED_TRACE("seed " + std::to_string(seed) + " trial " + std::to_string(trial) +
+                   ": N=" + std::to_string(n) + " alpha=" + std::to_string(alpha) + " after " +
+                   std::to_string(end.step / 100) + " s");
+      const Vec2 c = end.members.front().centre.p_m;
+      // The centre has no force on it: it stays where it started.
+      EXPECT_LT((c - s.centre_initial.p_m).norm(), 1e-12);
+      ++count[EndStateName(e.kind)];
+      // Scale of the force terms at the formation radius.
+      const double force_scale = f.k_sk * alpha * alpha * alpha;
+      double max_speed = 0.0;
+      for (const PeerState& p : end.exchange) max_speed = std::max(max_speed, p.v_mps.norm());
+      if (e.kind != EndStateKind::kPolygon) {
+        // What a team that did not end in the polygon looks like: its
+        // distances from the centre, in units of alpha.
+        std::vector<double> radii;
+        for (const PeerState& p : end.exchange) radii.push_back((p.p_m - c).norm() / alpha);
+        std::sort(radii.begin(), radii.end());
+        std::string text;
+        for (double r : radii) text += " " + std::to_string(r).substr(0, 5);
+        std::printf(
+            "[ end state  ] seed %u trial %d: N=%d alpha=%.3f after %lld s: %s, |p - c| / "
+            "alpha:%s\n",
+            seed, trial, n, alpha, end.step / 100, EndStateName(e.kind), text.c_str());
+      }
+      switch (e.kind) {
+        case EndStateKind::kPolygon:
+          ExpectRegularPolygon(s, end, 1e-3, 1e-2);
+          EXPECT_LT(MaxFormationForce(s, end.exchange, c), 1e-3 * force_scale);
+          break;
+        case EndStateKind::kCentreTrapped: {
+          ASSERT_EQ(e.trapped_robots.size(), 1u);
+          std::vector<PeerState> ring;
+          for (const PeerState& p : end.exchange) {
+            if (p.robot_id == e.trapped_robots[0]) {
+              EXPECT_LT((p.p_m - c).norm(), 1e-2 * alpha);
+            } else {
+              ring.push_back(p);
+            }
+          }
+          ASSERT_EQ(ring.size(), static_cast<size_t>(n - 1));
+          const PolygonDefects d =
+              RegularPolygonDefects(Positions(ring), c, e.predicted_ring_radius_m);
+          EXPECT_LE(d.side_fraction, 1e-3);
+          EXPECT_LE(d.interior_angle_rad, 1e-2);
+          EXPECT_LT(MaxFormationForce(s, end.exchange, c), 1e-3 * force_scale);
+          break;
+        }
+        case EndStateKind::kOtherEquilibrium:
+          // At rest, not a polygon: then it must be a true equilibrium.
+          EXPECT_LT(MaxFormationForce(s, end.exchange, c), 1e-3 * force_scale);
+          EXPECT_GT(RegularPolygonDefects(Positions(end.exchange), c, EquilibriumRadius(f, 1.0, n))
+                        .side_fraction,
+                    1e-3);
+          break;
+        case EndStateKind::kNotConverged:
+          ADD_FAILURE() << "still moving after " << s.duration_s << " s: max speed " << max_speed
+                        << " m/s";
+          break;
+      }
+      EXPECT_LT(max_speed, 1e-2 * alpha);
+    }
+  }
+  int total = 0;
+  for (const auto& [kind, k] : count) total += k;
+  EXPECT_EQ(total, 36);
+  std::printf("[ end states ] %d random teams:", total);
+  for (const char* kind : {"polygon", "centre_trapped", "other_equilibrium", "not_converged"}) {
+    std::printf(" %s %d", kind, count[kind]);
+  }
+  std::printf("\n");
 }
 
 TEST(Formation, CentreCopiesAreBitIdenticalAcrossRobots) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <span>
 #include <vector>
@@ -62,6 +63,53 @@ class RunMetrics {
   int last_team_size_ = -1;
   FormationShape last_shape_;
 };
+
+/// What a navigation team has settled into at the end of a run
+/// (docs/model.md, "End states"). Eqs. 2-3 have more than one stable
+/// equilibrium: besides the regular N-gon of radius r*, a team can end with
+/// one agent held at the centre (attraction and the ring's repulsion both
+/// vanish there) and the N-1 others on a regular ring around it.
+enum class EndStateKind : std::uint8_t {
+  kPolygon = 0,           ///< regular N-gon of radius r*, at rest about the centre
+  kCentreTrapped = 1,     ///< one agent at the centre, a regular (N-1)-gon around it
+  kOtherEquilibrium = 2,  ///< at rest about the centre, but neither of the above
+  kNotConverged = 3,      ///< still moving relative to the centre
+};
+
+/// "polygon", "centre_trapped", "other_equilibrium", "not_converged".
+const char* EndStateName(EndStateKind kind);
+
+/// Thresholds of ClassifyEndState.
+struct EndStateTolerance {
+  double radius_fraction = 0.05;         ///< ring radii within this fraction of the predicted one
+  double gap_rad = 0.17453292519943295;  ///< angular gaps within this of 2 pi / ring size [rad]
+  double centre_fraction = 0.1;          ///< an agent nearer the centre than this * alpha is at it
+  double rest_speed_fraction = 0.01;     ///< at rest: |v_k - v_c| <= this * alpha per second
+};
+
+/// The end state of a team and the measures it was decided on.
+struct EndState {
+  EndStateKind kind = EndStateKind::kNotConverged;
+  std::vector<int> trapped_robots;       ///< ids of the agents at the centre (kCentreTrapped)
+  int ring_size = 0;                     ///< agents on the ring (N, or N-1 when trapped)
+  double predicted_ring_radius_m = 0.0;  ///< force-balance radius of that ring [m]
+  double max_ring_radius_error_m = 0.0;  ///< max | |p_k - c| - predicted | over the ring [m]
+  double max_ring_gap_error_rad = 0.0;   ///< max |gap - 2 pi / ring size| over the ring [rad]
+  double max_relative_speed_mps = 0.0;   ///< max_k |v_k - v_c| over the whole team [m/s]
+};
+
+/// Radius of a regular ring of `ring_size` agents about the centre with
+/// `centre_agents` (0 or 1) agents at the centre: the root r > alpha of
+/// k_sk r^3 (r^2 - alpha^2) = k_r q^2 (1/4 sum_j csc(pi j / M) + centre_agents).
+/// With no agent at the centre this is the r* of EquilibriumRadius.
+double RingEquilibriumRadius(const FormationParams& formation, double charge_C, int ring_size,
+                             int centre_agents);
+
+/// Classifies the team's state about the centre c_m moving at v_c_mps
+/// (free of obstacles' influence: the avoidance forces are not modelled).
+EndState ClassifyEndState(const FormationParams& formation, double charge_C,
+                          std::span<const PeerState> team, const Vec2& c_m, const Vec2& v_c_mps,
+                          const EndStateTolerance& tolerance = {});
 
 /// Tracking statistics of one robot in one mode.
 struct ModeErrorStats {

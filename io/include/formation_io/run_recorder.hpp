@@ -77,6 +77,7 @@ class RunRecorder {
   std::vector<std::pair<std::string, std::string>> extra_metrics_;
   std::vector<PeerState> last_team_;
   Vec2 last_centre_m_ = Vec2::Zero();
+  Vec2 last_centre_v_mps_ = Vec2::Zero();  ///< centre's velocity over the last sample
   double last_time_s_ = 0.0;
   long long samples_ = 0;
 };

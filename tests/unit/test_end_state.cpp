@@ -1,0 +1,240 @@
+// End states of a navigation team (docs/model.md, "End states"): the
+// regular N-gon of radius r*, the centre-trapped equilibrium (one agent at
+// the centre, N-1 on a regular ring) and the classifier that names them.
+// The expected radii follow from the force balance of Eqs. 2-3, evaluated
+// here with the force law itself (FormationForce), not with the classifier.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+
+#include "formation/metrics.hpp"
+#include "formation/navigation.hpp"
+#include "test_support.hpp"
+
+namespace formation {
+namespace {
+
+FormationParams Scaled(double alpha) {
+  return {alpha, ScaledAttractionGain(alpha), ScaledRepulsionGain(alpha)};
+}
+
+// `m` agents on a regular ring of radius r about c (ids 1..m, first at angle
+// phase), plus an agent at c (id 0) if `with_centre`; all moving at v.
+std::vector<PeerState> Ring(int m, double r, const Vec2& c, double phase, bool with_centre,
+                            const Vec2& v = Vec2::Zero()) {
+  std::vector<PeerState> team;
+  if (with_centre) team.push_back({0, c, v});
+  for (int k = 0; k < m; ++k) {
+    const double a = phase + 2.0 * std::numbers::pi * k / m;
+    team.push_back({k + 1, c + r * Vec2(std::cos(a), std::sin(a)), v});
+  }
+  return team;
+}
+
+double MaxForce(const FormationParams& f, std::span<const PeerState> team, const Vec2& c) {
+  double max_force = 0.0;
+  for (const PeerState& p : team) {
+    max_force = std::max(max_force, FormationForce(f, 1.0, p.robot_id, p.p_m, c, team).norm());
+  }
+  return max_force;
+}
+
+TEST(RingEquilibriumRadius, WithoutACentreAgentIsThePolygonRadius) {
+  for (double alpha : {0.3, 1.0, 3.0}) {
+    for (int n = 2; n <= 12; ++n) {
+      EXPECT_NEAR(RingEquilibriumRadius(Scaled(alpha), 1.0, n, 0),
+                  EquilibriumRadius(Scaled(alpha), 1.0, n), 1e-12 * alpha);
+    }
+  }
+}
+
+TEST(RingEquilibriumRadius, NoNetForceOnTheCentreTrappedConfiguration) {
+  // Every agent of the ring and the one at the centre feel no force: the
+  // configuration is an equilibrium of Eqs. 2-3. The same ring at the
+  // polygon radius r*(N-1) is not (the centre agent pushes it outwards).
+  for (double alpha : {0.3, 1.0, 3.0}) {
+    const FormationParams f = Scaled(alpha);
+    for (int m = 2; m <= 11; ++m) {
+      const Vec2 c(0.7, -1.3);
+      const double r = RingEquilibriumRadius(f, 1.0, m, 1);
+      EXPECT_GT(r, EquilibriumRadius(f, 1.0, m));
+      const double scale = f.k_sk * r * (r * r - alpha * alpha);  // size of each force term
+      EXPECT_LT(MaxForce(f, Ring(m, r, c, 0.4, true), c), 1e-9 * scale) << "M=" << m;
+      EXPECT_GT(MaxForce(f, Ring(m, EquilibriumRadius(f, 1.0, m), c, 0.4, true), c), 1e-3 * scale);
+    }
+  }
+}
+
+TEST(ClassifyEndState, ARegularPolygonIsAPolygonWhereverItIsAndHoweverItMoves) {
+  for (double alpha : {0.3, 1.0, 3.0}) {
+    const FormationParams f = Scaled(alpha);
+    for (int n = 2; n <= 12; ++n) {
+      for (const Vec2& v : {Vec2(0, 0), Vec2(0.8, -0.3)}) {
+        const Vec2 c(-4.0, 2.5);
+        const auto team = Ring(n, EquilibriumRadius(f, 1.0, n), c, 0.1 * n, false, v);
+        const EndState e = ClassifyEndState(f, 1.0, team, c, v);
+        EXPECT_EQ(e.kind, EndStateKind::kPolygon) << "N=" << n << " alpha=" << alpha;
+        EXPECT_TRUE(e.trapped_robots.empty());
+        EXPECT_EQ(e.ring_size, n);
+        EXPECT_LT(e.max_ring_radius_error_m, 1e-9 * alpha);
+      }
+    }
+  }
+}
+
+TEST(ClassifyEndState, ADistortedPolygonIsNotAPolygon) {
+  const FormationParams f = Scaled(1.0);
+  const Vec2 c(0, 0);
+  for (int n = 3; n <= 12; ++n) {
+    const double r = EquilibriumRadius(f, 1.0, n);
+    // One agent 10 % further out.
+    auto team = Ring(n, r, c, 0.2, false);
+    team[1].p_m = c + 1.1 * (team[1].p_m - c);
+    EXPECT_EQ(ClassifyEndState(f, 1.0, team, c, Vec2::Zero()).kind, EndStateKind::kOtherEquilibrium)
+        << "N=" << n;
+    // One agent moved 15 degrees along the circle.
+    team = Ring(n, r, c, 0.2, false);
+    team[2].p_m = Eigen::Rotation2Dd(15.0 * std::numbers::pi / 180.0) * team[2].p_m;
+    EXPECT_EQ(ClassifyEndState(f, 1.0, team, c, Vec2::Zero()).kind, EndStateKind::kOtherEquilibrium)
+        << "N=" << n;
+    // The right shape at the wrong radius (the (N+1)-gon's).
+    team = Ring(n, EquilibriumRadius(f, 1.0, n + 3), c, 0.2, false);
+    EXPECT_NE(ClassifyEndState(f, 1.0, team, c, Vec2::Zero()).kind, EndStateKind::kPolygon);
+    // The right shape, still moving relative to the centre.
+    team = Ring(n, r, c, 0.2, false);
+    team[0].v_mps = Vec2(0.05, 0.0);
+    EXPECT_EQ(ClassifyEndState(f, 1.0, team, c, Vec2::Zero()).kind, EndStateKind::kNotConverged);
+  }
+}
+
+TEST(ClassifyEndState, NamesTheTrappedRobot) {
+  for (double alpha : {0.3, 1.0, 3.0}) {
+    const FormationParams f = Scaled(alpha);
+    for (int m = 2; m <= 11; ++m) {
+      const Vec2 c(1.0, 1.0);
+      auto team = Ring(m, RingEquilibriumRadius(f, 1.0, m, 1), c, 0.0, true);
+      team[0].robot_id = 42;
+      const EndState e = ClassifyEndState(f, 1.0, team, c, Vec2::Zero());
+      EXPECT_EQ(e.kind, EndStateKind::kCentreTrapped) << "M=" << m;
+      EXPECT_EQ(e.trapped_robots, std::vector<int>{42});
+      EXPECT_EQ(e.ring_size, m);
+      // The same ring 10 % off the trapped radius is not that equilibrium,
+      // nor is it with its first agent moved 15 degrees along it.
+      for (double factor : {0.9, 1.1}) {
+        team = Ring(m, factor * RingEquilibriumRadius(f, 1.0, m, 1), c, 0.0, true);
+        EXPECT_NE(ClassifyEndState(f, 1.0, team, c, Vec2::Zero()).kind,
+                  EndStateKind::kCentreTrapped);
+      }
+      team = Ring(m, RingEquilibriumRadius(f, 1.0, m, 1), c, 0.0, true);
+      team[1].p_m = c + Eigen::Rotation2Dd(15.0 * std::numbers::pi / 180.0) * (team[1].p_m - c);
+      EXPECT_NE(ClassifyEndState(f, 1.0, team, c, Vec2::Zero()).kind, EndStateKind::kCentreTrapped);
+    }
+  }
+}
+
+// A fixed-centre team started in the trapped configuration (robot 5 at the
+// centre, N-1 on the ring of the trapped radius), every agent moved by 1 %
+// of alpha in a different direction, run for duration_s.
+TeamState RunPerturbedTrappedStart(int n, double alpha, double duration_s) {
+  Scenario s;
+  s.name = "trapped";
+  s.navigation.formation = Scaled(alpha);
+  s.centre_initial.p_m = Vec2(1.0, -2.0);
+  s.duration_s = duration_s;
+  const double r = RingEquilibriumRadius(s.navigation.formation, 1.0, n - 1, 1);
+  for (const PeerState& p : Ring(n - 1, r, s.centre_initial.p_m, 0.3, true)) {
+    RobotSpec spec;
+    spec.id = p.robot_id + 5;
+    spec.position_m =
+        p.p_m + 0.01 * alpha * Vec2(std::cos(3.0 * p.robot_id), std::sin(5.0 * p.robot_id));
+    s.robots.push_back(spec);
+  }
+  return test::RunTeam(s);
+}
+
+// Eigenvalues (ascending) of the Jacobian d f_k / d p_j of the formation
+// forces of `team` about a fixed centre, by central differences. The forces
+// are the gradient of a potential (Eqs. 2-3: a quartic well and 1/r
+// repulsion), so the Jacobian is symmetric, and with the damping of Eq. 1 an
+// equilibrium is stable exactly when no eigenvalue is positive; the
+// rotation about the centre is a zero eigenvalue.
+Eigen::VectorXd JacobianEigenvalues(const FormationParams& f, std::vector<PeerState> team,
+                                    const Vec2& c) {
+  const int n = static_cast<int>(team.size());
+  const double h = 1e-5 * f.alpha_m;
+  Eigen::MatrixXd J(2 * n, 2 * n);
+  for (int j = 0; j < 2 * n; ++j) {
+    const double original = team[j / 2].p_m[j % 2];
+    Eigen::VectorXd plus(2 * n), minus(2 * n);
+    for (double sign : {1.0, -1.0}) {
+      team[j / 2].p_m[j % 2] = original + sign * h;
+      Eigen::VectorXd& out = sign > 0 ? plus : minus;
+      for (int k = 0; k < n; ++k) {
+        out.segment<2>(2 * k) = FormationForce(f, 1.0, team[k].robot_id, team[k].p_m, c, team);
+      }
+    }
+    team[j / 2].p_m[j % 2] = original;
+    J.col(j) = (plus - minus) / (2.0 * h);
+  }
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (J + J.transpose())).eigenvalues();
+}
+
+TEST(ClassifyEndState, ATrappedStartStaysTrappedExactlyWhereTheTrapIsStable) {
+  // The trap is an equilibrium for every N and alpha (above); whether it is
+  // stable follows from the linearisation. Where it is, a perturbed start
+  // returns to it under the real dynamics and the classifier names the
+  // trapped robot; where it is not, the team leaves it (and is not called
+  // centre-trapped).
+  int stable = 0, unstable = 0;
+  for (double alpha : {0.3, 0.5, 1.0, 3.0}) {
+    const FormationParams f = Scaled(alpha);
+    for (int n : {3, 4, 6, 9, 12}) {
+      const Vec2 c(1.0, -2.0);
+      const Eigen::VectorXd ev = JacobianEigenvalues(
+          f, Ring(n - 1, RingEquilibriumRadius(f, 1.0, n - 1, 1), c, 0.3, true), c);
+      const double tol = 1e-6 * f.k_sk * alpha * alpha;  // stiffnesses are ~ k_sk alpha^2
+      const bool is_unstable = ev[2 * n - 1] > tol;
+      const bool is_stable = ev[2 * n - 1] <= tol && ev[2 * n - 2] < -tol;  // one zero: rotation
+      if (!is_stable && !is_unstable) continue;  // marginal: the linearisation cannot tell
+      (is_stable ? stable : unstable)++;
+      const TeamState end = RunPerturbedTrappedStart(n, alpha, 40.0);
+      const Vec2 c_end = end.members.front().centre.p_m;
+      const EndState e = ClassifyEndState(f, 1.0, end.exchange, c_end, Vec2::Zero());
+      SCOPED_TRACE("N=" + std::to_string(n) + " alpha=" + std::to_string(alpha) +
+                   " largest eigenvalues " + std::to_string(ev[2 * n - 1]) + ", " +
+                   std::to_string(ev[2 * n - 2]) + " -> " + EndStateName(e.kind));
+      if (is_stable) {
+        EXPECT_EQ(e.kind, EndStateKind::kCentreTrapped);
+        EXPECT_EQ(e.trapped_robots, std::vector<int>{5});
+        EXPECT_LT((end.exchange.front().p_m - c_end).norm(), 1e-3 * alpha);
+        EXPECT_LT(e.max_ring_radius_error_m, 1e-3 * e.predicted_ring_radius_m);
+      } else {
+        EXPECT_NE(e.kind, EndStateKind::kCentreTrapped);
+        EXPECT_GT((end.exchange.front().p_m - c_end).norm(), 0.1 * alpha);
+      }
+    }
+  }
+  std::printf("[ trap       ] stable for %d, unstable for %d of the (N, alpha) tried\n", stable,
+              unstable);
+  EXPECT_GE(stable, 3);
+  EXPECT_GE(unstable, 3);
+}
+
+TEST(ClassifyEndState, AnEmptyOrMovingTeamHasNotConverged) {
+  const FormationParams f = Scaled(1.0);
+  EXPECT_EQ(ClassifyEndState(f, 1.0, {}, Vec2::Zero(), Vec2::Zero()).kind,
+            EndStateKind::kNotConverged);
+  const auto team = Ring(5, EquilibriumRadius(f, 1.0, 5), Vec2::Zero(), 0.0, false, Vec2(1, 0));
+  // At rest in the frame of a centre moving with it, moving in a fixed one.
+  EXPECT_EQ(ClassifyEndState(f, 1.0, team, Vec2::Zero(), Vec2(1, 0)).kind, EndStateKind::kPolygon);
+  EXPECT_EQ(ClassifyEndState(f, 1.0, team, Vec2::Zero(), Vec2::Zero()).kind,
+            EndStateKind::kNotConverged);
+}
+
+}  // namespace
+}  // namespace formation
