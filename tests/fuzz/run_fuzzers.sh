@@ -2,8 +2,10 @@
 # Builds the fuzz targets with clang + libFuzzer + ASan + UBSan in a CMake
 # build of their own (tests/fuzz/clang/) and fuzzes each one for a short
 # time, starting from its corpus (tests/fuzz/corpus/<target>/, plus
-# scenarios/ for the scenario target). libFuzzer first runs every corpus
-# input, so this is also the sanitized corpus regression.
+# scenarios/ for the scenario target). Before fuzzing, the corpus regression
+# runner (regress_main.cpp, as in the g++ ctest tests fuzz_corpus_*) built
+# with ASan + UBSan runs every corpus input and finding: memory errors and
+# undefined behaviour that do not crash the g++ build fail here.
 #
 # Usage: tests/fuzz/run_fuzzers.sh BUILD_DIR
 # Environment:
@@ -55,6 +57,27 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 unset CYCLONEDDS_URI  # the targets configure their own private domain
 
 failed=()
+# The corpus regression (the inputs of the ctest tests fuzz_corpus_* and
+# fuzz_finding_*) with ASan and UBSan: the g++ build of those tests catches
+# crashes only.
+for t in $targets; do
+  bin="$build/fuzz_${t}_regress"
+  [ -x "$bin" ] || { echo "run_fuzzers: no target fuzz_${t}_regress" >&2; exit 2; }
+  inputs=("$here/corpus/$t")
+  [ "$t" = scenario ] && inputs+=("$root/scenarios")
+  if "$bin" "${inputs[@]}" >"$out/$t.regress.log" 2>&1; then
+    echo "run_fuzzers: $t: corpus clean under ASan/UBSan ($(find "${inputs[@]}" -type f | wc -l) inputs)"
+  else
+    failed+=("$t (sanitized corpus regression)")
+    echo "run_fuzzers: $t: sanitized corpus regression FAILED, log $out/$t.regress.log"
+    grep -E "ERROR: (AddressSanitizer|LeakSanitizer)|runtime error|fuzz regression|#[0-9]+ 0x" "$out/$t.regress.log" | head -25 || true
+  fi
+  findings=("$here/findings/$t"/*)
+  if [ -e "${findings[0]}" ]; then
+    "$bin" --expect-finding "${findings[@]}" >"$out/$t.findings.log" 2>&1 ||
+      { failed+=("$t (findings)"); echo "run_fuzzers: $t: findings: see $out/$t.findings.log"; tail -5 "$out/$t.findings.log"; }
+  fi
+done
 for t in $targets; do
   bin="$build/fuzz_$t"
   [ -x "$bin" ] || { echo "run_fuzzers: no target $t" >&2; exit 2; }

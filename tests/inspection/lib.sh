@@ -36,6 +36,23 @@ bg() {  # bg LOGFILE COMMAND...: starts COMMAND in the background, sets BG (its 
   BG_PIDS+=("$BG")
 }
 
+# sweep_run_pids: kills (SIGKILL) every node process still running of the
+# runs this test started: the pids files run_scenario.sh writes
+# (OUT.logs/pids, OUT/logs/pids) anywhere under $WORK, each pid checked to
+# still be a node (pids are reused). A launcher that had to be SIGKILLed
+# cannot stop its nodes itself.
+sweep_run_pids() {
+  local f name pid
+  while IFS= read -r f; do
+    while read -r name pid; do
+      [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null || continue
+      tr '\0' ' ' <"/proc/$pid/cmdline" 2>/dev/null | grep -qE '(world|robot|planner)_node' || continue
+      echo "clean-up: killing stray $name (pid $pid, $f)"
+      kill -KILL "$pid" 2>/dev/null || true
+    done <"$f"
+  done < <(find "$WORK" -path '*logs/pids' -type f 2>/dev/null)
+}
+
 _cleanup() {
   local rc=$? pid
   trap - EXIT INT TERM
@@ -44,6 +61,7 @@ _cleanup() {
     for _ in $(seq 1 30); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
     kill -KILL "$pid" 2>/dev/null || true
   done
+  sweep_run_pids
   wait 2>/dev/null || true
   if declare -F extra_cleanup >/dev/null; then extra_cleanup || true; fi
   if [ $rc -eq 0 ] && [ "${KEEP_WORK:-0}" != 1 ]; then

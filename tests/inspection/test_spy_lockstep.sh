@@ -13,7 +13,9 @@
 #   - rebuild from the recording gives the run's own trajectory.csv and events.csv;
 #   - replay at rate 0 into a fresh domain while echo reads it back: the same ticks;
 #   - a fresh robot_node --id 2 driven by replay --lockstep --skip-robot 2 answers
-#     every tick with exactly the recorded outputs of robot 2.
+#     every tick with exactly the recorded outputs of robot 2 (its outputs, read
+#     by an echo, compared with the recording by cmp, and replay's own summary).
+# ROBOT2_SCENARIO: give that robot_node another scenario (to see the test fail).
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 # Fig. 4 for 200 s instead of 60: the checks against the live run (wait-for,
 # echo, list, a recorder stopped by SIGINT) take a few seconds, and the
@@ -183,11 +185,29 @@ print(f'  {len(got)} ticks echoed, identical to the recording')
 ok "replay reproduces the recorded ticks"
 
 check "a fresh robot_node --id 2 against the recorded traffic: replay --lockstep --skip-robot 2"
-bg "$WORK/robot2.log" "$BUILD_DIR/robot_node/robot_node" "$scenario" --id 2 --domain "$replay_domain" --startup-timeout 30
+# What the new robot_2 publishes, read by an echo of our own (not the
+# replay's summary): compared with the recording below, file against file.
+bg "$WORK/robot2_echo.err" sh -c "'$SPY' echo formation/robot_output --robot 2 --count $steps --domain $replay_domain --timeout 30 >'$WORK/robot2_echo.jsonl'"
+robot_echo_pid=$BG
+bg "$WORK/robot2.log" "$BUILD_DIR/robot_node/robot_node" "${ROBOT2_SCENARIO:-$scenario}" --id 2 --domain "$replay_domain" --startup-timeout 30
 robot_pid=$BG
 "$SPY" replay "$WORK/rec" --rate 0 --lockstep --skip-robot 2 --domain "$replay_domain" --linger 0.2 \
   2>"$WORK/replay_robot.err" || { cat "$WORK/replay_robot.err" "$WORK/robot2.log" >&2; fail "replay --lockstep exited $?"; }
 log "$(tail -1 "$WORK/replay_robot.err")"
+wait_pid "$robot_echo_pid" 30
+expect_rc 0 "$RC" "echo of the new robot_2's outputs"
+py "
+import json
+rec = [json.loads(l)['sample'] for l in open('$WORK/rec/formation_robot_output.jsonl') if '\"sample\"' in l]
+rec = [s for s in rec if s['robot_id'] == 2]
+got = [json.loads(l) for l in open('$WORK/robot2_echo.jsonl')]
+for g in got: g.pop('source_timestamp_ns')
+for name, samples in (('recorded', rec), ('replayed', got)):
+    with open('$WORK/robot2_' + name + '.txt', 'w') as f:
+        for s in sorted(samples, key=lambda s: s['step']): f.write(json.dumps(s, sort_keys=True) + '\n')
+" || fail "cannot read the robot_2 outputs"
+[ "$(wc -l <"$WORK/robot2_recorded.txt")" -eq "$steps" ] || fail "the recording has $(wc -l <"$WORK/robot2_recorded.txt") outputs of robot 2, expected $steps"
+same_file "$WORK/robot2_recorded.txt" "$WORK/robot2_replayed.txt" "robot_2's outputs (recorded run vs fresh robot_node under replay)"
 grep -q "$steps outputs of the skipped robots, $steps identical to the recording, 0 different" "$WORK/replay_robot.err" ||
   fail "replay --lockstep: $(cat "$WORK/replay_robot.err")"
 wait_pid "$robot_pid" 20

@@ -58,7 +58,12 @@ _cleanup() {
     for _ in $(seq 1 50); do kill -0 "$BG_PID" 2>/dev/null || break; sleep 0.1; done
     kill -KILL "$BG_PID" 2>/dev/null || true
   fi
-  for out in "${RUN_DIRS[@]}"; do
+  # Every run directory the test named, and any other run under $WORK
+  # (a launcher started by hand, e.g. a restarted node's run_scenario.sh).
+  local more
+  more=$(find "$WORK" \( -path '*.logs/pids' -o -path '*/logs/pids' \) -type f 2>/dev/null |
+    sed -e 's#\.logs/pids$##' -e 's#/logs/pids$##' | sort -u)
+  for out in "${RUN_DIRS[@]}" $more; do
     for pid in $(live_node_pids "$out"); do
       log "clean-up: killing stray node process $pid of $out"
       kill -KILL "$pid" 2>/dev/null || true
@@ -203,6 +208,20 @@ exit_of() {
 
 py() { /usr/bin/python3 -c "$@"; }
 
+# no_match FILE PATTERN WHAT: FILE exists, is readable and has no line
+# matching the extended regex PATTERN. (`grep -q P F && fail` passes when F
+# is missing: grep's exit 2 reads as "no match".)
+no_match() {
+  local file=$1 pattern=$2 what=$3 rc=0
+  [ -f "$file" ] || fail "$what: $file is missing"
+  grep -qE -- "$pattern" "$file" || rc=$?
+  case $rc in
+    0) fail "$what: $(grep -E -- "$pattern" "$file" | head -3)" ;;
+    1) ;;
+    *) fail "$what: cannot read $file (grep exit $rc)" ;;
+  esac
+}
+
 # json_get FILE EXPR: EXPR evaluated with d = the JSON document.
 json_get() { py "import json; d = json.load(open('$1')); print($2)"; }
 
@@ -218,6 +237,35 @@ s = yaml.safe_load(open('$1'))
 k = round(s['duration_s'] / s.get('sample_time_s', 0.01))
 n = len(s['robots'])
 print(1 + n * (k + 1 if s.get('kind', 'navigation') == 'navigation' else k))"
+}
+
+# rows_implied SCENARIO: trajectory lines (with the header) the scenario
+# implies, faults included: K = duration / sample time samples; a navigation
+# run has samples 0..K, the others 0..K-1; a robot that leaves at time_s
+# leaves at the first sample k with k dt >= time_s (docs/model.md, "Faults"):
+# the step from sample k to k+1 is the first without it, so its last row is
+# that of sample k (recorded before that step); every_n_steps keeps every
+# n-th sample.
+# Prints "LINES ACTIVE_AT_END SAMPLES" (SAMPLES: metrics.json's count).
+rows_implied() {
+  py "
+import math, yaml
+s = yaml.safe_load(open('$1'))
+dt = s.get('sample_time_s', 0.01)
+k = round(s['duration_s'] / dt)
+last = k if s.get('kind', 'navigation') == 'navigation' else k - 1
+every = (s.get('output') or {}).get('every_n_steps', 1)
+leave = {}
+for f in s.get('faults') or []:
+    if f.get('kind', 'leave') == 'leave':
+        step = math.ceil(f['time_s'] / dt - 1e-9)
+        leave[f['robot_id']] = min(step, leave.get(f['robot_id'], step))
+lines, active = 1, 0
+for i, r in enumerate(s['robots']):
+    end = min(last + 1, leave.get(r.get('id', i + 1), last) + 1)  # samples 0..end-1
+    lines += sum(1 for j in range(end) if j % every == 0)
+    active += r.get('id', i + 1) not in leave or leave[r.get('id', i + 1)] > last
+print(lines, active, last + 1)"
 }
 
 # no_rows_after OUT ROBOT T: robot ROBOT has no trajectory rows after T.

@@ -25,6 +25,6 @@ for bad in bad_value bad_syntax; do
   ok "message found"
   check "$bad.yaml: no run directory, no logs, nothing started"
   for d in "$out" "$out.partial" "$out.logs"; do [ ! -e "$d" ] || fail "$d exists"; done
-  grep -q "on DDS domain" "$out.out" && fail "processes were started"
+  no_match "$out.out" "on DDS domain" "processes were started"
   ok "none"
 done

@@ -17,14 +17,26 @@ check "multi-process output == single-process output (byte for byte)"
 for f in trajectory.csv events.csv obstacles.csv; do
   same_file "$WORK/sim/$f" "$WORK/mp/$f" "$f"
 done
-check "trajectory has the expected number of lines for its duration and team"
-expected=$(rows_expected "$scenario")
-if [ "$(scenario_get "$scenario" "len(s.get('faults') or [])")" -eq 0 ]; then
-  [ "$(wc -l <"$WORK/mp/trajectory.csv")" -eq "$expected" ] || fail "$(wc -l <"$WORK/mp/trajectory.csv") lines, expected $expected"
-  ok "$expected lines"
-else
-  ok "(skipped: a robot leaves during the run)"
-fi
+check "trajectory has the number of lines its duration, team and faults imply"
+read -r expected active_end samples < <(rows_implied "$scenario")
+[ "$(wc -l <"$WORK/mp/trajectory.csv")" -eq "$expected" ] || fail "$(wc -l <"$WORK/mp/trajectory.csv") lines, expected $expected"
+ok "$expected lines, $active_end robots active at the end"
+check "metrics.json: the same invariants in both runs (samples, duration, active robots, formation, end state), none lost"
+py "
+import json, sys
+sim = json.load(open('$WORK/sim/metrics.json'))
+mp = json.load(open('$WORK/mp/metrics.json'))
+bad = []
+for key in sorted(set(sim) | set(mp)):
+    if key in ('timing', 'dds'): continue  # wall clock; the transport's own counters
+    if sim.get(key) != mp.get(key): bad.append(f'{key}: sim {json.dumps(sim.get(key))[:200]} != nodes {json.dumps(mp.get(key))[:200]}')
+if mp['samples'] != $samples: bad.append(f'samples {mp[\"samples\"]}, the duration implies $samples')
+if mp['formation']['active_robots'] != $active_end: bad.append(f'active_robots {mp[\"formation\"][\"active_robots\"]}, the faults imply $active_end')
+if mp.get('dds', {}).get('lost') != []: bad.append(f'dds.lost: {mp.get(\"dds\", {}).get(\"lost\")}')
+print(f'  samples {mp[\"samples\"]}, active robots {mp[\"formation\"][\"active_robots\"]}, end state {mp.get(\"end_state\", {}).get(\"kind\")}, lost {mp.get(\"dds\", {}).get(\"lost\")}')
+if bad: print('FAIL: ' + '; '.join(bad), file=sys.stderr); sys.exit(1)
+" || fail "metrics.json invariants"
+ok "identical invariants, nobody lost"
 check "every robot and the planner exited 0"
 for n in planner $(scenario_get "$scenario" "' '.join('robot_%d' % r.get('id', i + 1) for i, r in enumerate(s['robots']))"); do
   [ "$(exit_of "$WORK/mp" "$n")" = 0 ] || fail "$n: $(grep -oE "$n: [a-z]+ \(?[0-9]+" "$WORK/mp.out")"

@@ -22,7 +22,7 @@ expect_complete "$out"
 
 check "the planner was killed before the end (SIGKILL: exit 137), every robot exited 0"
 [ "$(exit_of "$out" planner)" = 137 ] || fail "planner: exit $(exit_of "$out" planner) (killed after it had finished?)"
-grep -q "the world has finished" "$out/logs/planner.log" && fail "the planner had already seen the end of the run"
+no_match "$out/logs/planner.log" "the world has finished" "the planner had already seen the end of the run"
 for name in $(seq -f "robot_%g" 1 "$n"); do
   [ "$(exit_of "$out" "$name")" = 0 ] || fail "$name: exit $(exit_of "$out" "$name")"
 done

@@ -26,7 +26,11 @@ else
   cat "$out.out" >&2
   fail "no 'missing: robot_3'"
 fi
-grep -hE "missing: .*robot_(1|2|4)\b" "$out.out" "$world_log" && fail "a robot that was started is reported missing"
+# Both together (the world log may not exist; `grep A B && fail` would pass
+# on a missing file).
+cat "$out.out" >"$WORK/all.log"
+[ ! -f "$world_log" ] || cat "$world_log" >>"$WORK/all.log"
+no_match "$WORK/all.log" "missing: .*robot_(1|2|4)\b" "a robot that was started is reported missing"
 ok "no started robot reported missing"
 
 check "no complete run directory (absent, or status failed)"

@@ -1,4 +1,4 @@
-# Reliability and security tests (issue 7).
+# Reliability and security tests (docs/faults.md, docs/security.md).
 #   - tests/fuzz: fuzz targets, their corpus regression (g++) and a short
 #     libFuzzer run (clang), label "fuzz";
 #   - DDS Security (docs/security.md), label "security".

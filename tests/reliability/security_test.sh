@@ -201,6 +201,7 @@ case "$mode" in
     stop_intruder plain "no security:"
     stop_intruder rogue "rogue CA:   "
     for who in plain rogue; do
+      [ -s "$tmp/$who.log" ] || fail "no log of intruder $who ($tmp/$who.log)"
       grep -E -q "most matched[^;]*[=/]0*[1-9]" "$tmp/$who.log" && fail "intruder $who matched a node's endpoint"
     done
     [ "$(received plain)" -eq 0 ] || fail "a participant without security read $(received plain) samples"

@@ -56,4 +56,10 @@ foreach(t scenario world_tick robot_output obstacles mission ready number_format
   add_executable(fuzz_${t} ${FUZZ_DIR}/fuzz_${t}.cpp)
   target_link_libraries(fuzz_${t} PRIVATE fuzz_under_test)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  # The corpus regression runner of the main build (regress_main.cpp), here
+  # with ASan and UBSan: run_fuzzers.sh runs it over the corpus and the
+  # findings, so memory errors and undefined behaviour that do not crash
+  # the g++ build are caught too.
+  add_executable(fuzz_${t}_regress ${FUZZ_DIR}/fuzz_${t}.cpp ${FUZZ_DIR}/regress_main.cpp)
+  target_link_libraries(fuzz_${t}_regress PRIVATE fuzz_under_test)
 endforeach()

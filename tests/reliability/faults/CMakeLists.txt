@@ -1,4 +1,4 @@
-# Fault tests (issue 7, docs/faults.md): bash scripts that start the real
+# Fault tests (docs/faults.md): bash scripts that start the real
 # nodes through launch_scripts/run_scenario.sh and inject faults — a frozen
 # robot (SIGSTOP/SIGCONT), a restarted robot or planner, the world crashing,
 # packet loss and delay (tc netem between network namespaces) — and a

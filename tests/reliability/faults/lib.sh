@@ -23,6 +23,18 @@ _faults_cleanup() {
 }
 trap _faults_cleanup EXIT
 
+# stop_launcher PID: stops a run_scenario.sh started in the background by a
+# test (SIGTERM, 5 s, then SIGKILL); its nodes are reaped by the clean-up's
+# sweep of the pids files (RUN_DIRS).
+stop_launcher() {
+  local pid=$1
+  [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null || return 0
+  log "clean-up: stopping run_scenario.sh ($pid)"
+  kill -TERM "$pid" 2>/dev/null || true
+  for _ in $(seq 1 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+  kill -KILL "$pid" 2>/dev/null || true
+}
+
 # domain_of OUT TIMEOUT_S: the DDS domain run_scenario.sh picked for OUT
 # (it prints it once the processes are started).
 domain_of() {

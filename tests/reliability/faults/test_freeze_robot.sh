@@ -49,7 +49,7 @@ if [ "$mode" = short ]; then
   wait_run
   expect_complete "$out"
   check "nobody was lost: no robot_left event, metrics.json dds.lost empty, every process exited 0"
-  grep -q ',robot_left,' "$out/events.csv" && fail "robot_left: $(grep ',robot_left,' "$out/events.csv")"
+  no_match "$out/events.csv" ',robot_left,' "a robot_left event"
   [ "$(json_get "$out/metrics.json" "len(d['dds']['lost'])")" -eq 0 ] || fail "lost: $(json_get "$out/metrics.json" "d['dds']['lost']")"
   expect_exits "$out" 0 planner "robot_$victim" "${others[@]}"
   ok "none lost, all exit 0"

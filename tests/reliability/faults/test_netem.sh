@@ -155,7 +155,7 @@ check "the run is complete (world host exit 0)"
 [ "$RC" -eq 0 ] || { tail -20 "$WORK/run.out" "$WORK/robots_a.out" "$WORK/robots_b.out" >&2; fail "world host exited $RC"; }
 [ "$(status_of "$WORK/run")" = complete ] || fail "status $(status_of "$WORK/run")"
 ok "complete"
-grep -q ',robot_left,' "$WORK/run/events.csv" && fail "a robot was lost: $(grep ',robot_left,' "$WORK/run/events.csv")"
+no_match "$WORK/run/events.csv" ',robot_left,' "a robot was lost"
 
 if [ "$mode" = lockstep ]; then
   check "lockstep with '${netem[*]}': output == formation_sim's (byte for byte)"
@@ -170,9 +170,32 @@ else
   late=$(json_get "$WORK/run/metrics.json" "sum(r['late_samples'] for r in d['dds']['robots'])")
   per_robot=$(json_get "$WORK/run/metrics.json" "[(r['robot_id'], r['late_samples']) for r in d['dds']['robots']]")
   steps=$(scenario_get "$scenario" "round(s['duration_s'] / s['sample_time_s'])")
+  # A tick or an output lost on its way is repaired by the reliable protocol
+  # only after a heartbeat (20 ms) and a NACK round trip (2 x DELAY_MS), more
+  # than the 10 ms a sample has: each loss makes a late sample. With loss p
+  # on each of the two hops, about n * steps * (1 - (1 - p)^2) ticks miss
+  # their deadline; a quarter of that is the least the counter must show
+  # (machine load only adds late samples).
+  least=$(py "p = $loss_pct / 100; print(int(0.25 * $n * $steps * (1 - (1 - p) ** 2)))")
   [ "$late" -gt 0 ] || fail "no late samples counted under '${netem[*]}': $per_robot"
-  [ "$late" -le $((n * 2 * steps)) ] || fail "more late samples ($late) than outputs could be"
-  ok "$expected lines; late samples (robot, count): $per_robot of $steps steps each"
-  log "robot exits (real time may end a robot on the world's departure): $(grep -h -oE 'robot_[0-9]+: (exit|stopped) \(?[0-9]+' "$WORK/robots_a.out" "$WORK/robots_b.out" | tr '\n' ' ')"
+  [ "$late" -ge "$least" ] || fail "$late late samples under '${netem[*]}', fewer than the $least the loss implies: $per_robot"
+  ok "$expected lines; late samples (robot, count): $per_robot of $steps steps each (at least $least implied by the loss)"
+  check "held commands changed the trajectory: it differs from formation_sim's"
+  ! cmp -s "$WORK/sim/trajectory.csv" "$WORK/run/trajectory.csv" ||
+    fail "$late late samples, yet trajectory.csv equals formation_sim's: the world did not hold the late robots' last outputs"
+  ok "differs, as $late held samples imply"
+  check "every robot ended by itself: exit 0, or exit 1 having lost the world after its last tick"
+  for i in $(seq 1 "$n"); do
+    rout=$WORK/robots_a.out rlog=$WORK/robots_a/logs/robot_$i.log
+    [ "$i" -eq 3 ] && rout=$WORK/robots_b.out rlog=$WORK/robots_b/logs/robot_$i.log
+    [ -f "$rlog" ] || rlog=${rlog/\/logs\//.logs/}
+    code=$(exit_of "${rout%.out}" "robot_$i")
+    case $code in
+      0) ;;
+      1) grep -q "world_node lost" "$rlog" || fail "robot_$i: exit 1 without losing the world: $(tail -2 "$rlog")" ;;
+      *) fail "robot_$i: exit '$code' ($(tail -2 "$rlog" 2>/dev/null))" ;;
+    esac
+  done
+  ok "robot exits: $(grep -h -oE 'robot_[0-9]+: (exit|stopped) \(?[0-9]+' "$WORK/robots_a.out" "$WORK/robots_b.out" | tr '\n' ' ')"
 fi
 no_stray "$WORK/robots_a" "$WORK/robots_b" "$WORK/run"

@@ -9,7 +9,9 @@
 # start-up; the new planner publishes the same mission again (TRANSIENT_LOCAL:
 # formation_spy, joining late, receives it from the new planner), stays
 # until the world has finished and exits 0; the run completes and its
-# trajectory is formation_sim's, byte for byte.
+# trajectory is formation_sim's, byte for byte. The mission the new planner
+# publishes equals the one the first planner published (both read with
+# formation_spy echo).
 # Usage: test_restart_planner.sh [KILL_TIME_S]
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 kill_time=${1:-8}
@@ -21,26 +23,41 @@ n=$(scenario_get "$scenario" "len(s['robots'])")
 dt=$(scenario_get "$scenario" "s['sample_time_s']")
 
 run_sim "$scenario" "$WORK/sim"
-start_run "$scenario" "$out"
+# --pace 3: still lockstep (the same output), but slow enough (30 s simulated
+# in >= 10 s) that the first mission can be read before the kill.
+start_run "$scenario" "$out" --pace 3
 domain=$(domain_of "$out" 30)
+check "the first planner's mission (formation_spy echo, before the kill)"
+"$SPY" echo formation/mission --count 1 --timeout 10 --domain "$domain" >"$WORK/mission1.jsonl" 2>"$WORK/spy1.err" ||
+  { cat "$WORK/spy1.err" >&2; fail "no mission from the first planner on domain $domain"; }
+ok "$(wc -c <"$WORK/mission1.jsonl") bytes of JSON"
 wait_for_rows "$out" "$(py "print(1 + $n * round($kill_time / $dt))")" 60
 pid=$(pid_of "$out" planner)
 kill -9 "$pid"
 log "killed the planner (pid $pid) with SIGKILL at about $kill_time s simulated"
 kill -0 "$BG_PID" 2>/dev/null || fail "the run ended before the planner could be restarted"
 RUN_DIRS+=("$again")
-"$RUN_SCENARIO" "$scenario" --only planner --domain "$domain" --out "$again" --no-plots >"$again.out" 2>&1 &
+# RESTART_SCENARIO: start the new planner on another scenario (to see the
+# mission comparison fail).
+"$RUN_SCENARIO" "${RESTART_SCENARIO:-$scenario}" --only planner --domain "$domain" --out "$again" --no-plots >"$again.out" 2>&1 &
 again_pid=$!
+stop_again() { stop_launcher "$again_pid"; }
+EXTRA_CLEANUP+=(stop_again)
 log "restarted the planner on domain $domain (pid $again_pid)"
 
-check "the new planner publishes the mission: formation_spy, joining now, receives it"
+check "the new planner publishes the same mission: formation_spy, joining now, receives it, equal to the first planner's"
 if "$SPY" echo formation/mission --count 1 --timeout 10 --domain "$domain" >"$WORK/mission.jsonl" 2>"$WORK/spy.err"; then
   running=$(kill -0 "$BG_PID" 2>/dev/null && echo "during the run" || echo "after the run had ended")
   py "
-import json
-m = json.loads(open('$WORK/mission.jsonl').readline())
-assert 'waypoints' in m or len(m) > 2, m
-" || fail "not a mission: $(head -c 400 "$WORK/mission.jsonl")"
+import json, sys
+first = json.loads(open('$WORK/mission1.jsonl').readline())
+again = json.loads(open('$WORK/mission.jsonl').readline())
+for m in (first, again): m.pop('source_timestamp_ns', None)
+if first != again:
+    diff = sorted(k for k in set(first) | set(again) if first.get(k) != again.get(k))
+    print(f'FAIL: the new mission differs from the first planner\'s in {diff}', file=sys.stderr); sys.exit(1)
+print(f'  the same mission ({len(first)} fields) as the first planner\'s')
+" || fail "not the first planner's mission: $(head -c 400 "$WORK/mission.jsonl")"
   grep -q "mission published" "$again.logs/planner.log" || fail "the new planner did not log 'mission published'"
   ok "one mission sample ($(wc -c <"$WORK/mission.jsonl") bytes of JSON), received $running"
 else
@@ -60,7 +77,7 @@ ok "$(grep -h "the world has finished" "$again.logs/planner.log" | sed 's/^.*\] 
 
 check "the killed planner exit 137 (before the end); every robot exit 0"
 expect_exits "$out" 137 planner
-grep -q "the world has finished" "$out/logs/planner.log" && fail "the first planner had seen the end of the run"
+no_match "$out/logs/planner.log" "the world has finished" "the first planner had seen the end of the run"
 expect_exits "$out" 0 $(seq -f "robot_%g" 1 "$n")
 ok "as expected"
 check "the robots held their mission: output == formation_sim's (byte for byte)"

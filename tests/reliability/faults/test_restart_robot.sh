@@ -38,6 +38,8 @@ RUN_DIRS+=("$again")
 "$RUN_SCENARIO" "$scenario" --only "robot_$victim" --domain "$domain" --lease "$lease" --out "$again" --no-plots \
   >"$again.out" 2>&1 &
 again_pid=$!
+stop_again() { stop_launcher "$again_pid"; }
+EXTRA_CLEANUP+=(stop_again)
 log "restarted robot_$victim on domain $domain (run_scenario.sh --only robot_$victim, pid $again_pid)"
 
 check "the restarted robot's run_scenario.sh ends by itself within 15 s"

@@ -47,6 +47,13 @@ cp "$WORK/rogue/nodes/robot_3/cert.pem" "$WORK/rogue/nodes/robot_3/key.pem" "$WO
 run_mp "$scenario" "$WORK/intruded" --secure "$WORK/mixed" --startup-timeout 5
 [ "$RC" -ne 0 ] || fail "the run with a foreign robot_3 exited 0"
 [ "$(status_of "$WORK/intruded")" != complete ] || fail "a run with a foreign robot_3 is complete"
-grep -q "robot_3" "$WORK/intruded.logs/world.log" || fail "the world does not name robot_3: $(tail -3 "$WORK/intruded.logs/world.log")"
-ok "exit $RC; world: $(grep -E 'error' "$WORK/intruded.logs/world.log" | tail -1 | sed 's/^.*\] //' | cut -c1-160)"
+# As test_startup_missing_robot.sh: the world names robot_3 as the missing
+# one, and no robot that could join ("missing: robot_1, robot_2, robot_3"
+# would also contain "robot_3").
+wlog=$WORK/intruded.logs/world.log
+[ -f "$wlog" ] || wlog=$WORK/intruded/logs/world.log
+[ -f "$wlog" ] || fail "no world log of the intruded run"
+grep -qE "missing: robot_3\b" "$wlog" || fail "the world does not report robot_3 missing: $(tail -3 "$wlog")"
+no_match "$wlog" "missing: .*robot_(1|2)\b" "a robot with a valid identity is reported missing"
+ok "exit $RC; world: $(grep -E 'error' "$wlog" | tail -1 | sed 's/^.*\] //' | cut -c1-160)"
 no_stray "$WORK/secure" "$WORK/intruded"

@@ -1,5 +1,5 @@
 // rogue_publisher: a hostile participant for the hostile-input tests
-// (issue 7). It joins a run's DDS domain (the same loopback configuration as
+// (README.md, "Hostile input"). It joins a run's DDS domain (the same loopback configuration as
 // the nodes) and publishes, on every topic of the run, samples that no node
 // may use:
 //

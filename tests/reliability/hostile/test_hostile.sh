@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Hostile input on a run's DDS domain (issue 7), with rogue_publisher.
+# Hostile input on a run's DDS domain (README.md, "Hostile input"; docs/security.md), with rogue_publisher.
 #
 #   test_hostile.sh rogue: during a lockstep run the rogue publishes every
 #     kind of bad sample at a steady rate (rogue_publisher.cpp lists them).
@@ -24,9 +24,12 @@ ROGUE=${ROGUE:-$BUILD_DIR/tests/reliability/hostile/rogue_publisher}
 scenario=$IT_SCENARIOS/integrated_alpha3_obstacle_short.yaml
 ids=$(scenario_get "$scenario" "','.join(str(r['id']) for r in s['robots'])")
 ROGUE_PID=""
+# stop_rogue: SIGTERM, up to 5 s to exit, then SIGKILL (never an unbounded wait).
 stop_rogue() {
   if [ -n "$ROGUE_PID" ]; then
     kill -TERM "$ROGUE_PID" 2>/dev/null || true
+    for _ in $(seq 1 50); do kill -0 "$ROGUE_PID" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$ROGUE_PID" 2>/dev/null || true
     wait "$ROGUE_PID" 2>/dev/null || true
     ROGUE_PID=""
   fi
@@ -75,6 +78,10 @@ import glob, json, re, sys
 work, out = '$WORK', '$WORK/mp'
 rogue = json.load(open(work + '/rogue.json'))
 print(f'  rogue: {rogue[\"rounds\"]} rounds, last step seen {rogue[\"last_step_seen\"]}')
+# The rogue really ran during the run: rounds at 200 Hz for at least a
+# second, and it saw the run stepping (it aims its steps at the current one).
+if rogue['rounds'] < 200 or rogue['last_step_seen'] <= 0:
+    print(f'FAIL: the rogue did not run during the run: {rogue[\"rounds\"]} rounds, last step seen {rogue[\"last_step_seen\"]}', file=sys.stderr); sys.exit(1)
 counts = {}
 counts['world'] = json.load(open(out + '/metrics.json'))['dds']['rejections']
 for log in sorted(glob.glob(out + '/logs/robot_*.log')):
@@ -172,6 +179,29 @@ for name, s in sorted(by.items()):
 if bad: print('FAIL: ' + '; '.join(bad), file=sys.stderr); sys.exit(1)
 " || fail "memory growth under the flood"
   ok "every node's RSS bounded under the flood"
+  check "the flood reached every node: each counted samples it rejected (world metrics.json dds.rejections, robots' and planner's 'rejected samples:' at exit)"
+  py "
+import glob, json, re, sys
+out = '$WORK/mp'
+rogue = json.load(open('$WORK/rogue.json'))
+bad = []
+if rogue['rounds'] <= 0: bad.append('the rogue wrote no round')
+world = json.load(open(out + '/metrics.json'))['dds']['rejections']
+totals = {'world': sum(sum(v.values()) for v in world.values())}
+logs = sorted(glob.glob(out + '/logs/robot_*.log')) + [out + '/logs/planner.log']
+for log in logs:
+    name = log.split('/')[-1][:-4]
+    lines = [l for l in open(log) if 'rejected samples: ' in l]
+    if not lines:
+        bad.append(f'{name}: no rejected samples line at exit'); continue
+    totals[name] = sum(int(n) for n in re.findall(r' (\d+)(?:, |; |$)', lines[-1].split('rejected samples: ', 1)[1].strip()))
+n_robots = len(glob.glob(out + '/logs/robot_*.log'))
+if n_robots != len('$ids'.split(',')): bad.append(f'{n_robots} robot logs for robots $ids')
+print('  rejected samples per node:', totals)
+bad += [f'{name} counted no rejected sample' for name, n in totals.items() if n <= 0]
+if bad: print('FAIL: ' + '; '.join(bad), file=sys.stderr); sys.exit(1)
+" || fail "the flood did not reach every node"
+  ok "every node rejected and counted the flood's samples"
   ;;
 *) fail "unknown mode $mode (rogue or flood)" ;;
 esac
