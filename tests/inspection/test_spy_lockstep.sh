@@ -33,7 +33,16 @@ log "run on domain $domain, replay on domain $replay_domain"
 
 bg "$WORK/record.log" "$SPY" record "$WORK/rec" --domain "$domain" --until-done
 record_pid=$BG
-sleep 0.3  # the recorder is on the domain before the run (it records from tick 0)
+# The recorder is on the domain, its readers created, before the run starts
+# (it records from tick 0): it says so on stderr (a fixed sleep was too short
+# on a loaded machine).
+for _ in $(seq 1 200); do
+  grep -q "formation_spy record: recording" "$WORK/record.log" 2>/dev/null && break
+  kill -0 "$record_pid" 2>/dev/null || fail "record exited: $(cat "$WORK/record.log")"
+  sleep 0.05
+done
+grep -q "formation_spy record: recording" "$WORK/record.log" || fail "record did not start within 10 s"
+sleep 0.3
 bg "$WORK/run.out" "$RUN_SCENARIO" "$scenario" --out "$WORK/run" --no-plots --domain "$domain"
 run_pid=$BG
 
