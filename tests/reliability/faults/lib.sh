@@ -6,10 +6,11 @@ source "$(dirname "${BASH_SOURCE[0]}")/../../integration/lib.sh"
 FAULT_SCENARIOS=$SRC/tests/reliability/faults/scenarios
 SPY=$BUILD_DIR/tools/formation_spy/formation_spy
 
-skip() {
-  echo "SKIP: $*"
-  exit 77
-}
+# skip WHAT: a missing prerequisite (tests/prerequisites.sh): exit 77, or a
+# failure with FORMATION_REQUIRE_ALL=1.
+# shellcheck source=../../prerequisites.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../../prerequisites.sh"
+skip() { missing_prerequisite "$@"; }
 
 # Extra clean-up steps (functions) run before the integration clean-up, in
 # order; the exit code of the test is kept.
@@ -21,6 +22,18 @@ _faults_cleanup() {
   _cleanup
 }
 trap _faults_cleanup EXIT
+
+# stop_launcher PID: stops a run_scenario.sh started in the background by a
+# test (SIGTERM, 5 s, then SIGKILL); its nodes are reaped by the clean-up's
+# sweep of the pids files (RUN_DIRS).
+stop_launcher() {
+  local pid=$1
+  [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null || return 0
+  log "clean-up: stopping run_scenario.sh ($pid)"
+  kill -TERM "$pid" 2>/dev/null || true
+  for _ in $(seq 1 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+  kill -KILL "$pid" 2>/dev/null || true
+}
 
 # domain_of OUT TIMEOUT_S: the DDS domain run_scenario.sh picked for OUT
 # (it prints it once the processes are started).
