@@ -91,6 +91,21 @@ void TrackingMetrics::Add(int robot_id, const RobotState& pose, const Reference&
       std::abs(pose.omega_radps) >= kAtLimit * limits.max_turn_rate_radps) {
     r.saturated_s += dt_s;
   }
+  if (limits.actuator.kind != ActuatorKind::kUnlimited) {
+    const Eigen::Vector2d w = WheelSpeeds(limits, pose.v_mps, pose.omega_radps);
+    const double tau[2] = {out.torques.left_Nm, out.torques.right_Nm};
+    for (int wheel = 0; wheel < 2; ++wheel) {
+      const TorqueBounds b = WheelTorqueBounds(limits.actuator, w[wheel]);
+      // At the bound up to a relative 1e-9 (the controller lands on it).
+      const double tol_hi = 1e-9 * std::max(1.0, std::abs(b.hi_Nm));
+      const double tol_lo = 1e-9 * std::max(1.0, std::abs(b.lo_Nm));
+      if (tau[wheel] >= b.hi_Nm - tol_hi || tau[wheel] <= b.lo_Nm + tol_lo) {
+        r.torque_saturated_s[static_cast<size_t>(wheel)] += dt_s;
+      }
+      r.max_torque_excess_Nm =
+          std::max({r.max_torque_excess_Nm, tau[wheel] - b.hi_Nm, b.lo_Nm - tau[wheel]});
+    }
+  }
   r.max_speed_mps = std::max(r.max_speed_mps, std::abs(pose.v_mps));
   r.max_turn_rate_radps = std::max(r.max_turn_rate_radps, std::abs(pose.omega_radps));
   const double position_error = std::hypot(pose.x_m - ref.x_m, pose.y_m - ref.y_m);
@@ -100,6 +115,7 @@ void TrackingMetrics::Add(int robot_id, const RobotState& pose, const Reference&
 
 void TrackingMetrics::AddTeam(std::span<const Vec2> positions,
                               std::span<const Obstacle> obstacles) {
+  final_positions_.assign(positions.begin(), positions.end());
   for (size_t i = 0; i < positions.size(); ++i) {
     for (size_t j = i + 1; j < positions.size(); ++j) {
       min_distance_m_ = std::min(min_distance_m_, (positions[i] - positions[j]).norm());

@@ -106,6 +106,96 @@ Reference WaypointReference(const OnboardState& state, double period_s, double t
   return ref;
 }
 
+double ContinuousTimeScale(const IntegratedSchedule& schedule) {
+  return (schedule.batch_s - schedule.waypoint_period_s) / schedule.generation_s;
+}
+
+namespace {
+
+// Cubic Hermite from (p0, m0) to (p1, m1) over a segment of T seconds at
+// u in [0, 1] (tangents m in units of the segment), heading along the
+// velocity as in WaypointReference.
+Reference HermiteSegment(const Vec2& p0, const Vec2& m0, const Vec2& p1, const Vec2& m1, double T,
+                         double u, double fallback_heading_rad, double max_turn_rate_radps) {
+  const double u2 = u * u, u3 = u2 * u;
+  const Vec2 p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 +
+                 (u3 - u2) * m1;
+  const Vec2 dp = ((6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 +
+                   (3 * u2 - 2 * u) * m1) /
+                  T;
+  const Vec2 ddp =
+      ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (T * T);
+  const Vec2 dddp = (12 * p0 + 6 * m0 - 12 * p1 + 6 * m1) / (T * T * T);
+  Reference ref;
+  ref.x_m = p.x();
+  ref.y_m = p.y();
+  ref.xd_mps = dp.x();
+  ref.yd_mps = dp.y();
+  ref.xdd_mps2 = ddp.x();
+  ref.ydd_mps2 = ddp.y();
+  ref.theta_rad = fallback_heading_rad;
+  const double n = dp.squaredNorm();
+  if (n >= kMinHeadingSpeed_mps * kMinHeadingSpeed_mps) {
+    const double c = Cross(dp, ddp);
+    const double dc = Cross(dp, dddp);
+    const double dn = 2.0 * dp.dot(ddp);
+    ref.theta_rad =
+        fallback_heading_rad + WrapToPi(std::atan2(dp.y(), dp.x()) - fallback_heading_rad);
+    const double rate = c / n;
+    if (std::abs(rate) > max_turn_rate_radps) {
+      ref.thetad_radps = std::copysign(max_turn_rate_radps, rate);
+      ref.thetadd_radps2 = 0.0;
+    } else {
+      ref.thetad_radps = rate;
+      ref.thetadd_radps2 = (dc * n - c * dn) / (n * n);
+    }
+  }
+  ref.stationary = false;
+  return ref;
+}
+
+}  // namespace
+
+Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSchedule& schedule,
+                                   double sample_time_s, double tau_s, double max_turn_rate_radps) {
+  const double d = schedule.waypoint_period_s;
+  const RobotState& j = state.join_pose;
+  // Piece 1: the robot's motion at the reset, extrapolated with constant
+  // (v, omega), until waypoint 1 exists (and as long as it does not).
+  const int last = state.waypoint_count - 1;
+  if (tau_s < d || last < 1) {
+    RobotState pose = AdvancePoseExact(j, j.v_mps, j.omega_radps, std::min(tau_s, d));
+    pose.v_mps = j.v_mps;
+    pose.omega_radps = j.omega_radps;
+    Reference ref = UnicycleReference(pose, 0.0, 0.0);
+    ref.stationary = false;
+    return ref;
+  }
+  // Piece 2: Hermite through the waypoints on the stretched time base.
+  const ScheduleSteps steps = ToSteps(schedule, sample_time_s);
+  const int n_total = static_cast<int>(std::max<long long>(steps.generation / steps.waypoint, 1));
+  const double T = (schedule.batch_s - d) / n_total;
+  const double u_total = (tau_s - d) / T;
+  int i = std::min(static_cast<int>(u_total), n_total - 1);
+  double u = std::clamp(u_total - i, 0.0, 1.0);
+  if (i + 1 > last) {  // not generated yet (not with a valid schedule): wait at the last one
+    i = last - 1;
+    u = 1.0;
+  }
+  Vec2 p0, m0;
+  if (i == 0) {
+    const RobotState at_d = AdvancePoseExact(j, j.v_mps, j.omega_radps, d);
+    p0 = Vec2(at_d.x_m, at_d.y_m);
+    m0 = T * j.v_mps * Vec2(std::cos(at_d.theta_rad), std::sin(at_d.theta_rad));
+  } else {
+    p0 = state.waypoints[i].p_m;
+    m0 = d * state.waypoints[i].v_mps;  // = T * (velocity on the stretched time base)
+  }
+  const Vec2 p1 = state.waypoints[i + 1].p_m;
+  const Vec2 m1 = d * state.waypoints[i + 1].v_mps;
+  return HermiteSegment(p0, m0, p1, m1, T, u, state.reference.theta_rad, max_turn_rate_radps);
+}
+
 OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& state,
                           const OnboardInput& input) {
   const double dt = model.navigation.sample_time_s;
@@ -134,6 +224,12 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
       state.agent.p_m = Vec2(input.pose.x_m, input.pose.y_m);
       state.agent.v_mps =
           input.pose.v_mps * Vec2(std::cos(input.pose.theta_rad), std::sin(input.pose.theta_rad));
+      if (model.schedule.join == BatchJoin::kContinuous) {
+        // The agent lives on navigation time, the robot on the stretched
+        // time base: the same motion is ContinuousTimeScale times faster.
+        state.agent.v_mps *= ContinuousTimeScale(model.schedule);
+        state.join_pose = input.pose;
+      }
       state.waypoints[0] = {state.agent.p_m, state.agent.v_mps};
       state.waypoint_count = 1;
       out.batch_started = true;
@@ -155,8 +251,14 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
   // Stage 3: reference. During generation and catch-up it runs one waypoint
   // period behind the navigation layer; once past the last waypoint it stops
   // there (stationary, enabling the heading mode).
-  if ((at.phase == OnboardPhase::kGenerate || at.phase == OnboardPhase::kCatchUp) &&
-      state.waypoint_count > 0) {
+  if (model.schedule.join == BatchJoin::kContinuous) {
+    if (at.phase != OnboardPhase::kHold && state.waypoint_count > 0) {
+      state.reference =
+          ContinuousBatchReference(state, model.schedule, dt, static_cast<double>(at.j) * dt,
+                                   model.robot.max_turn_rate_radps);
+    }
+  } else if ((at.phase == OnboardPhase::kGenerate || at.phase == OnboardPhase::kCatchUp) &&
+             state.waypoint_count > 0) {
     const double tau = static_cast<double>(at.j - steps.waypoint) * dt;
     const double end =
         static_cast<double>(state.waypoint_count - 1) * model.schedule.waypoint_period_s;

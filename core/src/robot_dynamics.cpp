@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace formation {
@@ -81,6 +82,65 @@ WheelTorques TorquesForAccelerations(const RobotParams& robot, const Eigen::Vect
   return {tau.x(), tau.y()};
 }
 
+Eigen::Vector2d WheelSpeeds(const RobotParams& robot, double v_mps, double omega_radps) {
+  const double r = robot.wheel_radius_m;
+  const double b = robot.half_axle_m;
+  return {(v_mps - b * omega_radps) / r, (v_mps + b * omega_radps) / r};
+}
+
+TorqueBounds WheelTorqueBounds(const ActuatorParams& actuator, double wheel_speed_radps) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  switch (actuator.kind) {
+    case ActuatorKind::kUnlimited:
+      return {-kInf, kInf};
+    case ActuatorKind::kTorqueLimit:
+      return {-actuator.max_torque_Nm, actuator.max_torque_Nm};
+    case ActuatorKind::kDcMotor: {
+      // Full voltage either way: tau = stall (+-1 - w/w0), then the current
+      // limit |tau| <= max.
+      const double w = wheel_speed_radps / actuator.no_load_speed_radps;
+      const double m = actuator.max_torque_Nm;
+      const double lo = std::clamp(actuator.stall_torque_Nm * (-1.0 - w), -m, m);
+      const double hi = std::clamp(actuator.stall_torque_Nm * (1.0 - w), -m, m);
+      return {lo, hi};
+    }
+  }
+  return {-kInf, kInf};
+}
+
+WheelTorques SaturateTorques(const RobotParams& robot, const RobotState& state,
+                             const WheelTorques& commanded) {
+  if (robot.actuator.kind == ActuatorKind::kUnlimited) return commanded;
+  const Eigen::Vector2d w = WheelSpeeds(robot, state.v_mps, state.omega_radps);
+  const TorqueBounds left = WheelTorqueBounds(robot.actuator, w.x());
+  const TorqueBounds right = WheelTorqueBounds(robot.actuator, w.y());
+  return {std::clamp(commanded.left_Nm, left.lo_Nm, left.hi_Nm),
+          std::clamp(commanded.right_Nm, right.lo_Nm, right.hi_Nm)};
+}
+
+WheelTorques ScaleTorquesIntoLimits(const RobotParams& robot, const RobotState& state,
+                                    const WheelTorques& commanded) {
+  if (robot.actuator.kind == ActuatorKind::kUnlimited) return commanded;
+  const Eigen::Vector2d w = WheelSpeeds(robot, state.v_mps, state.omega_radps);
+  const TorqueBounds bounds[2] = {WheelTorqueBounds(robot.actuator, w.x()),
+                                  WheelTorqueBounds(robot.actuator, w.y())};
+  const double tau[2] = {commanded.left_Nm, commanded.right_Nm};
+  double k = 1.0;
+  for (int i = 0; i < 2; ++i) {
+    // Zero torque outside the range: no common factor helps, clip per wheel.
+    if (bounds[i].lo_Nm > 0.0 || bounds[i].hi_Nm < 0.0) {
+      return SaturateTorques(robot, state, commanded);
+    }
+    if (tau[i] > bounds[i].hi_Nm) k = std::min(k, bounds[i].hi_Nm / tau[i]);
+    if (tau[i] < bounds[i].lo_Nm) k = std::min(k, bounds[i].lo_Nm / tau[i]);
+  }
+  if (k >= 1.0) return commanded;
+  // k tau is inside both ranges up to rounding; the final clamp makes the
+  // bound exact so that no wheel ever exceeds it.
+  return {std::clamp(k * tau[0], bounds[0].lo_Nm, bounds[0].hi_Nm),
+          std::clamp(k * tau[1], bounds[1].lo_Nm, bounds[1].hi_Nm)};
+}
+
 RobotState SaturateVelocities(const RobotParams& robot, const RobotState& state) {
   RobotState out = state;
   out.v_mps = std::clamp(state.v_mps, -robot.max_speed_mps, robot.max_speed_mps);
@@ -108,11 +168,19 @@ RobotState StepRobot(const RobotParams& robot, const RobotState& state, const Wh
                      const WheelTorques& disturbance, double dt_s, int substeps) {
   const int n = std::max(substeps, 1);
   const double h = dt_s / n;
-  // Eq. 10: z' = H^{-1} (tau_con - tau_d), constant while the torques are held.
-  const Eigen::Vector2d z_dot = Accelerations(
-      robot, {applied.left_Nm - disturbance.left_Nm, applied.right_Nm - disturbance.right_Nm});
+  const bool limited = robot.actuator.kind != ActuatorKind::kUnlimited;
+  // Eq. 10: z' = H^{-1} (tau_con - tau_d), constant while the torques are
+  // held (unlimited actuators) or over one substep (the deliverable torque
+  // depends on the wheel speeds).
+  auto net_accelerations = [&](const RobotState& at) {
+    const WheelTorques motor = limited ? SaturateTorques(robot, at, applied) : applied;
+    return Accelerations(
+        robot, {motor.left_Nm - disturbance.left_Nm, motor.right_Nm - disturbance.right_Nm});
+  };
   RobotState s = SaturateVelocities(robot, state);
+  Eigen::Vector2d z_dot = net_accelerations(s);
   for (int i = 0; i < n; ++i) {
+    if (limited && i > 0) z_dot = net_accelerations(s);
     RobotState next = s;
     next.v_mps = s.v_mps + h * z_dot.x();
     next.omega_radps = s.omega_radps + h * z_dot.y();

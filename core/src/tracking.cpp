@@ -255,6 +255,10 @@ PolarTrajectory DesiredPolar(const TrackingParams& params, const Reference& ref)
 
 TrackingMode SelectMode(const TrackingParams& params, const RobotState& robot, const Reference& ref,
                         const TrackerState& previous) {
+  if (previous.initialised && params.mode_dwell_samples > 0 &&
+      previous.samples_in_mode < params.mode_dwell_samples) {
+    return previous.mode;
+  }
   const Vec2 dr(robot.x_m - params.origin_m.x(), robot.y_m - params.origin_m.y());
   const Vec2 dd(ref.x_m - params.origin_m.x(), ref.y_m - params.origin_m.y());
   const double rho_e = dr.norm() - dd.norm();
@@ -289,7 +293,11 @@ Eigen::Vector2d SlidingVariables(const TrackingParams& params, const RobotState&
 TrackingOutput ComputeTracking(const TrackingParams& params, const RobotParams& robot_params,
                                const RobotState& robot, const Reference& ref, TrackerState& state) {
   const TrackingMode mode = SelectMode(params, robot, ref, state);
-  if (state.initialised && mode != state.mode) ++state.mode_switches;
+  if (state.initialised && mode != state.mode) {
+    ++state.mode_switches;
+    state.samples_in_mode = 0;
+  }
+  ++state.samples_in_mode;
   state.mode = mode;
   state.initialised = true;
 
@@ -315,7 +323,10 @@ TrackingOutput ComputeTracking(const TrackingParams& params, const RobotParams& 
 
   TrackingOutput out;
   // Eq. 11: tau = H (z_d' + u) = H z'_cmd.
-  out.torques = TorquesForAccelerations(robot_params, z_dot);
+  out.torques_requested = TorquesForAccelerations(robot_params, z_dot);
+  out.torques = ScaleTorquesIntoLimits(robot_params, robot, out.torques_requested);
+  out.torque_limited = out.torques.left_Nm != out.torques_requested.left_Nm ||
+                       out.torques.right_Nm != out.torques_requested.right_Nm;
   out.mode = mode;
   out.s = f.s;
   out.rho_e_m = f.rho_e_m;

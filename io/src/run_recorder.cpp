@@ -149,6 +149,8 @@ void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
                       {"mode_switches", r.mode_switches},
                       {"peak_torque_Nm", r.peak_torque_Nm},
                       {"saturated_s", r.saturated_s},
+                      {"torque_saturated_s", {r.torque_saturated_s[0], r.torque_saturated_s[1]}},
+                      {"max_torque_excess_Nm", r.max_torque_excess_Nm},
                       {"max_speed_mps", r.max_speed_mps},
                       {"max_turn_rate_radps", r.max_turn_rate_radps},
                       {"max_batch_end_position_error_m", r.max_batch_end_error_m},
@@ -158,6 +160,24 @@ void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
       {"robots", robots},
       {"min_robot_distance_m", finite_or_null(metrics.min_robot_distance_m())},
       {"min_robot_obstacle_clearance_m", finite_or_null(metrics.min_robot_clearance_m())}};
+  // The true robots' formation at the last sample, about the last centre
+  // (the "formation" block measures the navigation agents).
+  const std::span<const Vec2> final_positions = metrics.final_positions();
+  if (!final_positions.empty()) {
+    std::vector<PeerState> robots_now;
+    for (size_t i = 0; i < final_positions.size(); ++i) {
+      robots_now.push_back({static_cast<int>(i), final_positions[i], Vec2::Zero()});
+    }
+    std::vector<double> scratch;
+    const FormationShape shape =
+        MeasureShape(scenario_.navigation.formation, scenario_.navigation.agent.charge_C,
+                     robots_now, last_centre_m_, scratch);
+    doc["robot_formation"] = {
+        {"robots", robots_now.size()},
+        {"predicted_radius_m", shape.predicted_radius_m},
+        {"max_radius_error_m", shape.max_radius_error_m},
+        {"max_gap_error_deg", shape.max_gap_error_rad * 180.0 / std::numbers::pi}};
+  }
   extra_metrics_.emplace_back("tracking", doc.dump());
 }
 

@@ -318,6 +318,17 @@ void ParseFaults(Fields& top, Scenario& s) {
   }
 }
 
+void ParseActuator(Fields f, ActuatorParams& a) {
+  a.kind = f.Choice<ActuatorKind>("kind", a.kind,
+                                  {{"unlimited", ActuatorKind::kUnlimited},
+                                   {"torque_limit", ActuatorKind::kTorqueLimit},
+                                   {"dc_motor", ActuatorKind::kDcMotor}});
+  a.max_torque_Nm = f.Double("max_torque_Nm", a.max_torque_Nm, 0.0, kBig, true);
+  a.stall_torque_Nm = f.Double("stall_torque_Nm", a.stall_torque_Nm, 0.0, kBig, true);
+  a.no_load_speed_radps = f.Double("no_load_speed_radps", a.no_load_speed_radps, 0.0, kBig, true);
+  f.Finish();
+}
+
 void ParseRobotParams(Fields f, Scenario& s) {
   RobotParams& r = s.robot;
   r.mass_kg = f.Double("mass_kg", r.mass_kg, 0.0, kBig, true);
@@ -327,6 +338,7 @@ void ParseRobotParams(Fields f, Scenario& s) {
   r.max_speed_mps = f.Double("max_speed_mps", r.max_speed_mps, 0.0, kBig, true);
   r.max_turn_rate_radps = f.Double("max_turn_rate_radps", r.max_turn_rate_radps, 0.0, kBig, true);
   s.robot_substeps = f.Int("substeps", s.robot_substeps, 1, 1000);
+  ParseActuator(f.Sub("actuator"), r.actuator);
   f.Finish();
 }
 
@@ -342,7 +354,7 @@ void ParseDisturbance(Fields f, DisturbanceParams& d) {
   f.Finish();
 }
 
-void ParseTracking(Fields f, TrackingParams& t) {
+void ParseTracking(Fields f, TrackingParams& t, double sample_time_s) {
   t.k0 = f.Double("k0", t.k0, 0.0, kBig, true);
   t.k1_per_s = f.Double("k1_per_s", t.k1_per_s, 0.0, kBig, true);
   t.k2_per_s = f.Double("k2_per_s", t.k2_per_s, 0.0, kBig, true);
@@ -369,6 +381,9 @@ void ParseTracking(Fields f, TrackingParams& t) {
   t.boundary_layer = f.Vector("boundary_layer", t.boundary_layer);
   if (t.boundary_layer.minCoeff() < 0.0)
     f.Fail(f.node()["boundary_layer"], f.Key("boundary_layer"), "widths must be >= 0");
+  const double dwell_s = f.Double("mode_dwell_s", 0.0, 0.0, 1e4);
+  t.mode_dwell_samples =
+      static_cast<int>(std::min<long long>(std::llround(dwell_s / sample_time_s), 1000000000));
   f.Finish();
 }
 
@@ -379,6 +394,13 @@ void ParseSchedule(Fields f, Scenario& s) {
   c.batch_s = f.Double("batch_s", c.batch_s, dt, 1e5);
   c.generation_s = f.Double("generation_s", c.generation_s, dt, c.batch_s);
   c.waypoint_period_s = f.Double("waypoint_period_s", c.waypoint_period_s, dt, c.generation_s);
+  c.join = f.Choice<BatchJoin>(
+      "join", c.join, {{"paper", BatchJoin::kPaper}, {"continuous", BatchJoin::kContinuous}});
+  if (c.join == BatchJoin::kContinuous && c.batch_s < c.generation_s + c.waypoint_period_s) {
+    f.Fail(f.node()["join"], f.Key("join"),
+           "continuous needs batch_s >= generation_s + waypoint_period_s (the stretched "
+           "reference may only use waypoints already generated)");
+  }
   const ScheduleSteps st = ToSteps(c, dt);
   // Only present keys are range-checked above, so a default can still be
   // shorter than a sample (waypoint_period_s = 0.1 s with sample_time_s =
@@ -463,7 +485,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
   ParseFaults(top, s);
   ParseRobotParams(top.Sub("robot"), s);
   ParseDisturbance(top.Sub("disturbance"), s.disturbance);
-  ParseTracking(top.Sub("tracking"), s.tracking);
+  ParseTracking(top.Sub("tracking"), s.tracking, s.navigation.sample_time_s);
   ParseSchedule(top.Sub("schedule"), s);
   ParseReference(top.Sub("reference"), s.reference);
   {

@@ -79,8 +79,15 @@ struct RobotTrackingStats {
   int robot_id = 0;
   std::array<ModeErrorStats, 3> by_mode{};  ///< indexed by TrackingMode
   int mode_switches = 0;
-  double peak_torque_Nm = 0.0;          ///< max |tau_L|, |tau_R|
-  double saturated_s = 0.0;             ///< time with |v| or |omega| at its limit
+  double peak_torque_Nm = 0.0;  ///< max |tau_L|, |tau_R|
+  double saturated_s = 0.0;     ///< time with |v| or |omega| at its limit
+  /// Time each wheel's torque (left, right) was at or beyond the actuator's
+  /// range at the wheel speed of the sample (always 0 without an actuator
+  /// model) [s]
+  std::array<double, 2> torque_saturated_s{};
+  /// Largest amount by which a commanded wheel torque lay outside the
+  /// actuator's range (0 when the controller respects it) [N m]
+  double max_torque_excess_Nm = 0.0;
   double max_speed_mps = 0.0;           ///< max |v| seen
   double max_turn_rate_radps = 0.0;     ///< max |omega| seen
   double max_batch_end_error_m = 0.0;   ///< max |p - p_ref| at the last sample of a batch
@@ -102,8 +109,11 @@ class TrackingMetrics {
   const std::vector<RobotTrackingStats>& robots() const { return robots_; }
   double min_robot_distance_m() const { return min_distance_m_; }
   double min_robot_clearance_m() const { return min_clearance_m_; }
+  /// Robot positions of the last AddTeam call.
+  std::span<const Vec2> final_positions() const { return final_positions_; }
 
  private:
+  std::vector<Vec2> final_positions_;
   std::vector<RobotTrackingStats> robots_;
   std::vector<int> last_mode_;
   double min_distance_m_ = std::numeric_limits<double>::infinity();

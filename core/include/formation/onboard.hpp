@@ -14,12 +14,28 @@
 
 namespace formation {
 
-/// The batch schedule of Section V (model notes 5).
+/// How the reference of a batch is built from its waypoints (docs/tracking.md,
+/// section 15).
+enum class BatchJoin : std::uint8_t {
+  /// The paper's pipeline: the waypoints are played in real time one
+  /// waypoint period behind the navigation layer, then the reference stops
+  /// at the last one until the next batch (the robot comes to rest).
+  kPaper = 0,
+  /// The reference starts from the robot's actual motion at the reset
+  /// (position, heading, speed, turn rate), extrapolates it for one
+  /// waypoint period, then passes through the batch's waypoints stretched
+  /// over the whole batch, reaching the last one at the next reset. It
+  /// never stops, and it only uses waypoints already generated.
+  kContinuous = 1,
+};
+
+/// The batch schedule of Section V.
 struct IntegratedSchedule {
   double hold_s = 20.0;            ///< reference held at the initial pose so the heading aligns [s]
   double batch_s = 3.0;            ///< length of one batch [s]
   double generation_s = 1.0;       ///< navigation runs this long at the start of each batch [s]
   double waypoint_period_s = 0.1;  ///< one waypoint every period (10 per batch) [s]
+  BatchJoin join = BatchJoin::kPaper;  ///< reference through the waypoints (paper: stop and go)
 };
 
 /// Reference trajectory of a tracking-only scenario: a unicycle that starts
@@ -80,6 +96,7 @@ struct OnboardState {
   std::array<NavWaypoint, kMaxWaypointsPerBatch + 1> waypoints{};  ///< [0] = reset state
   int waypoint_count = 0;       ///< waypoints of the current batch (incl. [0])
   Reference reference;          ///< reference of the last sample
+  RobotState join_pose;         ///< the robot's state at the last reset (continuous join)
   double heading_hold_rad = 0;  ///< heading held during the hold and catch-up
   bool initialised = false;
 };
@@ -119,5 +136,19 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
 /// for tests.
 Reference WaypointReference(const OnboardState& state, double waypoint_period_s, double tau_s,
                             double fallback_heading_rad, double max_turn_rate_radps);
+
+/// The continuous-join reference (BatchJoin::kContinuous) at time tau_s
+/// after the reset: for tau_s <= waypoint period the robot's motion at the
+/// reset (state.join_pose) extrapolated with constant (v, omega); then a
+/// cubic Hermite from that state through waypoints 1..n placed at
+/// period + i (batch - period)/n, velocities scaled to that time base,
+/// heading along the velocity with the turn rate bounded as in
+/// WaypointReference. Never stationary. Exposed for tests.
+Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSchedule& schedule,
+                                   double sample_time_s, double tau_s, double max_turn_rate_radps);
+
+/// Time scale of the continuous join: real seconds per navigation second,
+/// (batch - period) / generation.
+double ContinuousTimeScale(const IntegratedSchedule& schedule);
 
 }  // namespace formation

@@ -1,7 +1,7 @@
 // Execution layer, part 1: dynamics of a differential-drive robot (paper
-// Section IV-A, Eqs. 8-10, read as in docs/model_notes.md section 3 and
-// derived in docs/tracking.md). Plain functions of (parameters, state); no
-// allocation, no I/O.
+// Section IV-A, Eqs. 8-10, derived in docs/tracking.md) and its wheel
+// actuators (docs/tracking.md, section 14). Plain functions of (parameters,
+// state); no allocation, no I/O.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,6 +15,31 @@ namespace formation {
 // Parameters
 // ---------------------------------------------------------------------------
 
+/// What limits the torque a wheel motor can deliver (docs/tracking.md,
+/// section 14).
+enum class ActuatorKind : std::uint8_t {
+  kUnlimited = 0,    ///< any torque (the paper): tau_con is applied as commanded
+  kTorqueLimit = 1,  ///< |tau| <= max_torque_Nm on each wheel
+  kDcMotor = 2,      ///< the torque limit and the DC-motor line of each wheel
+};
+
+/// Wheel actuator of both wheels (motor + gearbox, referred to the wheel
+/// shaft). The numeric defaults are a Pioneer 3-DX class drive scaled to the
+/// paper's 5 cm wheel, as documented in docs/tracking.md, section 14; they
+/// act only when `kind` is not kUnlimited.
+struct ActuatorParams {
+  ActuatorKind kind = ActuatorKind::kUnlimited;  ///< kUnlimited: the paper's model
+  double max_torque_Nm = 1.2;         ///< |tau| bound per wheel (current/traction limit) [N m]
+  double stall_torque_Nm = 2.4;       ///< DC line: torque at zero wheel speed, full voltage [N m]
+  double no_load_speed_radps = 90.0;  ///< DC line: wheel speed at zero torque, full voltage [rad/s]
+};
+
+/// Lower and upper bound on one wheel's torque at a given wheel speed.
+struct TorqueBounds {
+  double lo_Nm = 0.0;  ///< most negative torque available [N m]
+  double hi_Nm = 0.0;  ///< most positive torque available [N m]
+};
+
 /// Differential-drive robot with its centre of mass on the wheel axle (so the
 /// Coriolis and gravity terms of Eq. 8 vanish). The paper gives no numbers;
 /// the defaults are common literature values (m = 10 kg, I = 5 kg m^2,
@@ -26,6 +51,7 @@ struct RobotParams {
   double half_axle_m = 0.5;          ///< b, half the distance between the wheels [m]
   double max_speed_mps = 4.5;        ///< |v| limit [m/s]
   double max_turn_rate_radps = 4.5;  ///< |omega| limit [rad/s]
+  ActuatorParams actuator;           ///< wheel motors (unlimited by default, as in the paper)
 };
 
 // ---------------------------------------------------------------------------
@@ -85,13 +111,39 @@ Eigen::Vector2d Accelerations(const RobotParams& robot, const WheelTorques& net)
 /// Torques tau = H z' that produce the accelerations z' = (v', omega').
 WheelTorques TorquesForAccelerations(const RobotParams& robot, const Eigen::Vector2d& z_dot);
 
+/// Wheel angular speeds (left, right) = ((v - b omega)/r_w, (v + b omega)/r_w)
+/// [rad/s].
+Eigen::Vector2d WheelSpeeds(const RobotParams& robot, double v_mps, double omega_radps);
+
+/// Torque range of one wheel turning at wheel_speed_radps. Unlimited: +-inf.
+/// Torque limit: [-max, max]. DC motor: the voltage-limited line
+/// tau in [-stall (1 + w/w0), stall (1 - w/w0)] intersected with [-max, max]
+/// (when |w| > w0 the interval is kept non-empty by the torque limit side
+/// nearest to it, so a motor driven beyond no-load speed can only brake).
+TorqueBounds WheelTorqueBounds(const ActuatorParams& actuator, double wheel_speed_radps);
+
+/// Clips each wheel's torque to its range at the wheel speeds of `state`
+/// (what the motor physically delivers).
+WheelTorques SaturateTorques(const RobotParams& robot, const RobotState& state,
+                             const WheelTorques& commanded);
+
+/// Direction-preserving version used by the controller: if the commanded
+/// torques are outside the range, both are scaled by the largest factor in
+/// [0, 1] that brings them inside, so the commanded (v', omega') keeps its
+/// direction; when zero torque is itself outside the range (a wheel beyond
+/// no-load speed) it falls back to SaturateTorques.
+WheelTorques ScaleTorquesIntoLimits(const RobotParams& robot, const RobotState& state,
+                                    const WheelTorques& commanded);
+
 /// Clamps v and omega to the limits of `robot`.
 RobotState SaturateVelocities(const RobotParams& robot, const RobotState& state);
 
 /// Advances one robot by dt_s with `applied` (tau_con) and `disturbance`
 /// (tau_d) held constant, in `substeps` equal substeps of h = dt_s/substeps.
-/// Each substep: (1) v and omega are integrated exactly (the accelerations
-/// are constant while the torques are held), (2) clamped to the limits,
+/// Each substep: (0) with an actuator model, the commanded torque is clipped
+/// to what each wheel can deliver at the substep's wheel speeds
+/// (SaturateTorques), (1) v and omega are integrated exactly (the
+/// accelerations are constant over the substep), (2) clamped to the limits,
 /// (3) the pose follows the exact unicycle arc for the mean (v, omega) of the
 /// substep. Step (3) keeps the non-holonomic constraint (Eq. 9)
 /// -x' sin(theta) + y' cos(theta) = 0 exactly; the scheme is second-order

@@ -1,6 +1,6 @@
 // Execution layer, part 2: sliding-mode trajectory tracking in polar
-// coordinates (paper Section IV-B, Eqs. 11-14, read as in
-// docs/model_notes.md section 4). The law is derived in docs/tracking.md;
+// coordinates (paper Section IV-B, Eqs. 11-14). The law is derived in
+// docs/tracking.md;
 // every departure from the printed equations is listed there. Plain
 // functions of (parameters, state); no allocation, no I/O.
 #pragma once
@@ -83,6 +83,11 @@ struct TrackingParams {
   /// cycle, the smallest such phi_i gives a one-sample (deadbeat) landing
   /// (docs/tracking.md, section 9) [units of s].
   Vec2 boundary_layer = Vec2::Zero();
+  /// Dwell: after a mode change the new mode is kept for at least this many
+  /// samples before SelectMode may pick another one (0: the paper, a mode
+  /// can change at every sample). The scenario key is tracking.mode_dwell_s,
+  /// rounded to samples [samples].
+  int mode_dwell_samples = 0;
 };
 
 // ---------------------------------------------------------------------------
@@ -152,21 +157,26 @@ enum class TrackingMode : std::uint8_t {
 /// What the tracker remembers between samples.
 struct TrackerState {
   TrackingMode mode = TrackingMode::kForward;
-  int mode_switches = 0;     ///< number of mode changes since the start
-  bool initialised = false;  ///< false until the first ComputeTracking call
+  int mode_switches = 0;          ///< number of mode changes since the start
+  bool initialised = false;       ///< false until the first ComputeTracking call
+  long long samples_in_mode = 0;  ///< samples since the last mode change (dwell)
 };
 
 /// Paper's mode logic: heading (Eq. 14) when |rho_e| < rho_deadband,
 /// |phi_e| < phi_deadband and the reference is stationary; else reverse
 /// (Eq. 13) if cos(theta - TravelHeading) < 0, else forward (Eq. 12); for a
 /// reference driving forwards that is the paper's cos(theta_e) < 0.
-/// `previous` adds the latch for stationary references and the optional
-/// hysteresis.
+/// `previous` adds the latch for stationary references, the optional
+/// hysteresis and the optional dwell (mode_dwell_samples).
 TrackingMode SelectMode(const TrackingParams& params, const RobotState& robot, const Reference& ref,
                         const TrackerState& previous);
 
 struct TrackingOutput {
-  WheelTorques torques;                         ///< tau_con = H z'_cmd (Eq. 11)
+  /// tau_con = H z'_cmd (Eq. 11); with an actuator model, scaled into the
+  /// wheels' torque range (ScaleTorquesIntoLimits)
+  WheelTorques torques;
+  WheelTorques torques_requested;               ///< H z'_cmd before any actuator limit
+  bool torque_limited = false;                  ///< torques != torques_requested
   TrackingMode mode = TrackingMode::kForward;   ///< mode used for this sample
   Eigen::Vector2d s = Eigen::Vector2d::Zero();  ///< sliding variables of `mode`
   double s_theta = 0.0;                         ///< s_theta = theta_e' + k3 theta_e [rad/s]
@@ -194,7 +204,10 @@ Eigen::Vector2d SlidingVariables(const TrackingParams& params, const RobotState&
 /// One sample of the tracker: selects the mode, then the computed torque
 /// tau = H z'_cmd with z'_cmd = A^{-1}(-Q s - P sgn(s) - b), so that
 /// s' = -Q s - P sgn(s) holds for the undisturbed model (docs/tracking.md).
-/// Updates `state` (mode, switch count).
+/// With an actuator model in `robot_params` the torque is scaled into what
+/// the wheels can deliver at the robot's present wheel speeds, keeping the
+/// direction of z'_cmd (docs/tracking.md, section 14). Updates `state`
+/// (mode, switch count, dwell).
 TrackingOutput ComputeTracking(const TrackingParams& params, const RobotParams& robot_params,
                                const RobotState& robot, const Reference& ref, TrackerState& state);
 
