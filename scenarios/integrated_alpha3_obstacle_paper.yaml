@@ -8,8 +8,12 @@ description: >
   with half sides (3, 3) and r_a = 3 m. The centre force is the Fig. 4
   force scaled by alpha, (6, 6) N. Gains 100 / 1000 as in [7].
   This file runs the scheme as printed (no agent speed limit, f^FC frozen
-  at entry) for comparison with integrated_alpha3_obstacle.yaml: robots
-  lag and cut into the obstacle.
+  at entry, k_OA = 1, stop-and-go batches, unlimited wheel torque) for
+  comparison with integrated_alpha3_obstacle.yaml. What happens is not a
+  stall: agents reach the obstacle's boundary, where the 1/r^3 avoidance
+  field (clamped only at r = 0.02 m) throws them off at thousands of m/s,
+  and the robots, lagging their agents, cut into the obstacle (clearance
+  about -1.3 m).
 kind: integrated
 duration_s: 180.0
 sample_time_s: 0.01

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace formation {
 
@@ -139,8 +140,16 @@ Reference HermiteSegment(const Vec2& p0, const Vec2& m0, const Vec2& p1, const V
     const double c = Cross(dp, ddp);
     const double dc = Cross(dp, dddp);
     const double dn = 2.0 * dp.dot(ddp);
-    ref.theta_rad =
-        fallback_heading_rad + WrapToPi(std::atan2(dp.y(), dp.x()) - fallback_heading_rad);
+    // The heading is the direction of travel or its opposite, whichever is
+    // nearer the previous heading: where the path doubles back (its speed
+    // passes through zero) the reference drives backwards instead of
+    // turning on the spot (TravelHeading then points along the path). The
+    // rates (x'y'' - y'x'')/|v|^2 are the same for both.
+    double delta = WrapToPi(std::atan2(dp.y(), dp.x()) - fallback_heading_rad);
+    if (std::abs(delta) > 0.5 * std::numbers::pi) {
+      delta = WrapToPi(delta + std::numbers::pi);
+    }
+    ref.theta_rad = fallback_heading_rad + delta;
     const double rate = c / n;
     if (std::abs(rate) > max_turn_rate_radps) {
       ref.thetad_radps = std::copysign(max_turn_rate_radps, rate);

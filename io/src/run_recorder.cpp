@@ -160,18 +160,24 @@ void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
       {"robots", robots},
       {"min_robot_distance_m", finite_or_null(metrics.min_robot_distance_m())},
       {"min_robot_obstacle_clearance_m", finite_or_null(metrics.min_robot_clearance_m())}};
-  // The true robots' formation at the last sample, about the last centre
-  // (the "formation" block measures the navigation agents).
+  // The true robots' formation at the last sample (the "formation" block
+  // measures the navigation agents).
   const std::span<const Vec2> final_positions = metrics.final_positions();
   if (!final_positions.empty()) {
     std::vector<PeerState> robots_now;
     for (size_t i = 0; i < final_positions.size(); ++i) {
       robots_now.push_back({static_cast<int>(i), final_positions[i], Vec2::Zero()});
     }
+    // About the robots' own centroid: the navigation layer (and its centre)
+    // runs up to a batch ahead of the robots, and the centroid of a regular
+    // polygon is its centre.
+    Vec2 centroid = Vec2::Zero();
+    for (const Vec2& p : final_positions) centroid += p;
+    centroid /= static_cast<double>(final_positions.size());
     std::vector<double> scratch;
     const FormationShape shape =
         MeasureShape(scenario_.navigation.formation, scenario_.navigation.agent.charge_C,
-                     robots_now, last_centre_m_, scratch);
+                     robots_now, centroid, scratch);
     doc["robot_formation"] = {
         {"robots", robots_now.size()},
         {"predicted_radius_m", shape.predicted_radius_m},

@@ -154,8 +154,11 @@ TEST(Integrated, PaperScenarioMeetsItsBoundsEndToEnd) {
   // The hold aligns every robot's heading with its first navigation segment.
   EXPECT_LT(run.max_hold_end_heading_error_rad, 0.05);
   // Batch ends: every robot has caught up with its last waypoint to within
-  // what the tracker's deadbands allow.
-  EXPECT_LE(run.worst_batch_end_excess_m, 0.0);
+  // what the tracker's deadbands allow. This holds for the stop-and-go
+  // batches only (the reference stands still for the last 2 s); with the
+  // continuous join the reference never stops, and test_actuators.cpp
+  // checks that pipeline's join instead.
+  if (s.schedule.join == BatchJoin::kPaper) EXPECT_LE(run.worst_batch_end_excess_m, 0.0);
   // The real robots never enter the obstacle and respect their limits.
   EXPECT_GT(run.min_robot_clearance_m, 0.0);
   EXPECT_LE(run.max_speed_mps, s.robot.max_speed_mps + 1e-12);
