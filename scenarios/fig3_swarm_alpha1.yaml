@@ -2,8 +2,10 @@ name: fig3_swarm_alpha1
 description: >
   Paper Fig. 3: swarming at alpha = 1 m. The centre starts at (1, 1) and is
   driven by f_y = 4 sin(x_cv). The paper does not give f_x for alpha = 1; we
-  use 8/3 N, which keeps the ratio f_x / f_y-amplitude of the alpha = 3 case
-  (8 / 24). The paper gives no malfunction time ("midway"): robot 4 leaves at
+  use 8/3 N. This is a free choice: it does NOT keep the alpha = 3 ratio
+  f_x / f_y-amplitude (8 / 24 = 1/3 would give 4/3 N here; 8/3 N gives 2/3),
+  and the shape of the path (how many sine periods per metre of advance)
+  depends on it. The paper gives no malfunction time ("midway"): robot 4 leaves at
   half the duration, 7.5 s, and the other three re-form a triangle
   (r* = 1.341 m).
 kind: navigation

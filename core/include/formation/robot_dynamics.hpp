@@ -24,9 +24,10 @@ enum class ActuatorKind : std::uint8_t {
 };
 
 /// Wheel actuator of both wheels (motor + gearbox, referred to the wheel
-/// shaft). The numeric defaults are a Pioneer 3-DX class drive scaled to the
-/// paper's 5 cm wheel, as documented in docs/tracking.md, section 14; they
-/// act only when `kind` is not kUnlimited.
+/// shaft). The numeric defaults are derived for the paper's robot (traction
+/// limit, no-load speed = the |v| limit), not taken from a data sheet
+/// (docs/tracking.md, section 14); they act only when `kind` is not
+/// kUnlimited.
 struct ActuatorParams {
   ActuatorKind kind = ActuatorKind::kUnlimited;  ///< kUnlimited: the paper's model
   double max_torque_Nm = 1.2;         ///< |tau| bound per wheel (current/traction limit) [N m]
