@@ -108,7 +108,7 @@ Reference WaypointReference(const OnboardState& state, double period_s, double t
 }
 
 double ContinuousTimeScale(const IntegratedSchedule& schedule) {
-  return (schedule.batch_s - schedule.waypoint_period_s) / schedule.generation_s;
+  return schedule.batch_s / schedule.generation_s;
 }
 
 namespace {
@@ -180,29 +180,35 @@ Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSc
     ref.stationary = false;
     return ref;
   }
-  // Piece 2: Hermite through the waypoints on the stretched time base.
+  // Piece 2: Hermite through the waypoints on the stretched time base,
+  // waypoint i at i T (T = S d): segment 0 runs from the extrapolated state
+  // at d to waypoint 1 at T, segment i >= 1 from waypoint i to i + 1.
   const ScheduleSteps steps = ToSteps(schedule, sample_time_s);
   const int n_total = static_cast<int>(std::max<long long>(steps.generation / steps.waypoint, 1));
-  const double T = (schedule.batch_s - d) / n_total;
-  const double u_total = (tau_s - d) / T;
-  int i = std::min(static_cast<int>(u_total), n_total - 1);
-  double u = std::clamp(u_total - i, 0.0, 1.0);
+  const double T = schedule.batch_s / n_total;
+  int i = std::min(static_cast<int>(tau_s / T), n_total - 1);
+  const double start = i == 0 ? d : i * T;
+  const double length = i == 0 ? T - d : T;
+  double u = std::clamp((tau_s - start) / length, 0.0, 1.0);
   if (i + 1 > last) {  // not generated yet (not with a valid schedule): wait at the last one
     i = last - 1;
     u = 1.0;
   }
+  // Tangents in units of the segment: length times the velocity on the
+  // stretched time base (the agents' velocity divided by S = T / d).
+  const double to_real = length / T;  // (length / T) * d v_nav = length * v_nav / S
   Vec2 p0, m0;
   if (i == 0) {
     const RobotState at_d = AdvancePoseExact(j, j.v_mps, j.omega_radps, d);
     p0 = Vec2(at_d.x_m, at_d.y_m);
-    m0 = T * j.v_mps * Vec2(std::cos(at_d.theta_rad), std::sin(at_d.theta_rad));
+    m0 = length * j.v_mps * Vec2(std::cos(at_d.theta_rad), std::sin(at_d.theta_rad));
   } else {
     p0 = state.waypoints[i].p_m;
-    m0 = d * state.waypoints[i].v_mps;  // = T * (velocity on the stretched time base)
+    m0 = to_real * d * state.waypoints[i].v_mps;
   }
   const Vec2 p1 = state.waypoints[i + 1].p_m;
-  const Vec2 m1 = d * state.waypoints[i + 1].v_mps;
-  return HermiteSegment(p0, m0, p1, m1, T, u, state.reference.theta_rad, max_turn_rate_radps);
+  const Vec2 m1 = to_real * d * state.waypoints[i + 1].v_mps;
+  return HermiteSegment(p0, m0, p1, m1, length, u, state.reference.theta_rad, max_turn_rate_radps);
 }
 
 OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& state,

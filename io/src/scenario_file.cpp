@@ -396,10 +396,10 @@ void ParseSchedule(Fields f, Scenario& s) {
   c.waypoint_period_s = f.Double("waypoint_period_s", c.waypoint_period_s, dt, c.generation_s);
   c.join = f.Choice<BatchJoin>(
       "join", c.join, {{"paper", BatchJoin::kPaper}, {"continuous", BatchJoin::kContinuous}});
-  if (c.join == BatchJoin::kContinuous && c.batch_s < c.generation_s + c.waypoint_period_s) {
+  if (c.join == BatchJoin::kContinuous && c.batch_s < 2.0 * c.generation_s) {
     f.Fail(f.node()["join"], f.Key("join"),
-           "continuous needs batch_s >= generation_s + waypoint_period_s (the stretched "
-           "reference may only use waypoints already generated)");
+           "continuous needs batch_s >= 2 generation_s (the stretched reference may only use "
+           "waypoints already generated)");
   }
   const ScheduleSteps st = ToSteps(c, dt);
   // Only present keys are range-checked above, so a default can still be

@@ -205,9 +205,9 @@ TEST(ContinuousJoin, StartsFromTheRobotAndIsC1AtEveryKnot) {
   EXPECT_DOUBLE_EQ(r0.thetad_radps, 0.2);
   EXPECT_FALSE(r0.stationary);
   const double d = sch.waypoint_period_s;
-  const double T = (sch.batch_s - d) / 10.0;
+  const double T = sch.batch_s / 10.0;  // waypoint i at i T
   std::vector<double> knots{d};
-  for (int i = 1; i < 10; ++i) knots.push_back(d + i * T);
+  for (int i = 1; i < 10; ++i) knots.push_back(i * T);
   const double e = 1e-7;
   for (double t : knots) {
     const Reference a = ContinuousBatchReference(st, sch, dt, t - e, max_rate);
@@ -218,8 +218,11 @@ TEST(ContinuousJoin, StartsFromTheRobotAndIsC1AtEveryKnot) {
     EXPECT_NEAR(a.yd_mps, b.yd_mps, 1e-4) << t;
     EXPECT_NEAR(WrapToPi(a.theta_rad - b.theta_rad), 0.0, 1e-4) << t;
   }
-  // The reference reaches the last waypoint at the end of the batch, with
-  // its velocity on the stretched time base.
+  // It passes waypoint 3 at 3 T and reaches the last one at the end of the
+  // batch, with the velocity on the stretched time base.
+  const Reference w3 = ContinuousBatchReference(st, sch, dt, 3 * T, max_rate);
+  EXPECT_NEAR(w3.x_m, st.waypoints[3].p_m.x(), 1e-12);
+  EXPECT_NEAR(w3.yd_mps, st.waypoints[3].v_mps.y() / ContinuousTimeScale(sch), 1e-9);
   const Reference end = ContinuousBatchReference(st, sch, dt, sch.batch_s, max_rate);
   EXPECT_NEAR(end.x_m, st.waypoints[10].p_m.x(), 1e-12);
   EXPECT_NEAR(end.y_m, st.waypoints[10].p_m.y(), 1e-12);
@@ -316,11 +319,11 @@ TEST(RepairedIntegrated, MeetsItsTargetsInMetricsJson) {
 }
 
 // NOT MET (disabled so that it is listed, not hidden): the wheels of the
-// repaired scenario sit at their torque limit for 6-11 % of the run, not
-// < 1 %. The time is spent in the first batches, while the formation forms,
-// and in the obstacle passage, where the navigation agents jitter at the
-// edge of the influence zone for several seconds and the tracker follows
-// that jitter (docs/paper_vs_repaired.md).
+// repaired scenario sit at their torque limit for 4-15 % of the run, not
+// < 1 %: while the formation forms, in the obstacle passage (the agents
+// jitter at the edge of the influence zone for several seconds and the
+// reference follows them) and briefly after batch joins
+// (docs/tracking.md, section 15).
 TEST(RepairedIntegrated, DISABLED_WheelTorqueAtItsLimitLessThanOnePercent) {
   const std::string path = test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml");
   const Scenario s = io::LoadScenario(path);

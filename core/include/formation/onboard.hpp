@@ -25,7 +25,8 @@ enum class BatchJoin : std::uint8_t {
   /// (position, heading, speed, turn rate), extrapolates it for one
   /// waypoint period, then passes through the batch's waypoints stretched
   /// over the whole batch, reaching the last one at the next reset. It
-  /// never stops, and it only uses waypoints already generated.
+  /// never stops, and it only uses waypoints already generated (needs
+  /// batch_s >= 2 generation_s).
   kContinuous = 1,
 };
 
@@ -138,17 +139,20 @@ Reference WaypointReference(const OnboardState& state, double waypoint_period_s,
                             double fallback_heading_rad, double max_turn_rate_radps);
 
 /// The continuous-join reference (BatchJoin::kContinuous) at time tau_s
-/// after the reset: for tau_s <= waypoint period the robot's motion at the
-/// reset (state.join_pose) extrapolated with constant (v, omega); then a
-/// cubic Hermite from that state through waypoints 1..n placed at
-/// period + i (batch - period)/n, velocities scaled to that time base,
-/// heading along the velocity with the turn rate bounded as in
+/// after the reset. Navigation time is stretched by S = batch / generation,
+/// so waypoint i is reached at i T, T = S waypoint_period, and the last one
+/// at the next reset. For tau_s < waypoint period (waypoint 1 does not
+/// exist yet) the reference is the robot's motion at the reset
+/// (state.join_pose) extrapolated with constant (v, omega); from there a
+/// cubic Hermite runs to waypoint 1 at T and on through the waypoints,
+/// velocities divided by S, heading along the velocity (or its opposite
+/// where the path doubles back) with the turn rate bounded as in
 /// WaypointReference. Never stationary. Exposed for tests.
 Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSchedule& schedule,
                                    double sample_time_s, double tau_s, double max_turn_rate_radps);
 
 /// Time scale of the continuous join: real seconds per navigation second,
-/// (batch - period) / generation.
+/// S = batch / generation.
 double ContinuousTimeScale(const IntegratedSchedule& schedule);
 
 }  // namespace formation
