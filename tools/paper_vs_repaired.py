@@ -1,0 +1,561 @@
+#!/usr/bin/python3
+"""Writes docs/paper_vs_repaired.md: the scheme as printed against the
+repaired one, from real runs of formation_sim and formation_sweep.
+
+    tools/paper_vs_repaired.py [--build build] [--work runs/paper_vs_repaired]
+
+For Fig. 3 (swarming), Fig. 4 (obstacle, alpha = 1) and Figs. 7-9 (the
+integrated system, alpha = 3) it runs the scenario as printed, then the
+printed scenario with each repair switched on alone (an ablation), then
+all repairs; one metrics table per figure; then formation_sweep grids over
+k_OA and tau (and k_p) at alpha = 1 and alpha = 3. Plots go to
+docs/img/pvr_*.png and are embedded. Every number in the page is read from
+the runs' metrics.json, trajectory.csv, events.csv and results.csv.
+Needs python3-yaml, python3-numpy, python3-matplotlib. A few minutes on two
+cores.
+"""
+
+import argparse
+import copy
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import yaml
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+import plotlib  # noqa: E402
+
+
+def load(name):
+    with open(os.path.join(ROOT, "scenarios", name + ".yaml"), encoding="utf-8") as f:
+        return yaml.safe_load(f)
+
+
+def put(doc, key, value):
+    d = doc
+    keys = key.split(".")
+    for k in keys[:-1]:
+        d = d.setdefault(k, {})
+    d[keys[-1]] = value
+
+
+class Runner:
+    def __init__(self, build, work):
+        self.sim = os.path.join(build, "sim", "formation_sim")
+        self.sweep = os.path.join(build, "sweep", "formation_sweep")
+        for exe in (self.sim, self.sweep):
+            if not os.access(exe, os.X_OK):
+                sys.exit(f"paper_vs_repaired: {exe} not found: build formation_sim and formation_sweep")
+        self.work = work
+        os.makedirs(work, exist_ok=True)
+
+    def scenario_file(self, tag, doc):
+        path = os.path.join(self.work, tag + ".yaml")
+        doc = copy.deepcopy(doc)
+        doc["name"] = tag
+        with open(path, "w", encoding="utf-8") as f:
+            yaml.safe_dump(doc, f, sort_keys=False)
+        return path
+
+    def run(self, tag, doc):
+        out = os.path.join(self.work, tag)
+        subprocess.run([self.sim, self.scenario_file(tag, doc), "--out", out, "--no-plots",
+                        "--quiet"], check=True)
+        return Run(out)
+
+    def grid(self, tag, doc, grids, sets=()):
+        out = os.path.join(self.work, "sweep_" + tag)
+        cmd = [self.sweep, self.scenario_file("base_" + tag, doc), "--out", out, "--no-plot"]
+        for g in grids:
+            cmd += ["--grid", g]
+        for s in sets:
+            cmd += ["--set", s]
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        with open(os.path.join(out, "results.csv"), newline="", encoding="utf-8") as f:
+            return list(csv.DictReader(f))
+
+
+class Run:
+    """What the tables need from one run directory."""
+
+    def __init__(self, d):
+        self.dir = d
+        with open(os.path.join(d, "metrics.json"), encoding="utf-8") as f:
+            self.m = json.load(f)
+        self.traj = plotlib.read_trajectory(os.path.join(d, "trajectory.csv"))
+        self.events = []
+        with open(os.path.join(d, "events.csv"), newline="", encoding="utf-8") as f:
+            self.events = list(csv.DictReader(f))
+        self.obstacles = plotlib.read_obstacles_csv(os.path.join(d, "obstacles.csv"))
+
+    def col(self, name):
+        return np.asarray(self.traj[name], dtype=float)
+
+    def last_zone_left_s(self):
+        ts = [float(e["time_s"]) for e in self.events if e["event"] == "zone_left"]
+        return max(ts) if ts else None
+
+    def converged_s(self):
+        return self.m["formation"].get("converged_since_s")
+
+    def diverged_s(self):
+        """First time at which a pose or agent state is not finite, or None."""
+        bad = ~(np.isfinite(self.col("x_m")) & np.isfinite(self.col("nav_x_m")))
+        return float(self.col("time_s")[bad][0]) if bad.any() else None
+
+    def reform_s(self):
+        """Time from the last time an agent left a zone to the time from which
+        the formation stayed converged (0 if it converged before that and
+        stayed so); None if it never converged to the end."""
+        c = self.converged_s()
+        if c is None:
+            return None
+        left = self.last_zone_left_s()
+        return max(0.0, c - left) if left is not None else c
+
+    def max_agent_speed(self):
+        return float(np.nanmax(np.hypot(self.col("nav_vx_mps"), self.col("nav_vy_mps"))))
+
+    def robot_shape(self):
+        f = self.m.get("tracking", {}).get("robot_formation", {})
+        r = f.get("predicted_radius_m")
+        return (f["max_radius_error_m"] / r if r else None), f.get("max_gap_error_deg")
+
+    def tracking_rms(self, after_s):
+        t = self.col("time_s")
+        keep = t >= after_s
+        e = np.hypot(self.col("x_m") - self.col("ref_x_m"), self.col("y_m") - self.col("ref_y_m"))
+        th = np.angle(np.exp(1j * (self.col("theta_rad") - self.col("ref_theta_rad"))))
+        ok = keep & np.isfinite(e) & np.isfinite(th)
+        return float(np.sqrt(np.mean(e[ok] ** 2))), float(np.sqrt(np.mean(th[ok] ** 2)))
+
+
+def fmt(x, nd=2, none="—"):
+    if x is None:
+        return none
+    if isinstance(x, float) and not math.isfinite(x):
+        return none
+    if abs(x) >= 1e4:
+        return f"{x:.3g}"
+    return f"{x:.{nd}f}"
+
+
+# ---------------------------------------------------------------------------
+# Variants
+# ---------------------------------------------------------------------------
+
+# Figs. 7-9: the repairs of integrated_alpha3_obstacle.yaml, each applied
+# alone to integrated_alpha3_obstacle_paper.yaml.
+INTEGRATED_REPAIRS = [
+    # (name, keys switched on, the same keys as the printed scheme has them)
+    ("agent speed limit 1.5 m/s", {"agent.max_speed_mps": 1.5}, {"agent.max_speed_mps": 0.0}),
+    ("entry force (B + k_d) p'", {"avoidance.entry_force": "damping"},
+     {"avoidance.entry_force": "formation"}),
+    ("k_OA = alpha^3 = 27", {"avoidance.k_oa": 27.0}, {"avoidance.k_oa": 1.0}),
+    ("continuous batch join", {"schedule.join": "continuous"}, {"schedule.join": "paper"}),
+    ("mode dwell 2 s + hysteresis 0.5",
+     {"tracking.mode_dwell_s": 2.0, "tracking.direction_hysteresis": 0.5},
+     {"tracking.mode_dwell_s": 0.0, "tracking.direction_hysteresis": 0.0}),
+    ("boundary layer (0.02, 0.012)", {"tracking.boundary_layer": [0.02, 0.012]},
+     {"tracking.boundary_layer": [0.0, 0.0]}),
+    ("wheel actuators (dc_motor)", {"robot.actuator": {"kind": "dc_motor"}},
+     {"robot.actuator": {"kind": "unlimited"}}),
+]
+
+FIG4_REPAIRS = [
+    ("agent speed limit 1.5 m/s", {"agent.max_speed_mps": 1.5}),
+    ("entry force (B + k_d) p'", {"avoidance.entry_force": "damping"}),
+    ("tau = 1 1/m", {"avoidance.tau_per_m": 1.0}),
+]
+
+
+def integrated_row(name, r, hold_s, limited):
+    t = r.m["tracking"]
+    robots = t["robots"]
+    rms_p, rms_th = r.tracking_rms(hold_s)
+    tsat = max(max(x["torque_saturated_s"]) for x in robots)
+    shape_r, shape_deg = r.robot_shape()
+    row = [
+        name,
+        fmt(t["min_robot_obstacle_clearance_m"]),
+        fmt(r.m["min_obstacle_clearance_m"]),
+        str(max(x["mode_switches"] for x in robots)),
+        fmt(max(x["peak_torque_Nm"] for x in robots), 1),
+        fmt(tsat, 1) if limited else "—",
+        fmt(max(x["saturated_s"] for x in robots), 1),
+        fmt(r.max_agent_speed(), 1),
+    ]
+    div = r.diverged_s()
+    if div is not None:  # the metrics of a non-finite state mean nothing
+        row += [f"state not finite from {div:.2f} s", "—", "—"]
+    else:
+        row += [fmt(r.converged_s(), 1, "never"), fmt(r.reform_s(), 1, "—"),
+                (fmt(100 * shape_r, 1) + " / " + fmt(shape_deg, 1)) if shape_r is not None
+                else "—"]
+    row += [
+        fmt(rms_p, 3),
+        fmt(rms_th, 3),
+    ]
+    return row
+
+
+INTEGRATED_HEADER = ["variant", "robot clearance [m]", "agent clearance [m]",
+                     "mode switches (max)", "peak torque [N m]", "torque at limit (max wheel) [s]",
+                     "abs(v), abs(omega) at limit (max) [s]", "max agent speed [m/s]",
+                     "converged since [s]", "re-form after the zone [s]",
+                     "robots' final shape: radius error [% r*] / gap error [deg]",
+                     "RMS position error [m]", "RMS heading error [rad]"]
+
+
+def table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------------
+# Plots
+# ---------------------------------------------------------------------------
+
+def plot_paths(runs, titles, path, robots=True, suptitle=""):
+    fig, axes = plt.subplots(1, len(runs), figsize=(5.2 * len(runs), 5.0), squeeze=False)
+    for ax, r, title in zip(axes[0], runs, titles):
+        ids = np.asarray(r.traj["robot_id"], dtype=int)
+        xk, yk = ("x_m", "y_m") if robots else ("nav_x_m", "nav_y_m")
+        x, y = r.col(xk), r.col(yk)
+        plotlib.draw_obstacles(ax, r.obstacles, label=False)
+        xs, ys = [], []
+        for rid in sorted(set(ids.tolist())):
+            sel = ids == rid
+            # Clip thrown-off agents so that the frame stays readable.
+            xx, yy = x[sel], y[sel]
+            ok = (np.abs(xx) < 1e3) & (np.abs(yy) < 1e3)
+            ax.plot(xx[ok], yy[ok], linewidth=1.0, label=f"robot {rid}")
+            xs.append(xx[ok])
+            ys.append(yy[ok])
+        xs, ys = np.concatenate(xs), np.concatenate(ys)
+        lo = np.percentile(np.c_[xs, ys], 0.5, axis=0)
+        hi = np.percentile(np.c_[xs, ys], 99.5, axis=0)
+        pad = 0.08 * max(hi - lo)
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_aspect("equal")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.grid(True, alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    if suptitle:
+        fig.suptitle(suptitle, fontsize=10)
+    fig.tight_layout()
+    plotlib.save_atomically(fig, path, 110)
+    plt.close(fig)
+
+
+def plot_torque(runs, titles, path, limit_Nm):
+    fig, axes = plt.subplots(len(runs), 1, figsize=(9, 2.2 * len(runs)), sharex=True,
+                             squeeze=False)
+    for ax, r, title in zip(axes[:, 0], runs, titles):
+        ids = np.asarray(r.traj["robot_id"], dtype=int)
+        t = r.col("time_s")
+        tau = np.maximum(np.abs(r.col("tau_left_Nm")), np.abs(r.col("tau_right_Nm")))
+        for rid in sorted(set(ids.tolist())):
+            sel = ids == rid
+            ax.plot(t[sel], tau[sel], linewidth=0.6, label=f"robot {rid}")
+        ax.axhline(limit_Nm, color="k", linestyle="--", linewidth=0.8, label="actuator limit")
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_ylim(bottom=0.0)
+        ax.set_ylabel("max |tau| [N m]")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, alpha=0.3)
+    axes[-1][0].set_xlabel("t [s]")
+    axes[0][0].legend(fontsize=7, ncol=5)
+    fig.tight_layout()
+    plotlib.save_atomically(fig, path, 110)
+    plt.close(fig)
+
+
+def plot_grid(rows, xkey, ykey, path, title):
+    xs = sorted({float(r[xkey]) for r in rows})
+    ys = sorted({float(r[ykey]) for r in rows})
+    clear = np.full((len(ys), len(xs)), np.nan)
+    conv = np.full((len(ys), len(xs)), np.nan)
+    for r in rows:
+        i, j = ys.index(float(r[ykey])), xs.index(float(r[xkey]))
+        if r.get("min_robot_clearance_m"):
+            c = r["min_robot_clearance_m"]
+        else:
+            c = r["min_obstacle_clearance_m"]
+        clear[i, j] = float(c) if c not in ("", None) else np.nan
+        conv[i, j] = float(r["converged_since_s"]) if r["converged_since_s"] else np.nan
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, data, label, cmap in ((axes[0], clear, "min clearance [m]", "RdYlGn"),
+                                  (axes[1], conv, "converged since [s] (blank: never)", "viridis_r")):
+        im = ax.imshow(data, origin="lower", aspect="auto", cmap=cmap)
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+        ax.set_xlabel(xkey)
+        ax.set_ylabel(ykey)
+        for i in range(len(ys)):
+            for j in range(len(xs)):
+                v = data[i, j]
+                ax.text(j, i, "—" if not np.isfinite(v) else f"{v:.2f}" if abs(v) < 100 else f"{v:.0f}",
+                        ha="center", va="center", fontsize=7)
+        fig.colorbar(im, ax=ax, label=label)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    plotlib.save_atomically(fig, path, 110)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
+    ap.add_argument("--work", default=os.path.join(ROOT, "runs", "paper_vs_repaired"),
+                    help="where the runs go")
+    ap.add_argument("--doc", default=os.path.join(ROOT, "docs", "paper_vs_repaired.md"))
+    args = ap.parse_args()
+    start = time.time()
+    R = Runner(args.build, args.work)
+    img = os.path.join(os.path.dirname(args.doc), "img")
+    os.makedirs(img, exist_ok=True)
+    md = []
+    w = md.append
+
+    w("# The paper's scheme as printed, and repaired\n")
+    w("Written by `tools/paper_vs_repaired.py` (one command, a few minutes) from runs of\n"
+      "`formation_sim` and `formation_sweep` in this tree; every number below is read\n"
+      "from those runs. Each repair is a scenario key ([scenarios.md](scenarios.md)); the\n"
+      "tables switch them on one at a time on the printed scheme, then all together.\n")
+
+    # --- Fig. 3 -------------------------------------------------------------
+    fig3 = load("fig3_swarm_alpha1")
+    a = R.run("fig3_fx_8_3", fig3)
+    f43 = copy.deepcopy(fig3)
+    put(f43, "centre.law.force_N", [4.0 / 3.0, 0.0])
+    b = R.run("fig3_fx_4_3", f43)
+    plot_paths([a, b], ["f_x = 8/3 N (the scenario)", "f_x = 4/3 N (the alpha = 3 ratio 8 : 24)"],
+               os.path.join(img, "pvr_fig3.png"), robots=False,
+               suptitle="Fig. 3 at alpha = 1: agents' paths, f_y = 4 sin(x_cv)")
+    w("## Fig. 3: swarming at alpha = 1, and the choice of f_x\n")
+    w("The paper gives f_x only for alpha = 3 (8 N with f_y = 24 sin(x/4)). "
+      "The alpha = 1 scenario uses 8/3 N; it was described as keeping the ratio to the f_y "
+      "amplitude, which it does not: 8/3 : 4 = 2/3, while 8 : 24 = 1/3 would give 4/3 N. "
+      "The scenario and docs/model.md now call 8/3 N a free choice. The path's shape depends "
+      "on it: the centre advances at f_x / (B + k_d), so halving f_x packs twice as many sine "
+      "periods into each metre of advance. No repair of this page acts on Fig. 3 (no "
+      "obstacle, no robots).\n")
+    rows = []
+    for name, r in (("f_x = 8/3 N", a), ("f_x = 4/3 N", b)):
+        x = r.col("centre_x_m")
+        rows.append([name, fmt(float(np.nanmax(x) - np.nanmin(x)), 2),
+                     fmt(r.m["formation"].get("converged_since_s"), 2, "never"),
+                     fmt(r.m["formation"]["max_radius_error_m"], 3)])
+    w(table(["f_x", "centre's advance in x [m]", "converged since [s]",
+             "final max radius error [m]"], rows) + "\n")
+    w("![Fig. 3 paths](img/pvr_fig3.png)\n")
+
+    # --- Fig. 4 -------------------------------------------------------------
+    fig4 = load("fig4_obstacle_alpha1")
+    runs4 = [("as printed", R.run("fig4_paper", fig4))]
+    for i, (name, mod) in enumerate(FIG4_REPAIRS):
+        d = copy.deepcopy(fig4)
+        for k, v in mod.items():
+            put(d, k, v)
+        runs4.append(("+ " + name, R.run(f"fig4_r{i}", d)))
+    w("## Fig. 4: obstacle avoidance at alpha = 1 (navigation layer)\n")
+    rows = []
+    for name, r in runs4:
+        rows.append([name, fmt(r.m["min_obstacle_clearance_m"]), fmt(r.max_agent_speed(), 2),
+                     fmt(r.reform_s(), 1, "not re-formed"),
+                     fmt(r.m["formation"]["max_radius_error_m"], 3)])
+    w(table(["variant", "agent clearance [m]", "max agent speed [m/s]",
+             "re-form after the zone [s]", "final max radius error [m]"], rows) + "\n")
+    w("Re-form time: from the last time an agent left an influence zone to the time from "
+      "which the formation stayed within 5 % of r* and 10 degrees (metrics.json "
+      "`converged_since_s`).\n")
+    plot_paths([runs4[0][1], runs4[-1][1]], [runs4[0][0], runs4[-1][0]],
+               os.path.join(img, "pvr_fig4.png"), robots=False,
+               suptitle="Fig. 4: agents' paths")
+    w("![Fig. 4 paths](img/pvr_fig4.png)\n")
+
+    # --- Figs. 7-9 -----------------------------------------------------------
+    paper = load("integrated_alpha3_obstacle_paper")
+    hold_s = float(paper.get("schedule", {}).get("hold_s", 20.0))
+    runs7 = [("as printed", R.run("int_paper", paper))]
+    limited = [False]
+    for i, (name, on, _) in enumerate(INTEGRATED_REPAIRS):
+        d = copy.deepcopy(paper)
+        for k, v in on.items():
+            put(d, k, v)
+        runs7.append(("+ " + name, R.run(f"int_r{i}", d)))
+        limited.append("robot.actuator" in on)
+    repaired = load("integrated_alpha3_obstacle")
+    runs7.append(("all repairs (integrated_alpha3_obstacle)", R.run("int_all", repaired)))
+    limited.append(True)
+    loo = []
+    for i, (name, _, off) in enumerate(INTEGRATED_REPAIRS):
+        d = copy.deepcopy(repaired)
+        for k, v in off.items():
+            put(d, k, v)
+        loo.append(("all but " + name, R.run(f"int_all_but_r{i}", d)))
+    w("## Figs. 7-9: the integrated system at alpha = 3 with the obstacle\n")
+    w("`integrated_alpha3_obstacle_paper.yaml` (as printed), the same with each repair "
+      "alone, and `integrated_alpha3_obstacle.yaml` (all of them); then all repairs but "
+      "one (which repair is needed for what). Columns: closest "
+      "approach of a real robot / of a navigation agent to the obstacle (< 0: inside); the "
+      "most mode switches of any robot; the largest wheel torque published; the longest "
+      "time a wheel spent at its actuator limit (only with the actuator model); the "
+      "longest time abs(v) or abs(omega) sat at its limit; the fastest agent; the time from "
+      "which the agents' formation stayed converged, and that minus the last time an agent "
+      "left the influence zone; the robots' final formation about their centroid; RMS of "
+      "the robot-to-reference position and heading errors after the hold (finite samples "
+      "only). Targets of the repaired scenario: clearance >= 0.3 m, <= 10 switches, limits "
+      "reached < 1 % of the 180 s (1.8 s), final shape within 5 % and 10 degrees.\n")
+    w("### Each repair alone\n")
+    w(table(INTEGRATED_HEADER,
+            [integrated_row(n, r, hold_s, lim) for (n, r), lim in zip(runs7, limited)]) + "\n")
+    w("### All repairs but one\n")
+    w(table(INTEGRATED_HEADER,
+            [integrated_row(n, r, hold_s, "actuator" not in n) for n, r in loo]) + "\n")
+    runs7.append(("all repairs, unlimited torque", loo[-1][1]))
+    plot_paths([runs7[0][1], runs7[-2][1]], ["as printed", "all repairs"],
+               os.path.join(img, "pvr_integrated_paths.png"),
+               suptitle="Figs. 7-9: the robots' paths")
+    w("![integrated paths](img/pvr_integrated_paths.png)\n")
+    limit = float(repaired.get("robot", {}).get("actuator", {}).get("max_torque_Nm", 1.2))
+    plot_torque([runs7[0][1], runs7[-1][1], runs7[-2][1]],
+                ["as printed (unlimited torque)", "all repairs, unlimited torque",
+                 "all repairs with the wheel actuators"],
+                os.path.join(img, "pvr_integrated_torque.png"), limit)
+    w("![wheel torques](img/pvr_integrated_torque.png)\n")
+    w(reading(runs7, loo))
+
+    # --- Sweeps ---------------------------------------------------------------
+    w("## Where the obstacle passage is safe: k_OA, tau and k_p\n")
+    w("`formation_sweep` grids. Left: the closest approach to the obstacle (of the robots "
+      "for the integrated runs, of the agents at alpha = 1); right: the time from which the "
+      "formation stayed converged to the end (blank: not converged by the end of the run).\n")
+    g1 = R.grid("alpha1", fig4, ["avoidance.k_oa=0.5:4.5:1", "avoidance.tau_per_m=0.05:2.05:0.5"])
+    plot_grid(g1, "avoidance.k_oa", "avoidance.tau_per_m", os.path.join(img, "pvr_sweep_alpha1.png"),
+              "alpha = 1 (fig4_obstacle_alpha1), k_p = 3.3")
+    w("![alpha = 1 sweep](img/pvr_sweep_alpha1.png)\n")
+    g1p = R.grid("alpha1_kp", fig4, ["avoidance.k_p=0.5:12.5:3", "avoidance.tau_per_m=0.05:2.05:0.5"])
+    plot_grid(g1p, "avoidance.k_p", "avoidance.tau_per_m",
+              os.path.join(img, "pvr_sweep_alpha1_kp.png"), "alpha = 1, k_OA = 1")
+    w("![alpha = 1 k_p sweep](img/pvr_sweep_alpha1_kp.png)\n")
+    g3 = R.grid("alpha3", repaired,
+                ["avoidance.k_oa=1:37:9", "avoidance.tau_per_m=0.05:2.05:0.5"])
+    plot_grid(g3, "avoidance.k_oa", "avoidance.tau_per_m", os.path.join(img, "pvr_sweep_alpha3.png"),
+              "alpha = 3 (integrated_alpha3_obstacle, all other repairs on), k_p = 3.3")
+    w("![alpha = 3 sweep](img/pvr_sweep_alpha3.png)\n")
+    g3p = R.grid("alpha3_kp", repaired, ["avoidance.k_p=0.5:12.5:3",
+                                          "avoidance.tau_per_m=0.05:2.05:0.5"])
+    plot_grid(g3p, "avoidance.k_p", "avoidance.tau_per_m",
+              os.path.join(img, "pvr_sweep_alpha3_kp.png"),
+              "alpha = 3 (integrated_alpha3_obstacle), k_OA = 27")
+    w("![alpha = 3 k_p sweep](img/pvr_sweep_alpha3_kp.png)\n")
+    rows = []
+    for label, g, x, y, clear_key in (
+            ("alpha = 1, k_OA x tau", g1, "avoidance.k_oa", "avoidance.tau_per_m",
+             "min_obstacle_clearance_m"),
+            ("alpha = 1, k_p x tau", g1p, "avoidance.k_p", "avoidance.tau_per_m",
+             "min_obstacle_clearance_m"),
+            ("alpha = 3, k_OA x tau", g3, "avoidance.k_oa", "avoidance.tau_per_m",
+             "min_robot_clearance_m"),
+            ("alpha = 3, k_p x tau", g3p, "avoidance.k_p", "avoidance.tau_per_m",
+             "min_robot_clearance_m")):
+        ok = [r for r in g if r["status"] == "ok" and r[clear_key]]
+        safe = [r for r in ok if float(r[clear_key]) >= 0.3]
+        conv = [r for r in safe if r["converged_since_s"]]
+        best = min(conv, key=lambda r: float(r["converged_since_s"])) if conv else None
+        rows.append([label, f"{len(safe)} / {len(g)}",
+                     fmt(min(float(r[clear_key]) for r in ok), 2) if ok else "—",
+                     (f"{x} = {float(best[x]):g}, {y} = {float(best[y]):g}: "
+                      f"{float(best['converged_since_s']):.1f} s") if best else "—"])
+    w(table(["grid", "cells with clearance >= 0.3 m", "worst clearance [m]",
+             "fastest convergence among those"], rows) + "\n")
+    w(f"\n_Generated in {time.time() - start:.0f} s._\n")
+    with open(args.doc, "w", encoding="utf-8") as f:
+        f.write("\n".join(md))
+    print(f"wrote {args.doc} in {time.time() - start:.0f} s")
+
+
+def reading(alone, loo):
+    """What the two tables say, with the numbers read from the runs."""
+    by = dict(alone)
+    by.update(loo)
+    paper = by["as printed"]
+    allr = by["all repairs (integrated_alpha3_obstacle)"]
+
+    def clear(r):
+        return r.m["tracking"]["min_robot_obstacle_clearance_m"]
+
+    def sw(r):
+        return max(x["mode_switches"] for x in r.m["tracking"]["robots"])
+
+    def tsat(r):
+        return max(max(x["torque_saturated_s"]) for x in r.m["tracking"]["robots"])
+
+    def peak(r):
+        return max(x["peak_torque_Nm"] for x in r.m["tracking"]["robots"])
+
+    def div(r):
+        d = r.diverged_s()
+        return f"the state becomes non-finite at {d:.1f} s" if d is not None else "stays finite"
+
+    names = [n for n, _, _ in INTEGRATED_REPAIRS]
+    a = {n: by["+ " + n] for n in names}
+    b = {n: by["all but " + n] for n in names}
+    out = ["How to read the tables (every figure below is from the rows above).", ""]
+    out.append(
+        f"- **As printed** the agents are thrown off by the 1/r^3 field (fastest agent "
+        f"{paper.max_agent_speed():.0f} m/s), the robots cut {-clear(paper):.2f} m into the "
+        f"obstacle, switch modes up to {sw(paper)} times and are asked for up to "
+        f"{peak(paper):.3g} N m.")
+    j = names[3]
+    out.append(
+        f"- **Alone**, the continuous batch join does most: robot clearance "
+        f"{clear(a[j]):.2f} m, at most {sw(a[j])} switches. The agent speed limit alone keeps "
+        f"the agents out ({a[names[0]].m['min_obstacle_clearance_m']:.2f} m) but the robots "
+        f"still come within {clear(a[names[0]]):.2f} m and switch {sw(a[names[0]])} times. "
+        f"k_OA = 27 alone: {div(a[names[2]])} (the stronger field throws unbounded agents "
+        f"further). The tracker repairs and the actuator model alone do not keep anyone clear "
+        f"(robot clearance {clear(a[names[4]]):.2f}, {clear(a[names[5]]):.2f}, "
+        f"{clear(a[names[6]]):.2f} m): they change how the robots move, hence where the "
+        f"agents are reset, and the printed navigation layer does the rest.")
+    out.append(
+        f"- **All repairs**: clearance {clear(allr):.2f} m, at most {sw(allr)} switches, "
+        f"torque bounded at {peak(allr):.2f} N m, but a wheel at its limit for up to "
+        f"{tsat(allr):.1f} s of 180 s: the < 1 % torque target is not met (tracking.md, "
+        f"section 15).")
+    out.append(
+        f"- **All but one**: without the agent speed limit {div(b[names[0]])}; without the "
+        f"continuous join the robots enter the obstacle ({clear(b[j]):.2f} m) and switch "
+        f"{sw(b[j])} times; without k_OA = 27 the robot clearance drops to "
+        f"{clear(b[names[2]]):.2f} m (below the 0.3 m target): k_OA gives the margin; "
+        f"without the dwell up to {sw(b[names[4]])} switches; without the boundary layer "
+        f"a wheel is at its limit for {tsat(b[names[5]]):.1f} s instead of {tsat(allr):.1f} s; "
+        f"without the actuator model the peak torque is {peak(b[names[6]]):.0f} N m; the "
+        f"entry force makes little difference once the others are on (clearance "
+        f"{clear(b[names[1]]):.2f} m).")
+    return "\n".join(out) + "\n"
+
+
+if __name__ == "__main__":
+    main()
