@@ -336,6 +336,36 @@ TEST(RepairedIntegrated, DISABLED_WheelTorqueAtItsLimitLessThanOnePercent) {
   }
 }
 
+TEST(NewKeys, ParsedDefaultedAndValidated) {
+  const std::string base =
+      "kind: integrated\nrobots:\n  - {id: 1, position_m: [0, 0]}\n  - {id: 2, position_m: [1, "
+      "0]}\n";
+  const Scenario d = io::ParseScenario(base, "t.yaml");
+  EXPECT_EQ(d.robot.actuator.kind, ActuatorKind::kUnlimited);
+  EXPECT_EQ(d.schedule.join, BatchJoin::kPaper);
+  EXPECT_EQ(d.tracking.mode_dwell_samples, 0);
+  const Scenario s =
+      io::ParseScenario(base +
+                            "robot: {actuator: {kind: torque_limit, max_torque_Nm: 2.5}}\n"
+                            "tracking: {mode_dwell_s: 0.5}\nschedule: {join: continuous}\n",
+                        "t.yaml");
+  EXPECT_EQ(s.robot.actuator.kind, ActuatorKind::kTorqueLimit);
+  EXPECT_EQ(s.robot.actuator.max_torque_Nm, 2.5);
+  EXPECT_EQ(s.tracking.mode_dwell_samples, 50);  // 0.5 s at 0.01 s
+  EXPECT_EQ(s.schedule.join, BatchJoin::kContinuous);
+  EXPECT_THROW(io::ParseScenario(base + "robot: {actuator: {kind: magic}}\n", "t.yaml"),
+               io::ScenarioError);
+  EXPECT_THROW(io::ParseScenario(base + "robot: {actuator: {max_torque_Nm: -1}}\n", "t.yaml"),
+               io::ScenarioError);
+  EXPECT_THROW(io::ParseScenario(base + "robot: {actuator: {stall: 1}}\n", "t.yaml"),
+               io::ScenarioError);
+  EXPECT_THROW(io::ParseScenario(base + "tracking: {mode_dwell_s: -1}\n", "t.yaml"),
+               io::ScenarioError);
+  // The stretched reference may only use waypoints already generated.
+  EXPECT_THROW(io::ParseScenario(base + "schedule: {join: continuous, batch_s: 1.5}\n", "t.yaml"),
+               io::ScenarioError);
+}
+
 // The paper's scheme still runs as printed: no actuator model, the
 // stop-and-go batches; torque saturation is not reported there.
 TEST(RepairedIntegrated, PaperVariantHasNoActuatorModel) {
