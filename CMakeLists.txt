@@ -14,7 +14,11 @@ endif()
 # code everywhere: no fused multiply-add contraction, no fast-math.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
 
-option(FORMATION_BUILD_TESTS "Build the tests" ON)
+# What gets built. The defaults build the programs and nothing else (what
+# run_paper.sh runs, plus the tools); run_tests.sh turns the rest on.
+option(FORMATION_BUILD_TESTS "Build the tests (unit, transport, integration, reliability)" OFF)
+option(FORMATION_BUILD_BENCH "Build the benchmarks (bench/) and their tests" OFF)
+option(FORMATION_BUILD_FUZZ "Build the fuzz targets and their corpus tests (with the tests)" OFF)
 option(FORMATION_BUILD_DDS "Build the DDS transport and the nodes" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -37,8 +41,12 @@ if(FORMATION_BUILD_DDS)
 endif()
 
 # Optional parts, each in its own directory: the DDS inspection tool, the
-# parameter sweep and the benchmarks.
-foreach(dir tools/formation_spy sweep bench)
+# parameter sweep and (FORMATION_BUILD_BENCH) the benchmarks.
+set(FORMATION_OPTIONAL_DIRS tools/formation_spy sweep)
+if(FORMATION_BUILD_BENCH)
+  list(APPEND FORMATION_OPTIONAL_DIRS bench)
+endif()
+foreach(dir IN LISTS FORMATION_OPTIONAL_DIRS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -4,7 +4,7 @@
 # of it the 33- and 65-process runs); needs a
 # Release build with DDS and the benchmarks:
 #
-#   cmake -S . -B /tmp/build-perf -DFORMATION_BUILD_DDS=ON -DFORMATION_BUILD_TESTS=ON
+#   cmake -S . -B /tmp/build-perf -DFORMATION_BUILD_DDS=ON -DFORMATION_BUILD_BENCH=ON
 #   cmake --build /tmp/build-perf -j2
 #   BUILD_DIR=/tmp/build-perf bench/run_all.sh
 #

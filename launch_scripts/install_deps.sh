@@ -2,6 +2,9 @@
 # Installs the Debian packages this project builds, runs and tests with.
 # Idempotent: packages already present are left alone; apt-get runs only when
 # something is missing. Must run as root (or with sudo available) on Debian 12.
+# Usage: launch_scripts/install_deps.sh [--tests]
+#   (none)   what the programs need to build and run (run_paper.sh)
+#   --tests  that plus what the tests, fuzzers and security tests need
 set -euo pipefail
 
 packages=(
@@ -11,12 +14,20 @@ packages=(
   libcli11-dev                           # command lines
   libspdlog-dev libfmt-dev               # logging
   nlohmann-json3-dev                     # metrics / JSON lines
-  libgtest-dev                           # unit tests
   cyclonedds-dev cyclonedds-tools        # DDS C API, idlc, ddsperf
   python3 python3-matplotlib python3-numpy python3-yaml  # plots, scenario peeks in scripts
-  iproute2 openssl procps                # namespaces, certificates, process tools
-  clang libclang-rt-14-dev               # fuzzers: libFuzzer, ASan, UBSan (tests/fuzz)
+  procps                                 # process tools (run_scenario.sh)
 )
+case "${1:-}" in
+  "") ;;
+  --tests)
+    packages+=(
+      libgtest-dev                       # unit tests
+      iproute2 openssl                   # namespaces, certificates
+      clang libclang-rt-14-dev           # fuzzers: libFuzzer, ASan, UBSan (tests/fuzz)
+    ) ;;
+  *) echo "usage: install_deps.sh [--tests]" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${packages[@]}"; do

@@ -11,7 +11,10 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 out=${1:-$root/runs/paper}
-"$root/launch_scripts/build.sh"
+# Builds only the four programs it runs (no tests, fuzzers, benchmarks or
+# tools): a few minutes on a fresh 2-core machine.
+"$root/launch_scripts/build.sh" --target formation_sim --target world_node \
+  --target robot_node --target planner_node
 build_dir=${BUILD_DIR:-$root/build}
 export BUILD_DIR=$build_dir
 mkdir -p "$out"

@@ -2,7 +2,9 @@
 #   - tests/fuzz: fuzz targets, their corpus regression (g++) and a short
 #     libFuzzer run (clang), label "fuzz";
 #   - DDS Security (docs/security.md), label "security".
-add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../fuzz ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
+if(FORMATION_BUILD_FUZZ)
+  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../fuzz ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
+endif()
 
 add_executable(security_probe security_probe.cpp)
 target_link_libraries(security_probe PRIVATE formation_transport)
