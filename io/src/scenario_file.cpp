@@ -1,17 +1,125 @@
 #include "formation_io/scenario_file.hpp"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <utility>
+#include <vector>
 
 namespace formation::io {
+
+ScenarioError::ScenarioError(const std::string& message) : std::runtime_error(Printable(message)) {}
+
 namespace {
+
+/// "SOURCE:LINE:COL: " of a yaml-cpp mark (lines and columns from 1).
+std::string Where(const std::string& source, const YAML::Mark& mark) {
+  std::ostringstream out;
+  out << source;
+  if (mark.line >= 0) out << ":" << mark.line + 1 << ":" << mark.column + 1;
+  out << ": ";
+  return out.str();
+}
+
+/// Walks the parser's events (each node once, aliases not expanded) and
+/// throws on the first key that its mapping already has.
+class DuplicateKeyCheck : public YAML::EventHandler {
+ public:
+  explicit DuplicateKeyCheck(const std::string& source) : source_(source) {}
+
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { Leaf(mark, "~", true); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { Leaf(mark, "*alias", false); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                const std::string& value) override {
+    Leaf(mark, value, true);
+  }
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    Open(false);
+  }
+  void OnSequenceEnd() override { Close(); }
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    Open(true);
+  }
+  void OnMapEnd() override { Close(); }
+
+ private:
+  struct Frame {
+    bool map = false;
+    bool expect_key = true;                 ///< map: the next node is a key
+    long index = 0;                         ///< sequence: index of the next item
+    std::string key;                        ///< map: the key of the value being read
+    std::map<std::string, int> first_line;  ///< map: keys seen, line (from 1)
+  };
+
+  /// KEY path of `key` in the innermost mapping: robots[1].position_m.
+  std::string Path(const std::string& key) const {
+    std::string path;
+    for (size_t i = 0; i + 1 < stack_.size(); ++i) {
+      const Frame& f = stack_[i];
+      if (f.map) {
+        path += (path.empty() ? "" : ".") + f.key;
+      } else {
+        path += "[" + std::to_string(f.index) + "]";
+      }
+    }
+    return path + (path.empty() ? "" : ".") + key;
+  }
+
+  void Leaf(const YAML::Mark& mark, const std::string& text, bool plain_key) {
+    if (stack_.empty()) return;
+    Frame& f = stack_.back();
+    if (!f.map) {
+      ++f.index;
+      return;
+    }
+    if (!f.expect_key) {
+      f.expect_key = true;
+      return;
+    }
+    f.expect_key = false;
+    f.key = text;
+    if (!plain_key) return;  // an alias as a key: reported by the scenario's checks
+    const auto [it, inserted] = f.first_line.emplace(text, mark.line + 1);
+    if (!inserted) {
+      throw ScenarioError(Where(source_, mark) + Path(text) + ": duplicate key, first at line " +
+                          std::to_string(it->second));
+    }
+  }
+
+  void Open(bool map) {
+    if (!stack_.empty() && stack_.back().map && stack_.back().expect_key) {
+      stack_.back().key = "?";  // a list or mapping as a key
+    }
+    Frame frame;
+    frame.map = map;
+    stack_.push_back(std::move(frame));
+  }
+
+  void Close() {
+    stack_.pop_back();
+    if (stack_.empty()) return;
+    Frame& f = stack_.back();
+    if (!f.map) {
+      ++f.index;
+    } else {
+      f.expect_key = !f.expect_key;
+    }
+  }
+
+  const std::string& source_;
+  std::vector<Frame> stack_;
+};
 
 /// A YAML mapping whose keys are consumed one by one; whatever is left
 /// over at the end is an unknown key and an error.
@@ -24,12 +132,7 @@ class Fields {
 
   [[noreturn]] void Fail(const YAML::Node& at, const std::string& key,
                          const std::string& problem) const {
-    const YAML::Mark mark = at.Mark();
-    std::ostringstream out;
-    out << source_;
-    if (mark.line >= 0) out << ":" << mark.line + 1 << ":" << mark.column + 1;
-    out << ": " << key << ": " << problem;
-    throw ScenarioError(out.str());
+    throw ScenarioError(Where(source_, at.Mark()) + key + ": " + problem);
   }
 
   std::string Key(const std::string& name) const {
@@ -269,6 +372,7 @@ void ParseRobots(Fields& top, Scenario& s) {
     top.Fail(list, "robots", "at most " + std::to_string(kMaxRobots) + " robots");
   }
   std::set<int> ids;
+  std::vector<RobotSpec> in_file_order;
   for (size_t i = 0; i < list.size(); ++i) {
     Fields f(list[i], "robots[" + std::to_string(i) + "]", top.source());
     RobotSpec r;
@@ -279,13 +383,38 @@ void ParseRobots(Fields& top, Scenario& s) {
     if (!f.Has("position_m")) f.Fail(f.node(), f.Key("position_m"), "missing (initial position)");
     r.position_m = f.Vector("position_m", r.position_m);
     r.heading_rad = f.Double("heading_rad", r.heading_rad, -10.0, 10.0);
+    // Singular starts (docs/scenarios.md, "Singular starts"): the
+    // avoidance field of Eq. 5 grows as 1/r^3 towards an obstacle's boundary
+    // and is clamped at avoidance.min_distance_m, its normal is undefined at
+    // a circle's centre; the repulsion of Eq. 3 is singular where two agents
+    // coincide.
+    const double min_clearance_m = s.navigation.avoidance.min_distance_m;
     for (const Obstacle& o : s.navigation.obstacles) {
-      if (IsInside(o, r.position_m)) {
+      const double d = DistanceToBoundary(o, r.position_m).distance_m;
+      if (d < 0.0) {
         f.Fail(f.node()["position_m"], f.Key("position_m"),
                "robot " + std::to_string(r.id) + " starts inside obstacle " + std::to_string(o.id));
       }
+      if (d < min_clearance_m) {
+        std::ostringstream problem;
+        problem << "robot " << r.id << " starts " << d << " m from the boundary of obstacle "
+                << o.id << " (at least avoidance.min_distance_m = " << min_clearance_m
+                << " m: the avoidance field is singular on the boundary)";
+        f.Fail(f.node()["position_m"], f.Key("position_m"), problem.str());
+      }
+    }
+    for (size_t j = 0; j < in_file_order.size(); ++j) {
+      const double d = (r.position_m - in_file_order[j].position_m).norm();
+      if (d < kMinStartSeparation_m) {
+        std::ostringstream problem;
+        problem << "robot " << r.id << " starts " << d << " m from robot " << in_file_order[j].id
+                << " (robots[" << j << "]; at least " << kMinStartSeparation_m
+                << " m apart: the repulsion between two agents is singular where they coincide)";
+        f.Fail(f.node()["position_m"], f.Key("position_m"), problem.str());
+      }
     }
     f.Finish();
+    in_file_order.push_back(r);
     s.robots.push_back(r);
   }
   const size_t min_robots = s.kind == ScenarioKind::kTracking ? 1 : 2;
@@ -428,14 +557,34 @@ const char* KindName(ScenarioKind kind) {
   return "?";
 }
 
+void CheckYamlStructure(const std::string& yaml_text, const std::string& source) {
+  try {
+    std::istringstream in(yaml_text);
+    YAML::Parser parser(in);
+    DuplicateKeyCheck check(source);
+    if (!parser.HandleNextDocument(check)) return;
+    struct SecondDocument : DuplicateKeyCheck {
+      using DuplicateKeyCheck::DuplicateKeyCheck;
+      void OnDocumentStart(const YAML::Mark& mark) override { throw mark; }
+    } second(source);
+    try {
+      parser.HandleNextDocument(second);
+    } catch (const YAML::Mark& mark) {
+      throw ScenarioError(Where(source, mark) +
+                          "a second YAML document (a file holds one; the rest would be ignored)");
+    }
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(Where(source, e.mark) + e.msg);
+  }
+}
+
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source) {
+  CheckYamlStructure(yaml_text, source);
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
-    std::ostringstream out;
-    out << source << ":" << e.mark.line + 1 << ":" << e.mark.column + 1 << ": " << e.msg;
-    throw ScenarioError(out.str());
+    throw ScenarioError(Where(source, e.mark) + e.msg);
   }
   if (!root || root.IsNull()) throw ScenarioError(source + ": empty scenario file");
 

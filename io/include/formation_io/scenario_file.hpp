@@ -6,20 +6,35 @@
 #include <string>
 
 #include "formation/scenario.hpp"
+#include "formation_io/printable.hpp"
 
 namespace formation::io {
 
 /// A scenario file that cannot be used; what() names the file, line and key.
+/// The message is made printable (Printable): bytes it quotes from the input
+/// reach the terminal escaped.
 class ScenarioError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit ScenarioError(const std::string& message);
 };
+
+/// Robots must start at least this far apart [m]: the repulsion of Eq. 3 is
+/// singular where two agents coincide (and taken as zero there, so they
+/// would never separate).
+inline constexpr double kMinStartSeparation_m = 0.02;
 
 /// Reads and validates a scenario file. Throws ScenarioError.
 Scenario LoadScenario(const std::string& path);
 
 /// Parses and validates scenario text; `source` names it in messages.
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source);
+
+/// Rejects what a YAML loader would otherwise accept silently: the same key
+/// twice in one mapping, at any depth ("FILE:LINE:COL: KEY: duplicate key,
+/// first at line L"), and a second document in the stream. Syntax errors are
+/// reported as FILE:LINE:COL: problem. Throws ScenarioError. Every YAML file
+/// the project reads goes through this before yaml-cpp loads it.
+void CheckYamlStructure(const std::string& yaml_text, const std::string& source);
 
 /// Name of a scenario kind as written in files ("navigation", ...).
 const char* KindName(ScenarioKind kind);
