@@ -1,6 +1,7 @@
 # formation_sweep: parameter sweeps over the simulator core (docs/benchmarks.md).
 add_executable(formation_sweep formation_sweep.cpp)
-target_link_libraries(formation_sweep PRIVATE formation_io formation_core yaml-cpp CLI11::CLI11)
+target_link_libraries(formation_sweep PRIVATE formation_io formation_core yaml-cpp CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
 target_compile_definitions(formation_sweep PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(FORMATION_BUILD_TESTS)
@@ -10,4 +11,10 @@ if(FORMATION_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -E env /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_sweep.py
                    $<TARGET_FILE:formation_sweep> ${PROJECT_SOURCE_DIR})
   set_tests_properties(formation_sweep_grid PROPERTIES TIMEOUT 60)
+  # --shard K/N and merge: the merged results.csv (and heat map) byte for byte
+  # the unsharded run's; the usage errors.
+  add_test(NAME formation_sweep_shards
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_sweep_shards.py
+                   $<TARGET_FILE:formation_sweep> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(formation_sweep_shards PROPERTIES TIMEOUT 120 LABELS sweep)
 endif()

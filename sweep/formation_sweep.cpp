@@ -7,8 +7,16 @@
 // io::ParseScenario, so every value goes through the scenario validation
 // (an out-of-range gain is reported, not simulated). Runs are independent
 // and deterministic: the same command gives the same CSV whatever --jobs.
+//
+// --shard K/N runs the runs r with r mod N = K - 1 (the points are those of
+// the whole sweep, random ones drawn from the seed as without --shard);
+// `formation_sweep merge OUT DIR...` joins the N outputs into the results.csv
+// and heat map of the unsharded run. Each output directory has sweep.json,
+// which names the sweep (scenario text hash, keys, ranges, seed, --set) and
+// the shard, so that merge can refuse shards of different sweeps.
 #include <yaml-cpp/yaml.h>
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -19,6 +27,7 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <random>
 #include <sstream>
@@ -28,6 +37,7 @@
 
 #include "formation/metrics.hpp"
 #include "formation/team.hpp"
+#include "formation_io/printable.hpp"
 #include "formation_io/scenario_file.hpp"
 
 namespace {
@@ -300,20 +310,237 @@ std::string Csv(double x) {
   return buf;
 }
 
+/// A CSV field; the text is made printable first, so a field never holds a
+/// line break (merge reads results.csv line by line).
 std::string Quote(const std::string& s) {
   std::string out = "\"";
-  for (char ch : s) out += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  for (char ch : io::Printable(s)) out += ch == '"' ? std::string("\"\"") : std::string(1, ch);
   return out + "\"";
 }
 
-}  // namespace
+// ---------------------------------------------------------------------------
+// Shards and sweep.json.
+// ---------------------------------------------------------------------------
 
-int main(int argc, char** argv) {
+struct Shard {
+  long k = 1, n = 1;  ///< the K-th (from 1) of N parts
+  bool Has(size_t run) const { return static_cast<long>(run % static_cast<size_t>(n)) == k - 1; }
+};
+
+Shard ParseShard(const std::string& text) {
+  const size_t slash = text.find('/');
+  auto number = [&](const std::string& digits) {
+    if (digits.empty() || digits.size() > 9 ||
+        digits.find_first_not_of("0123456789") != std::string::npos)
+      throw UsageError("--shard '" + text + "': expected K/N, e.g. 2/8 (K from 1 to N)");
+    return std::stol(digits);
+  };
+  if (slash == std::string::npos) number("");
+  Shard s{number(text.substr(0, slash)), number(text.substr(slash + 1))};
+  if (s.n < 1) throw UsageError("--shard " + text + ": N must be at least 1");
+  if (s.k < 1 || s.k > s.n)
+    throw UsageError("--shard " + text + ": K must be in 1.." + std::to_string(s.n));
+  return s;
+}
+
+/// FNV-1a (64 bit) of the scenario text: shards of a sweep must have read
+/// the same file, wherever it was.
+std::string Fnv1a(const std::string& text) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+const char* kManifest = "sweep.json";
+
+std::string ReadText(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw UsageError(p.string() + ": cannot read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Writes `text` to `path` through a temporary file and a rename, so that an
+/// interrupted sweep never leaves a truncated results.csv.
+void WriteFileAtomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".partial";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+std::vector<std::string> SplitLines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+void HeatMap(const fs::path& csv_path, const std::string& key_x, const std::string& key_y,
+             const fs::path& out_dir) {
+  const fs::path script = fs::path(FORMATION_SOURCE_DIR) / "sweep" / "heatmap.py";
+  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + csv_path.string() +
+                          "' '" + key_x + "' '" + key_y + "' '" +
+                          (out_dir / "heatmap.png").string() + "'";
+  if (std::system(cmd.c_str()) != 0)
+    std::cerr << "formation_sweep: warning: heat map failed (" << io::Printable(cmd) << ")\n";
+}
+
+/// `formation_sweep merge OUT DIR...`: the shards' rows, in run order, under
+/// the common header; the heat map of a two-key grid.
+int Merge(int argc, char** argv) {
+  std::string out_dir;
+  std::vector<std::string> dirs;
+  bool no_plot = false;
+  std::string shard_spec;
+  CLI::App app{
+      "formation_sweep merge: joins the outputs of formation_sweep --shard K/N (every K from 1\n"
+      "to N, once) into OUT/results.csv and OUT/heatmap.png, the same as one unsharded run.\n\n"
+      "  formation_sweep merge runs/sweep runs/sweep.shard1 runs/sweep.shard2 ...\n"};
+  app.add_option("out", out_dir, "output directory of the merged sweep")->required();
+  app.add_option("shards", dirs, "the shards' output directories")->required();
+  app.add_flag("--no-plot", no_plot, "skip the heat map");
+  try {
+    app.parse(argc - 1, argv + 1);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  nlohmann::json sweep;  // the common part of the manifests
+  std::string first_dir, header;
+  long n = 0;
+  std::map<long, std::string> shard_dir;
+  std::map<size_t, std::string> rows;  // run -> line
+  for (const std::string& dir : dirs) {
+    const fs::path manifest_path = fs::path(dir) / kManifest;
+    if (!fs::exists(manifest_path))
+      throw UsageError(dir + ": not a formation_sweep output (no " + kManifest + ")");
+    nlohmann::json m;
+    try {
+      m = nlohmann::json::parse(ReadText(manifest_path));
+      (void)m.at("sweep").at("runs").get<size_t>();
+      (void)m.at("shard").at(0).get<long>();
+    } catch (const nlohmann::json::exception& e) {
+      throw UsageError(manifest_path.string() + ": not a formation_sweep manifest (" + e.what() +
+                       ")");
+    }
+    const long k = m["shard"][0].get<long>(), nk = m["shard"][1].get<long>();
+    if (first_dir.empty()) {
+      sweep = m["sweep"];
+      first_dir = dir;
+      n = nk;
+    } else {
+      if (m["sweep"] != sweep) {
+        std::string what;
+        for (const auto& [key, value] : sweep.items()) {
+          if (!m["sweep"].contains(key) || m["sweep"][key] != value)
+            what += (what.empty() ? "" : ", ") + key;
+        }
+        throw UsageError(dir + " is a shard of a different sweep than " + first_dir + " (" +
+                         (what.empty() ? std::string("other keys") : what) + " differ)");
+      }
+      if (nk != n)
+        throw UsageError(dir + " is shard " + std::to_string(k) + "/" + std::to_string(nk) + ", " +
+                         first_dir + " one of " + std::to_string(n) + " shards");
+    }
+    if (k < 1 || k > nk) throw UsageError(manifest_path.string() + ": bad shard number");
+    if (!shard_dir.emplace(k, dir).second)
+      throw UsageError("shard " + std::to_string(k) + "/" + std::to_string(n) +
+                       " given twice: " + shard_dir[k] + " and " + dir);
+
+    // Its rows: exactly the runs of shard k, under the same header.
+    const fs::path csv_path = fs::path(dir) / "results.csv";
+    if (!fs::exists(csv_path)) throw UsageError(dir + ": no results.csv");
+    const std::vector<std::string> lines = SplitLines(ReadText(csv_path));
+    if (lines.empty()) throw UsageError(csv_path.string() + ": empty");
+    if (header.empty()) header = lines[0];
+    if (lines[0] != header)
+      throw UsageError(csv_path.string() + ": header differs from " + first_dir + "'s");
+    const size_t runs = sweep["runs"].get<size_t>();
+    const Shard shard{k, n};
+    size_t expected = 0;
+    for (size_t r = 0; r < runs; ++r) expected += shard.Has(r) ? 1 : 0;
+    for (size_t i = 1; i < lines.size(); ++i) {
+      const std::string id = lines[i].substr(0, lines[i].find(','));
+      size_t run = 0;
+      if (id.empty() || id.find_first_not_of("0123456789") != std::string::npos ||
+          (run = std::stoul(id)) >= runs || !shard.Has(run) || rows.count(run)) {
+        throw UsageError(csv_path.string() + ":" + std::to_string(i + 1) + ": run '" + id +
+                         "' is not a run of shard " + std::to_string(k) + "/" + std::to_string(n) +
+                         " (or repeated)");
+      }
+      rows[run] = lines[i];
+    }
+    if (lines.size() - 1 != expected)
+      throw UsageError(csv_path.string() + ": " + std::to_string(lines.size() - 1) +
+                       " rows, shard " + std::to_string(k) + "/" + std::to_string(n) + " has " +
+                       std::to_string(expected) + " runs (an unfinished shard?)");
+  }
+  if (static_cast<long>(shard_dir.size()) != n) {
+    std::string missing;
+    for (long k = 1; k <= n; ++k) {
+      if (!shard_dir.count(k)) missing += (missing.empty() ? "" : ", ") + std::to_string(k);
+    }
+    throw UsageError("missing shard(s) " + missing + " of " + std::to_string(n) + " (have " +
+                     std::to_string(shard_dir.size()) + ")");
+  }
+  for (const auto& [k, dir] : shard_dir) {
+    if (fs::exists(out_dir) && fs::equivalent(out_dir, dir))
+      throw UsageError(out_dir + ": is shard " + std::to_string(k) + "'s directory");
+  }
+
+  fs::create_directories(out_dir);
+  std::string csv = header + "\n";
+  for (const auto& [run, line] : rows) csv += line + "\n";
+  const fs::path csv_path = fs::path(out_dir) / "results.csv";
+  WriteFileAtomically(csv_path, csv);
+  // The timings, in run order (wall time is not a result: it stays out of results.csv).
+  std::map<size_t, std::string> timing;
+  for (const auto& [k, dir] : shard_dir) {
+    const fs::path t = fs::path(dir) / "timings.csv";
+    if (!fs::exists(t)) continue;
+    const std::vector<std::string> lines = SplitLines(ReadText(t));
+    for (size_t i = 1; i < lines.size(); ++i) {
+      const std::string id = lines[i].substr(0, lines[i].find(','));
+      if (!id.empty() && id.find_first_not_of("0123456789") == std::string::npos)
+        timing[std::stoul(id)] = lines[i];
+    }
+  }
+  std::string timings = "run,wall_s\n";
+  for (const auto& [run, line] : timing) timings += line + "\n";
+  WriteFileAtomically(fs::path(out_dir) / "timings.csv", timings);
+  nlohmann::json merged{{"sweep", sweep}, {"shard", {1, 1}}};
+  WriteFileAtomically(fs::path(out_dir) / kManifest, merged.dump(2) + "\n");
+  std::cout << "formation_sweep merge: " << n << " shards, " << rows.size() << " runs -> "
+            << csv_path.string() << "\n";
+  const auto& grid = sweep["grid"];
+  if (grid.size() == 2 && sweep["random"].empty() && !no_plot) {
+    auto key = [](const nlohmann::json& spec) {
+      const std::string s = spec.get<std::string>();
+      return s.substr(0, s.find('='));
+    };
+    HeatMap(csv_path, key(grid[0]), key(grid[1]), out_dir);
+  }
+  return 0;
+}
+
+int Sweep(int argc, char** argv) {
   std::string scenario_path, out_dir = "sweep_out";
   std::vector<std::string> grid_specs, random_specs, set_specs;
   int samples = 0, jobs = 0;
   unsigned long long seed = 1;
   bool no_plot = false;
+  std::string shard_spec;
   CLI::App app{
       "formation_sweep: runs the simulator core over a grid or random samples of scenario\n"
       "parameters (any numeric key, by its YAML path) on all cores; one CSV row per run.\n\n"
@@ -323,8 +550,13 @@ int main(int argc, char** argv) {
       "      --random tracking.k0=0.5:2 --random avoidance.k_p=1:6 --samples 40 --seed 3\n\n"
       "Keys: formation.k_sk, formation.k_r, avoidance.k_p, tracking.k0,\n"
       "centre.law.force_N[0], robots[2].position_m[1], duration_s, ... (docs/scenarios.md).\n"
-      "Every value is validated as in a scenario file. Writes DIR/results.csv and, for two\n"
-      "--grid keys, DIR/heatmap.png (/usr/bin/python3 with matplotlib)."};
+      "Every value is validated as in a scenario file. Writes DIR/results.csv (one row per\n"
+      "run, the same bytes for the same command), DIR/timings.csv (wall time per run),\n"
+      "DIR/sweep.json and, for two --grid keys, DIR/heatmap.png (/usr/bin/python3 with\n"
+      "matplotlib).\n\n"
+      "Sharded (e.g. a Slurm job array; README.md, \"Parameter sweeps\"):\n"
+      "  formation_sweep SCENARIO ... --shard K/N --out DIR.K   (K = 1..N, any order, anywhere)\n"
+      "  formation_sweep merge DIR DIR.1 ... DIR.N              (formation_sweep merge --help)"};
   app.add_option("scenario", scenario_path, "base scenario YAML file")
       ->required()
       ->check(CLI::ExistingFile);
@@ -340,6 +572,10 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--out,-o", out_dir, "output directory (default sweep_out)");
   app.add_flag("--no-plot", no_plot, "skip the heat map");
+  CLI::Option* shard_option =
+      app.add_option("--shard", shard_spec,
+                     "K/N: run only the K-th of N parts (runs r with r mod N = K-1); join the\n"
+                     "parts with formation_sweep merge");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -359,13 +595,14 @@ int main(int argc, char** argv) {
       }
     }
 
-    std::ifstream in(scenario_path);
-    std::stringstream text;
-    text << in.rdbuf();
+    const Shard shard = shard_option->count() > 0 ? ParseShard(shard_spec) : Shard{};
+    const std::string text = ReadText(scenario_path);
     YAML::Node base;
+    // The base itself must be valid (and, like every YAML file read, free of
+    // duplicate keys) before yaml-cpp loads it for editing.
+    io::ParseScenario(text, scenario_path);
     try {
-      base = YAML::Load(text.str());
-      io::ParseScenario(text.str(), scenario_path);  // the base itself must be valid
+      base = YAML::Load(text);
     } catch (const YAML::Exception& e) {
       throw io::ScenarioError(scenario_path + ": " + e.what());
     }
@@ -419,13 +656,20 @@ int main(int argc, char** argv) {
       }
     }
 
+    // This shard's runs (all of them without --shard).
+    std::vector<size_t> mine;
+    for (size_t r = 0; r < points.size(); ++r) {
+      if (shard.Has(r)) mine.push_back(r);
+    }
+
     const unsigned n_jobs =
         jobs > 0 ? static_cast<unsigned>(jobs) : std::max(1u, std::thread::hardware_concurrency());
     std::vector<Result> results(points.size());
     std::atomic<size_t> next{0};
     const auto t0 = std::chrono::steady_clock::now();
     auto worker = [&] {
-      for (size_t r; (r = next.fetch_add(1)) < points.size();) {
+      for (size_t i; (i = next.fetch_add(1)) < mine.size();) {
+        const size_t r = mine[i];
         Result& out = results[r];
         try {
           YAML::Node doc = YAML::Clone(base);
@@ -439,32 +683,34 @@ int main(int argc, char** argv) {
       }
     };
     std::vector<std::thread> pool;
-    for (unsigned j = 0; j < std::min<size_t>(n_jobs, points.size()); ++j)
-      pool.emplace_back(worker);
+    const size_t threads = std::max<size_t>(1, std::min<size_t>(n_jobs, mine.size()));
+    for (size_t j = 0; j < threads; ++j) pool.emplace_back(worker);
     for (std::thread& t : pool) t.join();
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     fs::create_directories(out_dir);
     const fs::path csv_path = fs::path(out_dir) / "results.csv";
-    std::ofstream csv(csv_path);
+    std::ostringstream csv, timings;
+    timings << "run,wall_s\n";
     csv << "run";
     for (const Axis& a : axes) csv << "," << a.key;
     csv << ",status,converged_since_s,active_robots,predicted_radius_m,final_mean_radius_m,"
            "radius_over_alpha,max_radius_error_m,relative_radius_error,max_gap_error_deg,min_inter_"
            "robot_distance_m,"
            "min_obstacle_clearance_m,rms_rho_e_m,rms_phi_e_rad,rms_theta_e_rad,max_rho_e_m,"
-           "min_robot_distance_m,min_robot_clearance_m,wall_s,error\n";
+           "min_robot_distance_m,min_robot_clearance_m,error\n";
     size_t failed = 0;
-    for (size_t r = 0; r < points.size(); ++r) {
+    for (const size_t r : mine) {
       const Result& x = results[r];
       csv << r;
       for (double v : points[r]) csv << "," << Csv(v);
       if (!x.ok) {
         ++failed;
-        csv << ",invalid" << std::string(17, ',') << "," << Quote(x.error) << "\n";
+        csv << ",invalid" << std::string(16, ',') << "," << Quote(x.error) << "\n";
         continue;
       }
+      timings << r << "," << Csv(x.wall_s) << "\n";
       const bool finite =
           std::isfinite(x.max_radius_error_m) && std::isfinite(x.final_mean_radius_m);
       csv << "," << (finite ? "ok" : "diverged") << "," << Csv(x.converged_since_s) << ","
@@ -481,36 +727,64 @@ int main(int argc, char** argv) {
       } else {
         csv << ",,,,,,";
       }
-      csv << "," << Csv(x.wall_s) << ",\n";
+      csv << ",\n";
     }
-    csv.close();
-    std::cout << "formation_sweep: " << points.size() << " runs (" << failed << " invalid) in "
-              << wall << " s on " << std::min<size_t>(n_jobs, points.size()) << " threads -> "
-              << csv_path.string() << "\n";
-    for (size_t r = 0; r < points.size() && failed > 0; ++r) {
-      if (!results[r].ok) {
-        std::cerr << "formation_sweep: run " << r << ": " << results[r].error << "\n";
+    WriteFileAtomically(csv_path, csv.str());
+    WriteFileAtomically(fs::path(out_dir) / "timings.csv", timings.str());
+    // What merge needs to recognise the shards of one sweep.
+    nlohmann::json manifest{{"sweep",
+                             {{"scenario_fnv1a", Fnv1a(text)},
+                              {"grid", grid_specs},
+                              {"random", random_specs},
+                              {"samples", samples},
+                              {"seed", random_specs.empty() ? 0ull : seed},
+                              {"set", set_specs},
+                              {"runs", points.size()}}},
+                            {"shard", {shard.k, shard.n}}};
+    WriteFileAtomically(fs::path(out_dir) / kManifest, manifest.dump(2) + "\n");
+    std::cout << "formation_sweep: "
+              << (shard.n > 1 ? "shard " + std::to_string(shard.k) + "/" + std::to_string(shard.n) +
+                                    ": " + std::to_string(mine.size()) + " of "
+                              : std::string())
+              << points.size() << " runs (" << failed << " invalid) in " << wall << " s on "
+              << threads << " threads -> " << csv_path.string() << "\n";
+    for (const size_t r : mine) {
+      if (failed > 0 && !results[r].ok) {
+        std::cerr << "formation_sweep: run " << r << ": " << io::Printable(results[r].error)
+                  << "\n";
         break;  // one example; every message is in the CSV
       }
     }
 
-    if (grid_specs.size() == 2 && !no_plot) {
-      const fs::path script = fs::path(FORMATION_SOURCE_DIR) / "sweep" / "heatmap.py";
-      const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + csv_path.string() +
-                              "' '" + axes[0].key + "' '" + axes[1].key + "' '" +
-                              (fs::path(out_dir) / "heatmap.png").string() + "'";
-      if (std::system(cmd.c_str()) != 0)
-        std::cerr << "formation_sweep: warning: heat map failed (" << cmd << ")\n";
-    }
+    // A shard's heat map would show a part of the grid: merge draws it.
+    if (grid_specs.size() == 2 && !no_plot && shard.n == 1)
+      HeatMap(csv_path, axes[0].key, axes[1].key, out_dir);
     return 0;
   } catch (const UsageError& e) {
-    std::cerr << "formation_sweep: " << e.what() << "\n";
+    std::cerr << "formation_sweep: " << io::Printable(e.what()) << "\n";
     return 2;
   } catch (const io::ScenarioError& e) {
     std::cerr << "formation_sweep: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "formation_sweep: " << e.what() << "\n";
+    std::cerr << "formation_sweep: " << io::Printable(e.what()) << "\n";
     return 1;
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "merge") {
+    try {
+      return Merge(argc, argv);
+    } catch (const UsageError& e) {
+      std::cerr << "formation_sweep merge: " << io::Printable(e.what()) << "\n";
+      return 2;
+    } catch (const std::exception& e) {
+      std::cerr << "formation_sweep merge: " << io::Printable(e.what()) << "\n";
+      return 1;
+    }
+  }
+  return Sweep(argc, argv);
 }
