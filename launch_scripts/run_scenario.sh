@@ -11,6 +11,10 @@
 #   --domain N          DDS domain id (default: the first free one from 1 up)
 #   --lease S           liveliness lease [s] (default 1)
 #   --startup-timeout S how long processes wait for each other (default 30)
+#   --timeout S         the longest the run may take [s] (default: startup
+#                       timeout + 120 + duration_s x 4 in lockstep, x 1 with
+#                       --realtime, x 1/X with --pace X); then it is stopped
+#                       and the script exits 124
 #   --no-plots          skip the plots
 #   --log-level L       trace, debug, info, warn, error (default info)
 #   --only LIST         start only these processes on this host, e.g.
@@ -34,7 +38,7 @@ build_dir=${BUILD_DIR:-$root/build}
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 die() { echo "run_scenario: $*" >&2; exit 2; }
 
-scenario="" out="" domain="" realtime=0 pace="" lease=1 startup=30 plots=1 log_level=info only="" secure=""
+scenario="" out="" domain="" realtime=0 pace="" lease=1 startup=30 timeout="" plots=1 log_level=info only="" secure=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -44,6 +48,7 @@ while [ $# -gt 0 ]; do
     --domain) domain=${2:?--domain needs a number}; shift 2 ;;
     --lease) lease=${2:?--lease needs seconds}; shift 2 ;;
     --startup-timeout) startup=${2:?--startup-timeout needs seconds}; shift 2 ;;
+    --timeout) timeout=${2:?--timeout needs seconds}; shift 2 ;;
     --no-plots) plots=0; shift ;;
     --log-level) log_level=${2:?--log-level needs a level}; shift 2 ;;
     --only) only=${2:?--only needs a list}; shift 2 ;;
@@ -59,6 +64,21 @@ if [ -n "$pace" ]; then
     die "--pace needs a positive number (got '$pace')"
 fi
 [ -f "$scenario" ] || die "no such scenario file: $scenario"
+is_number() { [[ "$1" =~ ^[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?$ ]] && awk "BEGIN { exit !($1 > 0) }"; }
+is_number "$lease" || die "--lease needs a positive number of seconds (got '$lease')"
+is_number "$startup" || die "--startup-timeout needs a positive number of seconds (got '$startup')"
+if [ -n "$timeout" ]; then
+  [[ "$timeout" =~ ^[0-9]+$ ]] && [ "$timeout" -gt 0 ] || die "--timeout needs a positive whole number of seconds (got '$timeout')"
+else
+  # duration_s as written at the top level of the file (the loader refuses
+  # a second one); the loader's default otherwise.
+  duration=$(awk '/^duration_s:/ { print $2; exit }' "$scenario")
+  is_number "${duration:-x}" || duration=10
+  timeout=$(awk -v s="$startup" -v d="$duration" -v rt=$realtime -v p="${pace:-0}" \
+    'BEGIN { f = rt ? 1 : (p > 0 ? 1 / p : 4); printf "%d", s + 120 + d * f + 0.999 }')
+fi
+# Grace for the others once the world has ended: three leases and a second.
+grace_us=$(awk -v l="$lease" 'BEGIN { printf "%d", (3 * l + 1) * 1e6 }')
 for b in world_node planner_node robot_node; do
   [ -x "$build_dir/$b/$b" ] || die "missing $build_dir/$b/$b: build first (launch_scripts/build.sh)"
 done
@@ -130,8 +150,9 @@ cleanup() {
   local rc=$? n
   trap - EXIT INT TERM
   # SIGTERM (the nodes leave the domain cleanly; an interrupted world marks
-  # the run failed), up to 1 s to go, then SIGKILL.
-  for n in "${!pids[@]}"; do kill -TERM "${pids[$n]}" 2>/dev/null || true; done
+  # the run failed) with SIGCONT (a stopped process acts on nothing else),
+  # up to 1 s to go, then SIGKILL; the wait is bounded by the SIGKILL.
+  for n in "${!pids[@]}"; do kill -TERM "${pids[$n]}" 2>/dev/null || true; kill -CONT "${pids[$n]}" 2>/dev/null || true; done
   for _ in $(seq 1 20); do alive || break; sleep 0.05; done
   for n in "${!pids[@]}"; do kill -KILL "${pids[$n]}" 2>/dev/null || true; done
   wait 2>/dev/null || true
@@ -169,27 +190,114 @@ else
 fi
 
 # The world decides the run: wait for it (or, without a local world, for
-# everything), then give the others a moment.
+# everything), for at most --timeout seconds. Then every other process gets
+# a grace period of a few leases to end by itself (robots leave within about
+# a lease once the world is gone), then SIGTERM with SIGCONT (a process
+# stopped by SIGSTOP acts on nothing else), 2 s later SIGKILL. No wait here
+# is without a bound; who had to be stopped is said in the summary.
 set +e
+now_us() { echo "${EPOCHREALTIME/./}"; }
+state_of() {  # state letter of /proc/PID/stat (R, S, T, Z, ...), empty once gone
+  local stat
+  read -r stat 2>/dev/null <"/proc/$1/stat" || return 0
+  stat=${stat##*) }
+  echo "${stat%% *}"
+}
+running() { local st; st=$(state_of "$1"); [ -n "$st" ] && [ "$st" != Z ] && [ "$st" != X ]; }
+secs() { awk -v us="$1" 'BEGIN { printf "%.1f", us / 1e6 }'; }
+deadline_us=$(($(now_us) + timeout * 1000000))
+timed_out=0 summary=()
 if [ -n "${pids[world]:-}" ]; then
-  wait "${pids[world]}"
-  world_rc=$?
-  unset 'pids[world]'
-  summary=("world: exit $world_rc")
+  world_pid=${pids[world]}
+  stopped_since=""
+  while running "$world_pid"; do
+    if [ "$(now_us)" -gt "$deadline_us" ]; then timed_out=1; break; fi
+    # A world stopped by SIGSTOP after everyone else has gone cannot finish.
+    others=0
+    for n in "${!pids[@]}"; do [ "$n" = world ] || ! running "${pids[$n]}" || others=1; done
+    if [ "$(state_of "$world_pid")" = T ] && [ $others -eq 0 ]; then
+      stopped_since=${stopped_since:-$(now_us)}
+      if [ $(($(now_us) - stopped_since)) -gt "$grace_us" ]; then timed_out=2; break; fi
+    else
+      stopped_since=""
+    fi
+    sleep 0.1
+  done
+  if [ $timed_out -eq 0 ]; then
+    wait "$world_pid"
+    world_rc=$?
+    summary=("world: exit $world_rc")
+    unset 'pids[world]'
+  else
+    world_rc=124
+    if [ $timed_out -eq 1 ]; then
+      echo "run_scenario: the world has not finished within --timeout $timeout s: stopping the run" >&2
+    else
+      echo "run_scenario: the world is stopped (SIGSTOP) and every other process has ended: stopping the run" >&2
+    fi
+  fi
 else
   world_rc=0
   summary=("world: not started here")
-  for n in "${!pids[@]}"; do wait "${pids[$n]}" || world_rc=$?; done
+  while :; do
+    others=0
+    for n in "${!pids[@]}"; do ! running "${pids[$n]}" || others=1; done
+    [ $others -eq 1 ] || break
+    if [ "$(now_us)" -gt "$deadline_us" ]; then
+      timed_out=1 world_rc=124
+      echo "run_scenario: the processes have not finished within --timeout $timeout s: stopping them" >&2
+      break
+    fi
+    sleep 0.1
+  done
 fi
-for n in planner $(printf 'robot_%s ' "${ids[@]}"); do
+
+# The others: a grace period (none after a timeout), then TERM + CONT, then KILL.
+[ $timed_out -eq 0 ] && grace_end_us=$(($(now_us) + grace_us)) || grace_end_us=$(now_us)
+order=(); [ -n "${pids[world]:-}" ] && order=(world)
+order+=(planner $(printf 'robot_%s ' "${ids[@]}"))
+while [ "$(now_us)" -lt "$grace_end_us" ]; do
+  others=0
+  for n in "${order[@]}"; do [ -z "${pids[$n]:-}" ] || ! running "${pids[$n]}" || others=1; done
+  [ $others -eq 1 ] || break
+  sleep 0.05
+done
+declare -A how=()
+for n in "${order[@]}"; do
+  pid=${pids[$n]:-}
+  [ -n "$pid" ] && running "$pid" || continue
+  st=$(state_of "$pid")
+  [ "$st" = T ] && how[$n]="stopped (SIGSTOP), " || how[$n]=""
+  if [ $timed_out -eq 0 ]; then
+    how[$n]+="still running $(secs "$grace_us") s after the world ended"
+  else
+    how[$n]+="still running when the run was stopped"
+  fi
+  kill -TERM "$pid" 2>/dev/null
+  kill -CONT "$pid" 2>/dev/null
+  how[$n]+=": SIGTERM"
+done
+term_end_us=$(($(now_us) + 2000000))
+while [ ${#how[@]} -gt 0 ] && [ "$(now_us)" -lt "$term_end_us" ]; do
+  others=0
+  for n in "${!how[@]}"; do ! running "${pids[$n]}" || others=1; done
+  [ $others -eq 1 ] || break
+  sleep 0.05
+done
+for n in "${!how[@]}"; do
+  if running "${pids[$n]}"; then
+    kill -KILL "${pids[$n]}" 2>/dev/null
+    how[$n]+=", SIGKILL 2 s later"
+  fi
+done
+for n in "${order[@]}"; do
   pid=${pids[$n]:-}
   [ -n "$pid" ] || continue
-  for _ in $(seq 1 500); do kill -0 "$pid" 2>/dev/null || break; sleep 0.01; done
-  if kill -0 "$pid" 2>/dev/null; then
-    kill -TERM "$pid" 2>/dev/null; wait "$pid"; rc=$?
+  wait "$pid"; rc=$?  # bounded: it has ended, or had SIGKILL
+  if [ -n "${how[$n]:-}" ]; then
     summary+=("$n: stopped ($rc)")
+    echo "run_scenario: $n (pid $pid) ${how[$n]}; exit $rc" >&2
   else
-    wait "$pid"; rc=$?
     summary+=("$n: exit $rc")
   fi
   unset "pids[$n]"

@@ -46,3 +46,8 @@ formation_integration_test(sigint 120 test_sigint.sh)
 formation_integration_test(realtime 60 test_realtime.sh)
 # A bad scenario.
 formation_integration_test(bad_scenario 30 test_bad_scenario.sh)
+# 9. The end of a run is bounded: a robot or the world frozen for good, and
+#    --timeout (run_scenario.sh stops, says who, and returns).
+foreach(mode robot world timeout)
+  formation_integration_test(bounded_end.${mode} 90 test_bounded_end.sh ${mode})
+endforeach()
