@@ -16,6 +16,9 @@ foreach(dir integration inspection reliability)
   endif()
 endforeach()
 
+# Golden trajectory hashes of the shipped scenarios (formation_sim only).
+add_subdirectory(golden)
+
 # Command-line behaviour of the programs (help, bad input, run directory).
 if(FORMATION_BUILD_DDS)
   add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh)
