@@ -37,6 +37,62 @@ for p in "$build/sim/formation_sim" "$build/world_node/world_node"; do
   echo "ok: $(basename "$p") rejects a bad scenario (exit 2, file:line:col: key, nothing written)"
 done
 
+# Holes found from outside, at the programs that load scenarios: a key twice
+# (nested), a binary file, two robots at one point. Exit 2, FILE:LINE:COL,
+# and only printable text on the terminal (no raw control byte, valid UTF-8).
+cat >"$tmp/dup.yaml" <<'YAML'
+name: dup
+duration_s: 1.0
+formation:
+  alpha_m: 1.0
+  k_sk: 10.0
+  alpha_m: 3.0
+robots:
+  - {id: 1, position_m: [0, 2]}
+  - {id: 2, position_m: [1, 2]}
+YAML
+printf 'name: "\033]0;title\007\033[2J"\nduration_s: \033[31m\377\376 1\n\000\001\002\n' >"$tmp/bin.yaml"
+/usr/bin/python3 -c "import sys; sys.stdout.buffer.write(bytes(range(256)) * 8)" >>"$tmp/bin.yaml"
+cat >"$tmp/same.yaml" <<'YAML'
+name: same
+duration_s: 1.0
+robots:
+  - {id: 1, position_m: [0, 2]}
+  - {id: 2, position_m: [0, 2]}
+YAML
+printable() {  # printable FILE: only printable text and line breaks, valid UTF-8
+  /usr/bin/python3 - "$1" <<'PY'
+import sys, unicodedata
+data = open(sys.argv[1], "rb").read()
+try:
+    text = data.decode("utf-8")
+except UnicodeDecodeError as e:
+    sys.exit(f"invalid UTF-8 at byte {e.start}: {data[max(0, e.start - 20):e.start + 5]!r}")
+bad = [c for c in text if c != "\n" and unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp")]
+sys.exit(f"control characters {bad[:5]!r} in {text[:300]!r}" if bad else 0)
+PY
+}
+for p in "$build/sim/formation_sim" "$build/world_node/world_node" "$build/robot_node/robot_node" \
+         "$build/planner_node/planner_node"; do
+  name=$(basename "$p")
+  extra=(); [ "$name" = robot_node ] && extra=(--id 1)
+  [ "$name" = formation_sim ] || [ "$name" = world_node ] && extra+=(--out "$tmp/out")
+  for case in "dup.yaml:6:3: formation.alpha_m: duplicate key, first at line 4" \
+              "bin.yaml:" \
+              "same.yaml:5:25: robots[1].position_m: robot 2 starts 0 m from robot 1"; do
+    file=${case%%:*}
+    set +e
+    timeout 20 "$p" "$tmp/$file" "${extra[@]}" >"$tmp/err" 2>&1
+    rc=$?
+    set -e
+    [ $rc -eq 2 ] || { cat -v "$tmp/err"; fail "$name $file: exit code $rc, expected 2"; }
+    grep -qF -- "$case" "$tmp/err" || { cat -v "$tmp/err"; fail "$name $file: message lacks '$case'"; }
+    printable "$tmp/err" || fail "$name $file: raw bytes reach the terminal"
+    [ ! -e "$tmp/out" ] && [ ! -e "$tmp/out.partial" ] || fail "$name $file: left an output directory behind"
+  done
+  echo "ok: $name rejects duplicate keys, binary input (escaped), coinciding robots (exit 2)"
+done
+
 # A good run leaves a complete run directory, and refuses to overwrite a
 # directory that is not a run directory.
 "$build/sim/formation_sim" "$src/scenarios/fig2_n3_alpha1.yaml" --out "$tmp/run" --no-plots --quiet
