@@ -101,6 +101,21 @@ def main():
         with open(d("rfull/results.csv"), "rb") as a, open(d("emerged/results.csv"), "rb") as b:
             assert a.read() == b.read()
 
+        # launch_scripts/slurm_sweep.sh as array tasks 3..5 (K = id - min + 1).
+        slurm = os.path.join(root, "launch_scripts", "slurm_sweep.sh")
+        env = dict(os.environ, BUILD_DIR=os.path.dirname(os.path.dirname(os.path.abspath(sweep))),
+                   SLURM_ARRAY_TASK_COUNT="3", SLURM_ARRAY_TASK_MIN="3", SLURM_CPUS_PER_TASK="1")
+        for task in (3, 4, 5):
+            r = subprocess.run([slurm, d("slurm")] + rnd[1:], capture_output=True,
+                               env=dict(env, SLURM_ARRAY_TASK_ID=str(task)))
+            ok(r)
+            assert f"shard {task - 2}/3".encode() in r.stdout, r.stdout
+        ok(run([sweep, "merge", d("smerged")] + [d(f"slurm.shard{k}") for k in (1, 2, 3)]))
+        with open(d("rfull/results.csv"), "rb") as a, open(d("smerged/results.csv"), "rb") as b:
+            assert a.read() == b.read(), "merge of the Slurm tasks differs"
+        r = subprocess.run([slurm, d("slurm")] + rnd[1:], capture_output=True)
+        assert r.returncode != 0 and b"sbatch --array" in r.stderr, r.stderr
+
         # --shard K/N: out of range, malformed.
         for bad in ("0/4", "5/4", "4/3"):
             refused(run(grid + ["--shard", bad, "--out", d("x")]), "K must be in 1..")
