@@ -132,8 +132,11 @@ mkdir -p "$out/ca" "$out/nodes"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
+# No openssl call may wait for input: keys are read with an empty passphrase
+# (-passin pass:, so an encrypted key fails instead of prompting on the
+# terminal) and with stdin from /dev/null.
 ossl() {  # openssl with its errors shown only on failure
-  if ! openssl "$@" >"$tmp/ossl.out" 2>"$tmp/ossl.err"; then
+  if ! openssl "$@" </dev/null >"$tmp/ossl.out" 2>"$tmp/ossl.err"; then
     echo "make_security: openssl $1 failed:" >&2
     sed 's/^/  /' "$tmp/ossl.err" >&2
     exit 1
@@ -154,8 +157,13 @@ cert_facts() {  # cert_facts CERT: sets subject (RFC 2253), not_before, not_afte
 
 make_ca() {  # make_ca NAME "COMMON NAME"
   local key="$out/ca/$1.key" pem="$out/ca/$1.pem"
+  # An encrypted CA key is neither used (that would mean a prompt) nor replaced.
+  if [ -f "$key" ] && ! openssl pkey -in "$key" -passin pass: -noout </dev/null >/dev/null 2>&1 &&
+     grep -q "ENCRYPTED" "$key"; then
+    die "$key is encrypted: this script never asks for a passphrase (decrypt it with openssl pkey, or remove $out/ca for a new CA)"
+  fi
   if [ -f "$key" ] && [ -f "$pem" ] && openssl x509 -in "$pem" -noout -checkend 86400 >/dev/null 2>&1 &&
-     [ "$(openssl pkey -in "$key" -pubout 2>/dev/null)" = "$(openssl x509 -in "$pem" -noout -pubkey 2>/dev/null)" ]; then
+     [ "$(openssl pkey -in "$key" -passin pass: -pubout 2>/dev/null)" = "$(openssl x509 -in "$pem" -noout -pubkey 2>/dev/null)" ]; then
     return 1  # kept
   fi
   ossl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:P-256 -out "$key"
@@ -170,7 +178,7 @@ sign() {  # sign XML P7S: (re)sign XML with the permissions CA unless P7S alread
        -out "$tmp/signed.txt" >/dev/null 2>&1 && tr -d '\r' <"$tmp/signed.txt" | cmp -s - "$1"; then
     return 1  # kept
   fi
-  ossl smime -sign -text -in "$1" -out "$2" -signer "$out/ca/permissions_ca.pem" -inkey "$out/ca/permissions_ca.key"
+  ossl smime -sign -text -in "$1" -out "$2" -signer "$out/ca/permissions_ca.pem" -inkey "$out/ca/permissions_ca.key" -passin pass:
   chmod 644 "$2"
   return 0
 }
@@ -234,7 +242,7 @@ for n in "${nodes[@]}"; do
   if [ $made_ca -eq 1 ] || [ ! -f "$d/key.pem" ] || ! valid_cert "$d/cert.pem" "$out/ca/identity_ca.pem"; then
     ossl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:P-256 -out "$d/key.pem"
     ossl req -new -key "$d/key.pem" -subj "/O=formation_control/CN=$n" -out "$tmp/$n.csr"
-    ossl x509 -req -in "$tmp/$n.csr" -CA "$out/ca/identity_ca.pem" -CAkey "$out/ca/identity_ca.key" \
+    ossl x509 -req -in "$tmp/$n.csr" -CA "$out/ca/identity_ca.pem" -CAkey "$out/ca/identity_ca.key" -passin pass: \
       -set_serial "0x$(openssl rand -hex 8)" -sha256 -days "$days" -out "$d/cert.pem"
     chmod 600 "$d/key.pem"
     chmod 644 "$d/cert.pem"

@@ -24,4 +24,8 @@ if(FORMATION_BUILD_DDS)
   add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh)
   set_tests_properties(cli PROPERTIES TIMEOUT 60 LABELS cli
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  # launch_scripts/make_security.sh never prompts (an encrypted CA key).
+  add_test(NAME cli_no_prompt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_no_prompt.sh)
+  set_tests_properties(cli_no_prompt PROPERTIES TIMEOUT 120 LABELS cli SKIP_RETURN_CODE 77
+    ENVIRONMENT "SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
