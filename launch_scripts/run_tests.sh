@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs, builds and runs every test (unit, transport and multi-process
-# integration tests) with ctest, then prints how many tests ran, passed,
-# failed and skipped, and why each skipped one did (tests/ctest_summary.py).
+# integration tests, the benchmarks' tests, the fuzz corpus tests) with
+# ctest, then prints how many tests ran, passed, failed and skipped, and why
+# each skipped one did (tests/ctest_summary.py).
 # Exits non-zero when any test fails.
 #
 # FORMATION_REQUIRE_ALL=1 (.ci/run sets it; docs/testing.md): every test must
@@ -15,7 +16,8 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 strict=OFF
 [ "${FORMATION_REQUIRE_ALL:-0}" = 1 ] && strict=ON
-"$root/launch_scripts/build.sh" -DFORMATION_BUILD_TESTS=ON -DFORMATION_REQUIRE_ALL=$strict
+"$root/launch_scripts/build.sh" -DFORMATION_BUILD_TESTS=ON -DFORMATION_BUILD_BENCH=ON \
+  -DFORMATION_BUILD_FUZZ=ON -DFORMATION_REQUIRE_ALL=$strict
 build_dir=${BUILD_DIR:-$root/build}
 cd "$build_dir"
 junit=$build_dir/Testing/junit.xml
