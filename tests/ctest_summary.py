@@ -49,10 +49,11 @@ def skip_reason(output, message):
     """The reason a test gave for skipping: its last 'SKIP:' line, or the
     message GoogleTest prints after 'Skipped'."""
     lines = output.splitlines()
-    for line in reversed(lines):
-        m = re.search(r"SKIP(?:PED)?: (.+)", line)
-        if m and not line.startswith("[  SKIPPED ]"):
-            return m.group(1).strip()
+    for pattern in (r"SKIP: (.+)", r"SKIPPED(?: \(not passed\))?: (.+)"):
+        for line in reversed(lines):
+            m = re.search(pattern, line)
+            if m and not line.startswith("[  SKIPPED ]"):
+                return m.group(1).strip()
     for i, line in enumerate(lines):
         if line.rstrip().endswith(": Skipped") and i + 1 < len(lines):
             return lines[i + 1].strip()

@@ -75,7 +75,11 @@ _cleanup() {
   else
     echo "work directory kept: $WORK"
   fi
-  [ $rc -eq 0 ] && echo "PASS: $(basename "$0" .sh) ${TEST_ARGS:-}" || echo "FAILED (exit $rc): $(basename "$0" .sh) ${TEST_ARGS:-}"
+  case $rc in
+    0) echo "PASS: $(basename "$0" .sh) ${TEST_ARGS:-}" ;;
+    77) echo "SKIPPED (not passed): $(basename "$0" .sh) ${TEST_ARGS:-}" ;;
+    *) echo "FAILED (exit $rc): $(basename "$0" .sh) ${TEST_ARGS:-}" ;;
+  esac
   exit $rc
 }
 trap _cleanup EXIT

@@ -4,7 +4,8 @@
 # packet loss and delay (tc netem between network namespaces) — and a
 # secure run (run_scenario.sh --secure). Label "faults" (the secure run also
 # "security"). One at a time with the integration tests (RESOURCE_LOCK),
-# each with a TIMEOUT; exit 77 is a skip (no root / netns / tc / openssl).
+# each with a TIMEOUT; exit 77 is a skip (no root / netns / tc / openssl),
+# a failure with FORMATION_REQUIRE_ALL=1 (tests/prerequisites.sh).
 set(FORMATION_FAULTS_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 # formation_fault_test(NAME TIMEOUT_S LABELS SCRIPT [ARGS...])

@@ -16,7 +16,8 @@
 #             (dds.robots[].late_samples) counts the outputs that missed their
 #             tick (the world then holds the robot's last torques).
 # The netem or hub counters must show that packets were really dropped.
-# Skipped (exit 77) without root, ip, tc or network namespaces.
+# Skipped (exit 77) without root, ip, tc or network namespaces; a failure
+# instead with FORMATION_REQUIRE_ALL=1 (tests/prerequisites.sh).
 # Usage: test_netem.sh lockstep|realtime [LOSS_PCT [DELAY_MS [JITTER_MS]]] (default 10 5 0)
 # Environment: NETEM_SCENARIO (default tests/reliability/scenarios/secure_integrated_n3.yaml),
 # NETEM_SEED (the hub's random seed, default 1), NETEM_FORCE_HUB=1 (the hub even with netem).
