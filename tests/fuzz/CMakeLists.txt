@@ -3,8 +3,10 @@
 #     corpus by the ctest tests fuzz_corpus_<target> (no clang needed);
 #   - fuzz_libfuzzer: run_fuzzers.sh builds the same targets with clang and
 #     -fsanitize=fuzzer,address,undefined in a separate CMake build
-#     (tests/fuzz/clang/) and fuzzes each for a few seconds; skipped (77)
-#     without clang or libFuzzer;
+#     (tests/fuzz/clang/), runs the corpus regression again under ASan and
+#     UBSan (the g++ one catches crashes only) and fuzzes each target for a
+#     few seconds; skipped (77) without clang or libFuzzer, a failure with
+#     FORMATION_REQUIRE_ALL=1 (tests/prerequisites.sh);
 #   - fuzz_make_seeds: writes the message seeds of the corpus (a tool).
 # Added by tests/reliability/CMakeLists.txt (DDS builds only: the message
 # targets deserialize through Cyclone).

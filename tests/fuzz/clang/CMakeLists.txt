@@ -52,14 +52,18 @@ target_include_directories(fuzz_under_test PUBLIC
 target_link_libraries(fuzz_under_test PUBLIC fuzz_msgs Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json
   CycloneDDS::ddsc)
 
+# The corpus regression runner of the main build (regress_main.cpp), here
+# with ASan and UBSan: run_fuzzers.sh runs fuzz_<target>_regress over the
+# corpus and the findings, so memory errors and undefined behaviour that do
+# not crash the g++ build are caught too. Each target is compiled once
+# (an object library) for both executables.
+add_library(fuzz_regress_main OBJECT ${FUZZ_DIR}/regress_main.cpp)
 foreach(t scenario world_tick robot_output obstacles mission ready number_format)
-  add_executable(fuzz_${t} ${FUZZ_DIR}/fuzz_${t}.cpp)
+  add_library(fuzz_${t}_target OBJECT ${FUZZ_DIR}/fuzz_${t}.cpp)
+  target_link_libraries(fuzz_${t}_target PUBLIC fuzz_under_test)
+  add_executable(fuzz_${t} $<TARGET_OBJECTS:fuzz_${t}_target>)
   target_link_libraries(fuzz_${t} PRIVATE fuzz_under_test)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
-  # The corpus regression runner of the main build (regress_main.cpp), here
-  # with ASan and UBSan: run_fuzzers.sh runs it over the corpus and the
-  # findings, so memory errors and undefined behaviour that do not crash
-  # the g++ build are caught too.
-  add_executable(fuzz_${t}_regress ${FUZZ_DIR}/fuzz_${t}.cpp ${FUZZ_DIR}/regress_main.cpp)
+  add_executable(fuzz_${t}_regress $<TARGET_OBJECTS:fuzz_${t}_target> $<TARGET_OBJECTS:fuzz_regress_main>)
   target_link_libraries(fuzz_${t}_regress PRIVATE fuzz_under_test)
 endforeach()
