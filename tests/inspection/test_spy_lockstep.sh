@@ -19,7 +19,12 @@
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 # Fig. 4 for 200 s instead of 60: the checks against the live run (wait-for,
 # echo, list, a recorder stopped by SIGINT) take a few seconds, and the
-# lockstep run must still be going (it runs at ~40x real time here).
+# lockstep run must still be going. Paced at 25x (8 s of wall time at least;
+# the same trajectory): the recorder is a reader the world does not wait for,
+# and the world's writers keep only their last sample, so a recorder that
+# falls behind a run going as fast as the robots answer (~40x, less on a
+# loaded machine) loses samples; a complete recording needs a run it can
+# keep up with (docs/inspection.md).
 steps=20000
 scenario=$WORK/fig4_obstacle_alpha1_long.yaml
 sed "s/^duration_s: .*/duration_s: $((steps / 100)).0/" "$SCENARIOS/fig4_obstacle_alpha1.yaml" >"$scenario"
@@ -43,7 +48,7 @@ for _ in $(seq 1 200); do
 done
 grep -q "formation_spy record: recording" "$WORK/record.log" || fail "record did not start within 10 s"
 sleep 0.3
-bg "$WORK/run.out" "$RUN_SCENARIO" "$scenario" --out "$WORK/run" --no-plots --domain "$domain"
+bg "$WORK/run.out" "$RUN_SCENARIO" "$scenario" --out "$WORK/run" --no-plots --domain "$domain" --pace 25
 run_pid=$BG
 
 check "wait-for 4 (ready robots, live participants)"
