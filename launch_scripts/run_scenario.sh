@@ -196,28 +196,37 @@ fi
 # stopped by SIGSTOP acts on nothing else), 2 s later SIGKILL. No wait here
 # is without a bound; who had to be stopped is said in the summary.
 set +e
-now_us() { echo "${EPOCHREALTIME/./}"; }
-state_of() {  # state letter of /proc/PID/stat (R, S, T, Z, ...), empty once gone
+# Polled every 0.1 s for every process: no subshells (bash builtins only).
+now_us() { NOW_US=${EPOCHREALTIME/./}; }
+running() {  # running PID; sets PSTATE to the state letter of /proc/PID/stat (R, S, T, Z, ...)
   local stat
-  read -r stat 2>/dev/null <"/proc/$1/stat" || return 0
+  PSTATE=""
+  read -r stat 2>/dev/null <"/proc/$1/stat" || return 1
   stat=${stat##*) }
-  echo "${stat%% *}"
+  PSTATE=${stat%% *}
+  [ "$PSTATE" != Z ] && [ "$PSTATE" != X ]
 }
-running() { local st; st=$(state_of "$1"); [ -n "$st" ] && [ "$st" != Z ] && [ "$st" != X ]; }
 secs() { awk -v us="$1" 'BEGIN { printf "%.1f", us / 1e6 }'; }
-deadline_us=$(($(now_us) + timeout * 1000000))
-timed_out=0 summary=()
+now_us
+deadline_us=$((NOW_US + timeout * 1000000))
+timed_out=0 summary=() local_world=0
 if [ -n "${pids[world]:-}" ]; then
+  local_world=1
   world_pid=${pids[world]}
   stopped_since=""
   while running "$world_pid"; do
-    if [ "$(now_us)" -gt "$deadline_us" ]; then timed_out=1; break; fi
+    now_us
+    if [ "$NOW_US" -gt "$deadline_us" ]; then timed_out=1; break; fi
     # A world stopped by SIGSTOP after everyone else has gone cannot finish.
-    others=0
-    for n in "${!pids[@]}"; do [ "$n" = world ] || ! running "${pids[$n]}" || others=1; done
-    if [ "$(state_of "$world_pid")" = T ] && [ $others -eq 0 ]; then
-      stopped_since=${stopped_since:-$(now_us)}
-      if [ $(($(now_us) - stopped_since)) -gt "$grace_us" ]; then timed_out=2; break; fi
+    if [ "$PSTATE" = T ]; then
+      others=0
+      for n in "${!pids[@]}"; do [ "$n" = world ] || ! running "${pids[$n]}" || others=1; done
+      if [ $others -eq 0 ]; then
+        stopped_since=${stopped_since:-$NOW_US}
+        if [ $((NOW_US - stopped_since)) -gt "$grace_us" ]; then timed_out=2; break; fi
+      else
+        stopped_since=""
+      fi
     else
       stopped_since=""
     fi
@@ -243,7 +252,8 @@ else
     others=0
     for n in "${!pids[@]}"; do ! running "${pids[$n]}" || others=1; done
     [ $others -eq 1 ] || break
-    if [ "$(now_us)" -gt "$deadline_us" ]; then
+    now_us
+    if [ "$NOW_US" -gt "$deadline_us" ]; then
       timed_out=1 world_rc=124
       echo "run_scenario: the processes have not finished within --timeout $timeout s: stopping them" >&2
       break
@@ -253,10 +263,11 @@ else
 fi
 
 # The others: a grace period (none after a timeout), then TERM + CONT, then KILL.
-[ $timed_out -eq 0 ] && grace_end_us=$(($(now_us) + grace_us)) || grace_end_us=$(now_us)
+now_us
+[ $timed_out -eq 0 ] && grace_end_us=$((NOW_US + grace_us)) || grace_end_us=$NOW_US
 order=(); [ -n "${pids[world]:-}" ] && order=(world)
 order+=(planner $(printf 'robot_%s ' "${ids[@]}"))
-while [ "$(now_us)" -lt "$grace_end_us" ]; do
+while now_us && [ "$NOW_US" -lt "$grace_end_us" ]; do
   others=0
   for n in "${order[@]}"; do [ -z "${pids[$n]:-}" ] || ! running "${pids[$n]}" || others=1; done
   [ $others -eq 1 ] || break
@@ -266,8 +277,7 @@ declare -A how=()
 for n in "${order[@]}"; do
   pid=${pids[$n]:-}
   [ -n "$pid" ] && running "$pid" || continue
-  st=$(state_of "$pid")
-  [ "$st" = T ] && how[$n]="stopped (SIGSTOP), " || how[$n]=""
+  [ "$PSTATE" = T ] && how[$n]="stopped (SIGSTOP), " || how[$n]=""
   if [ $timed_out -eq 0 ]; then
     how[$n]+="still running $(secs "$grace_us") s after the world ended"
   else
@@ -277,8 +287,9 @@ for n in "${order[@]}"; do
   kill -CONT "$pid" 2>/dev/null
   how[$n]+=": SIGTERM"
 done
-term_end_us=$(($(now_us) + 2000000))
-while [ ${#how[@]} -gt 0 ] && [ "$(now_us)" -lt "$term_end_us" ]; do
+now_us
+term_end_us=$((NOW_US + 2000000))
+while [ ${#how[@]} -gt 0 ] && now_us && [ "$NOW_US" -lt "$term_end_us" ]; do
   others=0
   for n in "${!how[@]}"; do ! running "${pids[$n]}" || others=1; done
   [ $others -eq 1 ] || break
@@ -300,6 +311,8 @@ for n in "${order[@]}"; do
   else
     summary+=("$n: exit $rc")
   fi
+  # Without a local world, the script's exit code is that of the processes.
+  [ $local_world -eq 1 ] || [ $timed_out -ne 0 ] || [ "$rc" -eq 0 ] || world_rc=$rc
   unset "pids[$n]"
 done
 set -e
