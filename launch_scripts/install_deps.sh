@@ -16,6 +16,7 @@ packages=(
   python3 python3-matplotlib python3-numpy python3-yaml  # plots, scenario peeks in scripts
   iproute2 openssl procps                # namespaces, certificates, process tools
   clang libclang-rt-14-dev               # fuzzers: libFuzzer, ASan, UBSan (tests/fuzz)
+  zlib1g-dev                             # CRC32 of formation_spy's MCAP files
 )
 
 missing=()
@@ -24,6 +25,13 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+
+# node + npm: the independent MCAP reader of tests/mcap (@mcap/core from npm,
+# tests/mcap/install_js.sh). Checked by command, not by package: a node from
+# another source (with its own npm) is fine and must not be replaced.
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  missing+=(nodejs npm)
+fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install_deps: all ${#packages[@]} packages present"

@@ -16,6 +16,10 @@ foreach(dir integration inspection reliability)
   endif()
 endforeach()
 
+if(FORMATION_BUILD_DDS)
+  add_subdirectory(mcap)  # MCAP recordings (label mcap)
+endif()
+
 # Command-line behaviour of the programs (help, bad input, run directory).
 if(FORMATION_BUILD_DDS)
   add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh)

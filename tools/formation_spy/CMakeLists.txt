@@ -13,15 +13,21 @@ add_library(formation_spy_lib STATIC
   project_topics.cpp
   discovery.cpp
   recording.cpp
+  mcap_writer.cpp
+  mcap_reader.cpp
+  mcap_recording.cpp
   cmd_list.cpp
   cmd_echo.cpp
   cmd_wait_for.cpp
   cmd_record.cpp
   cmd_rebuild.cpp
-  cmd_replay.cpp)
+  cmd_replay.cpp
+  cmd_convert.cpp)
 target_include_directories(formation_spy_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(ZLIB REQUIRED)  # crc32 of the MCAP records
 target_link_libraries(formation_spy_lib PUBLIC
   formation_transport formation_io formation_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(formation_spy_lib PRIVATE ZLIB::ZLIB)
 target_compile_definitions(formation_spy_lib PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(formation_spy main.cpp)

@@ -26,9 +26,10 @@ namespace tp = formation::transport;
 namespace fs = std::filesystem;
 
 void AddRebuildOptions(CLI::App& app, RebuildOptions& o) {
-  app.add_option("recording", o.recording, "recording directory (formation_spy record)")
+  app.add_option("recording", o.recording,
+                 "recording directory or MCAP file (formation_spy record, convert)")
       ->required()
-      ->check(CLI::ExistingDirectory);
+      ->check(CLI::ExistingPath);
   app.add_option("--scenario", o.scenario, "the scenario file of the recorded run")
       ->required()
       ->check(CLI::ExistingFile);
@@ -69,9 +70,9 @@ class Rebuilder {
   Rebuilder(const Scenario& scenario, const RebuildOptions& o) : scenario_(scenario), o_(o) {}
 
   void Load() {
-    const fs::path dir(o_.recording);
-    index_ = ReadRecordingIndex(dir);
-    for (const RecordedSample& s : ReadTopicFile(dir, std::string(tp::kWorldTickTopic))) {
+    RecordingReader recording(o_.recording);  // a directory or an MCAP file
+    index_ = recording.index();
+    for (const RecordedSample& s : recording.Samples(std::string(tp::kWorldTickTopic))) {
       if (!s.valid) continue;
       Owned<formation_msgs_WorldTick> t;
       try {
@@ -84,7 +85,7 @@ class Rebuilder {
       tick.robots.clear();
       for (const formation_msgs_RobotPose& p : t.robots) tick.robots[p.robot_id] = p;
     }
-    for (const RecordedSample& s : ReadTopicFile(dir, std::string(tp::kRobotOutputTopic))) {
+    for (const RecordedSample& s : recording.Samples(std::string(tp::kRobotOutputTopic))) {
       if (!s.valid) continue;
       Owned<formation_msgs_RobotOutput> out;
       try {

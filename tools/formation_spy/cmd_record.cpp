@@ -1,4 +1,5 @@
-// formation_spy record DIR: every project topic of a run to JSON lines.
+// formation_spy record DIR | --format mcap FILE: every project topic of a
+// run to JSON lines (recording.hpp) or to one MCAP file (mcap_recording.hpp).
 #include <unistd.h>
 
 #include <chrono>
@@ -9,6 +10,7 @@
 #include "commands.hpp"
 #include "formation_io/run_directory.hpp"
 #include "formation_transport/topics.hpp"
+#include "mcap_recording.hpp"
 #include "project_topics.hpp"
 #include "recording.hpp"
 
@@ -18,7 +20,14 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 void AddRecordOptions(CLI::App& app, RecordOptions& o) {
-  app.add_option("dir", o.dir, "recording directory to write (created if missing)")->required();
+  app.add_option("dir", o.dir,
+                 "recording directory to write (created if missing); with --format mcap the MCAP "
+                 "file to write")
+      ->required();
+  app.add_option("--format", o.format,
+                 "jsonl: a directory of JSON-lines files plus recording.json (default); mcap: one "
+                 "MCAP file (JSON messages with JSON Schemas, for Foxglove / Lichtblick)")
+      ->check(CLI::IsMember({"jsonl", "mcap"}));
   AddDdsOptions(app, o.dds);
   app.add_option("--duration", o.duration_s, "stop after this long [s] (default: until Ctrl-C)")
       ->check(CLI::PositiveNumber);
@@ -28,7 +37,7 @@ void AddRecordOptions(CLI::App& app, RecordOptions& o) {
       "gone (a whole run, started before the run)");
   app.add_option("--topics", o.topics, "only these topics (default: all five project topics)")
       ->delimiter(',');
-  app.add_flag("--force", o.force, "replace an existing recording in DIR");
+  app.add_flag("--force", o.force, "replace an existing recording in DIR (or the MCAP file)");
   app.add_flag("-q,--quiet", o.quiet, "no summary on stderr");
 }
 
@@ -54,7 +63,7 @@ std::string HostName() {
 struct Channel {
   std::unique_ptr<Tap> tap;
   std::unique_ptr<tp::ReadCondition> condition;
-  std::unique_ptr<LineFile> file;
+  std::unique_ptr<LineFile> file;  ///< jsonl only
   long long samples = 0;
   long long state_changes = 0;
 };
@@ -68,17 +77,31 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
   if (o.until_done && !has_tick)
     throw SpyError(kUsage, "--until-done needs formation/world_tick in --topics");
 
-  const fs::path dir(o.dir);
+  const bool as_mcap = o.format == "mcap";
+  const fs::path dir(o.dir);  // the directory, or the MCAP file
   std::error_code ec;
-  if (fs::exists(dir / kRecordingIndex) && !o.force) {
-    throw SpyError(kUsage, dir.string() + " already holds a recording (use --force to replace it)");
-  }
-  if (fs::exists(dir) && !fs::is_directory(dir))
-    throw SpyError(kUsage, dir.string() + " is not a directory");
-  fs::create_directories(dir, ec);
-  if (ec) throw SpyError(kFailure, "cannot create " + dir.string() + ": " + ec.message());
-  if (o.force) {
-    for (const TopicSpec& t : ProjectTopics()) fs::remove(dir / RecordingFileName(t.name), ec);
+  if (as_mcap) {
+    if (fs::is_directory(dir)) throw SpyError(kUsage, dir.string() + " is a directory, not a file");
+    if (fs::exists(dir) && !o.force)
+      throw SpyError(kUsage, dir.string() + " already exists (use --force to replace it)");
+    if (dir.has_parent_path()) {
+      fs::create_directories(dir.parent_path(), ec);
+      if (ec)
+        throw SpyError(kFailure,
+                       "cannot create " + dir.parent_path().string() + ": " + ec.message());
+    }
+  } else {
+    if (fs::exists(dir / kRecordingIndex) && !o.force) {
+      throw SpyError(kUsage,
+                     dir.string() + " already holds a recording (use --force to replace it)");
+    }
+    if (fs::exists(dir) && !fs::is_directory(dir))
+      throw SpyError(kUsage, dir.string() + " is not a directory");
+    fs::create_directories(dir, ec);
+    if (ec) throw SpyError(kFailure, "cannot create " + dir.string() + ": " + ec.message());
+    if (o.force) {
+      for (const TopicSpec& t : ProjectTopics()) fs::remove(dir / RecordingFileName(t.name), ec);
+    }
   }
 
   Session session(o.dds, signals);
@@ -87,13 +110,15 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
     Channel c;
     c.tap = MakeTap(session.participant(), *spec, /*best_effort=*/false);
     c.condition = std::make_unique<tp::ReadCondition>(c.tap->reader(), DDS_ANY_STATE);
-    c.file = std::make_unique<LineFile>(dir / RecordingFileName(spec->name));
+    if (!as_mcap) c.file = std::make_unique<LineFile>(dir / RecordingFileName(spec->name));
     session.waitset().Attach(*c.condition, static_cast<dds_attach_t>(channels.size() + 1));
     channels.push_back(std::move(c));
   }
 
   const long long start_ns = NowNs();
   const Clock::time_point start = Clock::now();
+  std::unique_ptr<McapRecordingWriter> mcap;
+  if (as_mcap) mcap = std::make_unique<McapRecordingWriter>(dir, specs, start_ns);
   auto index = [&](bool complete, const std::string& stopped_by) {
     Json j;
     j["format"] = kRecordingFormat;
@@ -111,19 +136,34 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
       Json t;
       t["name"] = c.tap->spec().name;
       t["type"] = c.tap->spec().type_name;
-      t["file"] = RecordingFileName(c.tap->spec().name);
+      if (!as_mcap) t["file"] = RecordingFileName(c.tap->spec().name);
       t["samples"] = c.samples;
       t["state_changes"] = c.state_changes;
       topics.push_back(t);
     }
     j["topics"] = topics;
-    io::WriteFileAtomically(dir / kRecordingIndex, j.dump(2) + "\n");
+    return j;
   };
-  index(false, "");  // a recording that never gets its final index was cut short
+  // A JSON-lines recording that never gets its final index was cut short (an
+  // MCAP file then has no footer).
+  if (!as_mcap) io::WriteFileAtomically(dir / kRecordingIndex, index(false, "").dump(2) + "\n");
 
   auto drain = [&] {
     for (Channel& c : channels) {
       c.tap->Take([&](const Json& data, bool valid, const dds_sample_info_t& info) {
+        if (mcap) {
+          RecordedSample s;
+          s.t_s = std::chrono::duration<double>(Clock::now() - start).count();
+          s.source_timestamp_ns = info.source_timestamp;
+          s.valid = valid;
+          if (!valid)
+            s.instance_state =
+                info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? "disposed" : "no_writers";
+          s.data = data;
+          mcap->Add(std::string(c.tap->spec().name), s);
+          ++(valid ? c.samples : c.state_changes);
+          return;
+        }
         Json line;
         line["t_s"] = std::chrono::duration<double>(Clock::now() - start).count();
         line["source_timestamp_ns"] = info.source_timestamp;
@@ -160,7 +200,10 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
     drain();
     const Clock::time_point now = Clock::now();
     if (now >= next_flush) {
-      for (Channel& c : channels) c.file->Flush();
+      if (mcap) mcap->Flush();
+      for (Channel& c : channels) {
+        if (c.file) c.file->Flush();
+      }
       next_flush = now + std::chrono::milliseconds(500);
     }
     if (session.Stopped()) {
@@ -184,8 +227,12 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
                                         std::chrono::duration_cast<tp::Duration>(left)));
   }
   drain();
-  for (Channel& c : channels) c.file->Close();
-  index(true, stopped_by);
+  if (mcap) {
+    mcap->Finish(index(true, stopped_by));
+  } else {
+    for (Channel& c : channels) c.file->Close();
+    io::WriteFileAtomically(dir / kRecordingIndex, index(true, stopped_by).dump(2) + "\n");
+  }
   if (!o.quiet) {
     std::string counts;
     for (const Channel& c : channels) {

@@ -83,6 +83,7 @@ struct RecordOptions {
   std::vector<std::string> topics;
   bool force = false;
   bool quiet = false;
+  std::string format = "jsonl";  ///< "jsonl" (a directory) or "mcap" (one file)
 };
 void AddRecordOptions(CLI::App& app, RecordOptions& o);
 int RunRecord(const RecordOptions& o, transport::ShutdownSignals& signals);
@@ -113,6 +114,14 @@ struct ReplayOptions {
 };
 void AddReplayOptions(CLI::App& app, ReplayOptions& o);
 int RunReplay(const ReplayOptions& o, transport::ShutdownSignals& signals);
+
+struct ConvertOptions {
+  std::string in;
+  std::string out;
+  bool force = false;
+};
+void AddConvertOptions(CLI::App& app, ConvertOptions& o);
+int RunConvert(const ConvertOptions& o);
 
 /// Checks a --topics list against the project topics (throws SpyError
 /// kUsage); empty means all.

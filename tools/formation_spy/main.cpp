@@ -50,7 +50,9 @@ int main(int argc, char** argv) {
 
   spy::RecordOptions record_o;
   CLI::App* record = app.add_subcommand(
-      "record", "write every project topic to DIR/<topic>.jsonl plus DIR/recording.json");
+      "record",
+      "write every project topic to DIR/<topic>.jsonl plus DIR/recording.json, or (--format "
+      "mcap) to one MCAP file");
   spy::AddRecordOptions(*record, record_o);
 
   spy::RebuildOptions rebuild_o;
@@ -58,12 +60,18 @@ int main(int argc, char** argv) {
       "rebuild", "rebuild a run directory (trajectory.csv, events.csv, ...) from a recording");
   spy::AddRebuildOptions(*rebuild, rebuild_o);
 
+  spy::ConvertOptions convert_o;
+  CLI::App* convert = app.add_subcommand(
+      "convert", "a recording directory to an MCAP file, or an MCAP recording back to a directory");
+  spy::AddConvertOptions(*convert, convert_o);
+
   spy::ReplayOptions replay_o;
   CLI::App* replay = app.add_subcommand(
       "replay", "republish a recording with its original timing scaled by --rate");
   spy::AddReplayOptions(*replay, replay_o);
 
-  for (CLI::App* sub : {list, echo, wait_for, record, rebuild, replay}) sub->footer(kExitCodes);
+  for (CLI::App* sub : {list, echo, wait_for, record, rebuild, convert, replay})
+    sub->footer(kExitCodes);
 
   try {
     app.parse(argc, argv);
@@ -79,6 +87,7 @@ int main(int argc, char** argv) {
     if (*wait_for) return spy::RunWaitFor(wait_o, signals);
     if (*record) return spy::RunRecord(record_o, signals);
     if (*rebuild) return spy::RunRebuild(rebuild_o);
+    if (*convert) return spy::RunConvert(convert_o);
     if (*replay) return spy::RunReplay(replay_o, signals);
   } catch (const spy::OutputClosed&) {
     return spy::kOk;

@@ -7,6 +7,8 @@
 #include <cstring>
 #include <fstream>
 
+#include "mcap_reader.hpp"
+#include "mcap_recording.hpp"
 #include "project_topics.hpp"
 
 namespace formation::spy {
@@ -118,6 +120,39 @@ std::vector<RecordedSample> ReadTopicFile(const std::filesystem::path& dir,
     }
   }
   return out;
+}
+
+bool IsMcapFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec) && mcap::HasMagic(path);
+}
+
+RecordingReader::RecordingReader(const std::filesystem::path& path) : path_(path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    index_ = ReadRecordingIndex(path);
+    return;
+  }
+  if (!std::filesystem::exists(path, ec))
+    throw SpyError(kFailure, path.string() + ": no such recording");
+  if (!IsMcapFile(path)) {
+    throw SpyError(kFailure, path.string() +
+                                 " is not a recording: neither a recording directory nor an MCAP "
+                                 "file (it does not start with the MCAP magic bytes)");
+  }
+  mcap_ = true;
+  LoadedRecording rec = ReadMcapRecording(path);
+  index_ = std::move(rec.index);
+  topics_ = std::move(rec.topics);
+  for (const auto& [name, samples] : topics_) loaded_[name] = true;
+}
+
+const std::vector<RecordedSample>& RecordingReader::Samples(const std::string& topic) {
+  if (!mcap_ && !loaded_[topic]) {
+    topics_[topic] = ReadTopicFile(path_, topic);
+    loaded_[topic] = true;
+  }
+  return topics_[topic];
 }
 
 }  // namespace formation::spy

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -61,5 +62,32 @@ Json ReadRecordingIndex(const std::filesystem::path& dir);
 /// an empty list; a malformed line throws SpyError(kFailure) "FILE:LINE: ...".
 std::vector<RecordedSample> ReadTopicFile(const std::filesystem::path& dir,
                                           const std::string& topic);
+
+/// True if `path` is a file that starts with the MCAP magic bytes.
+bool IsMcapFile(const std::filesystem::path& path);
+
+/// A recording opened for reading, whatever its container: a directory
+/// written by `record` (JSON lines) or an MCAP file (`record --format mcap`,
+/// `convert`; mcap_recording.hpp), told apart by the MCAP magic bytes, not by
+/// the name. An MCAP file is read and checked whole when opened (a truncated
+/// or corrupt file throws SpyError kFailure before anything is returned); a
+/// directory's index is read when opened, a topic file when first asked for.
+class RecordingReader {
+ public:
+  explicit RecordingReader(const std::filesystem::path& path);
+
+  bool is_mcap() const { return mcap_; }
+  /// recording.json, or the MCAP file's index metadata.
+  const Json& index() const { return index_; }
+  /// The records of one topic in recording order (empty if not recorded).
+  const std::vector<RecordedSample>& Samples(const std::string& topic);
+
+ private:
+  std::filesystem::path path_;
+  bool mcap_ = false;
+  Json index_;
+  std::map<std::string, std::vector<RecordedSample>> topics_;
+  std::map<std::string, bool> loaded_;
+};
 
 }  // namespace formation::spy
