@@ -46,3 +46,5 @@ formation_integration_test(sigint 120 test_sigint.sh)
 formation_integration_test(realtime 60 test_realtime.sh)
 # A bad scenario.
 formation_integration_test(bad_scenario 30 test_bad_scenario.sh)
+# --pace 1 / 10: paced lockstep runs == formation_sim; bad --pace refused.
+formation_integration_test(pace 90 test_pace.sh)
