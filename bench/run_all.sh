@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs every benchmark of docs/benchmarks.md and rewrites it (tables, plots in
-# docs/img/). Takes about 6.5 - 9 minutes on the 2-core reference machine (most
+# docs/img/). Takes about 7 - 9.5 minutes on the 2-core reference machine (most
 # of it the 33- and 65-process runs); needs a
 # Release build with DDS and the benchmarks:
 #
@@ -151,6 +151,16 @@ for spec in 4:3000 8:1500 16:2000 32:1000; do
   "$build/bench/formation_dds_floor" --robots "$n" --steps "$steps" --warmup $(( steps / 10 + 10 )) \
     --runs 1 --domain "$domain" --no-peers --listeners >>"$results/dds_floor_no_peers.jsonl" || log "floor N=$n (no peers) failed"
 done
+
+# 4b. Pacing: --pace 1, 10, 100 against an unpaced run (Fig. 4 cut to 20 s;
+#     QUICK: 5 s). About 25 s of wall time.
+log "pacing"
+if [ "$quick" = 1 ]; then
+  sed "s/^duration_s: .*/duration_s: 5.0/" "$root/scenarios/fig4_obstacle_alpha1.yaml" >"$tmp/fig4_5s.yaml"
+  RESULTS=$results BUILD_DIR=$build "$root/bench/pace_bench.sh" "$tmp/fig4_5s.yaml" "1 10" || log "pacing failed"
+else
+  RESULTS=$results BUILD_DIR=$build "$root/bench/pace_bench.sh" || log "pacing failed"
+fi
 
 # 5. The report.
 log "report"
