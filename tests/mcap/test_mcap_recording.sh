@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# MCAP recordings against a real lockstep run (run_scenario.sh, Fig. 4,
-# 4 robots, 20 s of sim time) and an independent MCAP reader (@mcap/core,
+# MCAP recordings against a real lockstep run (run_scenario.sh --pace 10,
+# Fig. 4, 4 robots, 20 s of sim time) and an independent MCAP reader (@mcap/core,
 # read_mcap.mjs):
 #   - `record --format mcap` and a JSON-lines `record`, both live, both
 #     stopping by themselves at the end of the run;
@@ -34,7 +34,10 @@ mcap_pid=$BG
 bg "$WORK/rec_jsonl.log" "$SPY" record "$WORK/rec" --domain "$domain" --until-done
 jsonl_pid=$BG
 sleep 0.3  # both recorders are on the domain before the run (they record from tick 0)
-"$RUN_SCENARIO" "$scenario" --out "$WORK/run" --no-plots --domain "$domain" >"$WORK/run.out" 2>&1 ||
+# --pace 10 (2 s instead of ~0.7 s): the recorders are ordinary readers that
+# the world does not wait for; on a loaded 2-core machine an unpaced run can
+# outrun them (a lost tick makes the rebuild fail). The output is the same.
+"$RUN_SCENARIO" "$scenario" --out "$WORK/run" --no-plots --domain "$domain" --pace 10 >"$WORK/run.out" 2>&1 ||
   { tail -20 "$WORK/run.out" >&2; fail "run_scenario.sh exited $?"; }
 run_complete "$WORK/run"
 

@@ -84,6 +84,8 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
     if (fs::is_directory(dir)) throw SpyError(kUsage, dir.string() + " is a directory, not a file");
     if (fs::exists(dir) && !o.force)
       throw SpyError(kUsage, dir.string() + " already exists (use --force to replace it)");
+    if (fs::exists(dir) && fs::file_size(dir, ec) > 0 && !IsMcapFile(dir))
+      throw SpyError(kUsage, dir.string() + " exists and is not an MCAP file: not replaced");
     if (dir.has_parent_path()) {
       fs::create_directories(dir.parent_path(), ec);
       if (ec)
