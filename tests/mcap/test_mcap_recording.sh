@@ -12,8 +12,13 @@
 #   - convert of the JSON-lines recording to MCAP: @mcap/core sees exactly
 #     the JSON-lines records per topic, and the rebuild is identical too;
 #   - convert back to JSON lines: the same samples in the same order;
-#   - truncated and corrupt MCAP files: rebuild and convert exit 1 with a
-#     clear message and write nothing.
+#   - replay of the live MCAP file (reception times: MCAP keeps no source
+#     timestamps) into a fresh domain, read back by echo: the JSON-lines
+#     recording's ticks; a fresh robot_node --id 2 under replay --lockstep
+#     --skip-robot 2 of the MCAP file answers every tick with exactly the
+#     recorded outputs of robot 2;
+#   - truncated and corrupt MCAP files: rebuild, convert and replay exit 1
+#     with a clear message (rebuild and convert write nothing).
 source "$(dirname "${BASH_SOURCE[0]}")/../inspection/lib.sh"
 HERE=$SRC/tests/mcap
 # Fig. 4 for 20 s instead of 60: the first obstacle-zone events are at ~9 s,
@@ -105,6 +110,45 @@ run_complete "$WORK/rebuilt_live"
 same_file "$WORK/rebuilt_live/trajectory.csv" "$WORK/run/trajectory.csv" "rebuilt (live MCAP) trajectory.csv vs the run's"
 same_file "$WORK/rebuilt_live/events.csv" "$WORK/run/events.csv" "rebuilt (live MCAP) events.csv vs the run's"
 
+check "replay of the live MCAP file --rate 0 into a fresh domain while echo reads it back"
+take_domain replay_domain
+bg "$WORK/replay_echo.err" sh -c "'$SPY' echo formation/world_tick --domain $replay_domain --timeout 20 >'$WORK/replay_echo.jsonl'"
+echo_pid=$BG
+"$SPY" replay "$WORK/live.mcap" --rate 0 --domain "$replay_domain" --min-readers 1 --topics formation/world_tick \
+  --linger 0.2 2>"$WORK/replay.err" || { cat "$WORK/replay.err" >&2; fail "replay exited $?"; }
+log "$(tr '\n' ' ' <"$WORK/replay.err")"
+grep -q "no source timestamps (MCAP): ordered and paced by reception time" "$WORK/replay.err" ||
+  fail "replay did not say it runs on reception times: $(cat "$WORK/replay.err")"
+wait_pid "$echo_pid" 20
+expect_rc 0 "$RC" "echo of the replay (ends when the replay's writer leaves)"
+py "
+import json
+rec = [json.loads(l)['sample'] for l in open('$WORK/rec/formation_world_tick.jsonl') if '\"sample\"' in l]
+got = [json.loads(l) for l in open('$WORK/replay_echo.jsonl')]
+for g in got: g.pop('source_timestamp_ns')
+assert len(got) == len(rec) > 0, (len(got), len(rec))
+assert got == rec, 'samples differ'
+print(f'  {len(got)} ticks echoed, identical to the JSON-lines recording of the run')
+" || fail "replayed ticks"
+ok "replay of the MCAP file reproduces the recorded ticks"
+
+check "a fresh robot_node --id 2 against the MCAP file: replay --lockstep --skip-robot 2"
+steps=$(py "
+import json
+print(len({json.loads(l)['sample']['step'] for l in open('$WORK/rec/formation_world_tick.jsonl') if '\"sample\"' in l}))
+")
+[ "$steps" -ge 2000 ] || fail "the recording has $steps ticks (20 s at 0.01 s: 2000 expected)"
+bg "$WORK/robot2.log" "$BUILD_DIR/robot_node/robot_node" "$scenario" --id 2 --domain "$replay_domain" --startup-timeout 30
+robot_pid=$BG
+"$SPY" replay "$WORK/live.mcap" --rate 0 --lockstep --skip-robot 2 --domain "$replay_domain" --linger 0.2 \
+  2>"$WORK/replay_robot.err" || { cat "$WORK/replay_robot.err" "$WORK/robot2.log" >&2; fail "replay --lockstep exited $?"; }
+log "$(tail -1 "$WORK/replay_robot.err")"
+grep -q "$steps outputs of the skipped robots, $steps identical to the recording, 0 different" "$WORK/replay_robot.err" ||
+  fail "replay --lockstep: $(cat "$WORK/replay_robot.err")"
+wait_pid "$robot_pid" 20
+expect_rc 0 "$RC" "robot_node --id 2 against the replay"
+ok "the new robot_2 answered all $steps ticks with the MCAP file's outputs, bit for bit"
+
 check "convert JSON lines -> MCAP: @mcap/core sees every JSON-lines record"
 "$SPY" convert "$WORK/rec" "$WORK/conv.mcap" 2>"$WORK/convert2.err" || { cat "$WORK/convert2.err" >&2; fail "convert exited $?"; }
 read_mcap "$WORK/conv.mcap" >"$WORK/conv.summary.json" || fail "@mcap/core rejected the converted file"
@@ -152,12 +196,14 @@ printf '\x00' | dd of="$WORK/flipped.mcap" bs=1 seek=$((size / 3)) conv=notrunc 
 cmp -s "$WORK/flipped.mcap" "$WORK/live.mcap" && printf '\x01' | dd of="$WORK/flipped.mcap" bs=1 seek=$((size / 3)) conv=notrunc status=none
 head -c 3000 /dev/urandom >"$WORK/noise.mcap"
 for bad in half short1 magic_only flipped noise; do
-  for cmd in rebuild convert; do
+  for cmd in rebuild convert replay; do
     rc=0
     if [ $cmd = rebuild ]; then
       "$SPY" rebuild "$WORK/$bad.mcap" --scenario "$scenario" --out "$WORK/out_$bad" --no-plots 2>"$WORK/$bad.$cmd.err" || rc=$?
-    else
+    elif [ $cmd = convert ]; then
       "$SPY" convert "$WORK/$bad.mcap" "$WORK/out_$bad" 2>"$WORK/$bad.$cmd.err" || rc=$?
+    else
+      "$SPY" replay "$WORK/$bad.mcap" --rate 0 --domain "$replay_domain" --linger 0 2>"$WORK/$bad.$cmd.err" || rc=$?
     fi
     [ "$rc" -eq 1 ] || fail "$cmd $bad.mcap exited $rc: $(cat "$WORK/$bad.$cmd.err")"
     grep -qE "truncated MCAP|corrupt MCAP|not a recording" "$WORK/$bad.$cmd.err" || fail "$cmd $bad.mcap: $(cat "$WORK/$bad.$cmd.err")"
@@ -167,4 +213,4 @@ for bad in half short1 magic_only flipped noise; do
   # The independent reader rejects them as well (it is no weaker a check).
   if read_mcap "$WORK/$bad.mcap" >/dev/null 2>&1; then fail "@mcap/core accepted $bad.mcap"; fi
 done
-ok "every damaged file rejected by rebuild and convert, with no output"
+ok "every damaged file rejected by rebuild, convert and replay (rebuild, convert: no output)"

@@ -19,9 +19,11 @@ namespace tp = formation::transport;
 using Clock = std::chrono::steady_clock;
 
 void AddReplayOptions(CLI::App& app, ReplayOptions& o) {
-  app.add_option("recording", o.recording, "recording directory (formation_spy record)")
+  app.add_option("recording", o.recording,
+                 "recording directory (formation_spy record) or MCAP file (record --format mcap, "
+                 "convert), told apart by the MCAP magic bytes")
       ->required()
-      ->check(CLI::ExistingDirectory);
+      ->check(CLI::ExistingPath);
   AddDdsOptions(app, o.dds);
   app.add_option("--rate", o.rate,
                  "time scale: 1 the original inter-sample timing, 2 twice as fast, 0 as fast as "
@@ -30,7 +32,8 @@ void AddReplayOptions(CLI::App& app, ReplayOptions& o) {
   app.add_option("--clock", o.clock,
                  "whose times order and pace the samples: source (default: the writers' source "
                  "timestamps, the order in which the run wrote them, exact on one host) or "
-                 "reception (the recorder's t_s: the order it took them in, batch by batch)")
+                 "reception (the recorder's t_s: the order it took them in, batch by batch); a "
+                 "recording without source timestamps (MCAP) is replayed on reception times")
       ->check(CLI::IsMember({"source", "reception"}));
   app.add_option(
          "--lease", o.lease_s,
@@ -158,20 +161,41 @@ bool Skipped(const ReplayOptions& o, const TopicSpec& spec, const RecordedSample
 }  // namespace
 
 int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
-  const std::filesystem::path dir(o.recording);
-  const Json index = ReadRecordingIndex(dir);
+  const std::filesystem::path path(o.recording);
+  // A directory or an MCAP file; an MCAP file is read and checked whole here,
+  // before anything is published.
+  RecordingReader recording(path);
   std::vector<const TopicSpec*> specs;
   if (o.topics.empty()) {
-    for (const Json& t : index.value("topics", Json::array())) {
-      const TopicSpec* spec = FindProjectTopic(t.value("name", ""));
-      if (spec != nullptr) specs.push_back(spec);
+    if (recording.is_mcap()) {
+      for (const TopicSpec& t : ProjectTopics()) {
+        if (!recording.Samples(std::string(t.name)).empty()) specs.push_back(&t);
+      }
+    } else {
+      for (const Json& t : recording.index().value("topics", Json::array())) {
+        const TopicSpec* spec = FindProjectTopic(t.value("name", ""));
+        if (spec != nullptr) specs.push_back(spec);
+      }
     }
   } else {
     specs = SelectTopics(o.topics);
   }
-  std::vector<std::vector<RecordedSample>> samples;
+  std::vector<const std::vector<RecordedSample>*> samples;
   for (const TopicSpec* spec : specs)
-    samples.push_back(ReadTopicFile(dir, std::string(spec->name)));
+    samples.push_back(&recording.Samples(std::string(spec->name)));
+  // One clock for the whole replay: the source timestamps only if every
+  // sample has one (an MCAP file keeps none of the samples', only of the
+  // state changes; mixing the two clocks would misorder and stall the replay).
+  bool by_source = o.clock == "source";
+  for (const auto* list : samples) {
+    for (const RecordedSample& s : *list) by_source = by_source && s.source_timestamp_ns > 0;
+  }
+  if (o.clock == "source" && !by_source && !o.quiet) {
+    std::fprintf(stderr,
+                 "formation_spy replay: %s has no source timestamps%s: ordered and paced by "
+                 "reception time (--clock reception)\n",
+                 path.string().c_str(), recording.is_mcap() ? " (MCAP)" : "");
+  }
 
   Session session(o.dds, signals);
   // One writer per topic, except robot_output: one per recorded robot, as in
@@ -190,7 +214,7 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
       shared = publishers.size();
       publishers.push_back(MakePublisher(session.participant(), *specs[i], lease));
     }
-    for (const RecordedSample& s : samples[i]) {
+    for (const RecordedSample& s : *samples[i]) {
       if (Skipped(o, *specs[i], s)) {
         if (per_robot && s.valid) skipped_outputs.push_back(&s);
         continue;
@@ -203,15 +227,40 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
         target = it->second;
         replayed_robots.insert(id);
       }
-      const bool by_source = o.clock == "source" && s.source_timestamp_ns > 0;
       events.push_back({by_source ? s.source_timestamp_ns : std::llround(s.t_s * 1e9), target, &s});
     }
   }
-  std::stable_sort(events.begin(), events.end(),
-                   [](const Event& a, const Event& b) { return a.t_ns < b.t_ns; });
+  auto by_time = [](const Event& a, const Event& b) { return a.t_ns < b.t_ns; };
+  std::stable_sort(events.begin(), events.end(), by_time);
+  // The run's causal order: the robots' outputs of step k came after the
+  // world's tick k and before its tick k+1 (it waits for them). Reception
+  // times may not show it (the recorder takes a batch topic by topic: several
+  // ticks, then several outputs of each robot), and a robot_node reader keeps
+  // only the last two outputs of a peer; so an output of step k is moved to
+  // just after the first tick k, or just before the first tick k+1. With
+  // source timestamps from one host this changes nothing.
+  std::map<long long, long long> first_tick_ns;  // step -> time of its first tick
+  for (const Event& e : events) {
+    if (e.sample->valid && publishers[e.topic]->spec().name == tp::kWorldTickTopic)
+      first_tick_ns.try_emplace(e.sample->data.value("step", -1LL), e.t_ns);
+  }
+  bool moved = false;
+  for (Event& e : events) {
+    if (!e.sample->valid || publishers[e.topic]->spec().name != tp::kRobotOutputTopic) continue;
+    const long long step = e.sample->data.value("step", -1LL);
+    const auto tick = first_tick_ns.find(step), next = first_tick_ns.find(step + 1);
+    long long t = e.t_ns;
+    if (tick != first_tick_ns.end()) t = std::max(t, tick->second + 1);
+    if (next != first_tick_ns.end()) t = std::min(t, next->second - 1);
+    if (t != e.t_ns) {
+      e.t_ns = t;
+      moved = true;
+    }
+  }
+  if (moved) std::stable_sort(events.begin(), events.end(), by_time);
   if (events.empty())
     throw SpyError(kFailure,
-                   dir.string() + ": nothing to replay (no samples of the selected topics)");
+                   path.string() + ": nothing to replay (no samples of the selected topics)");
   // Stand-ins for the readers of robot_output of the world and of every
   // replayed robot, so that a robot_node started for a skipped robot finds
   // the readers it waits for at start-up (world + peers + itself).
