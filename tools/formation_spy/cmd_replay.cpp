@@ -232,15 +232,17 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
   }
   auto by_time = [](const Event& a, const Event& b) { return a.t_ns < b.t_ns; };
   std::stable_sort(events.begin(), events.end(), by_time);
-  // The run's causal order: the robots' outputs of step k came after the
-  // world's tick k and before its tick k+1 (it waits for them). Reception
-  // times may not show it (the recorder takes a batch topic by topic: several
-  // ticks, then several outputs of each robot), and a robot_node reader keeps
-  // only the last two outputs of a peer; so an output of step k is moved to
-  // just after the first tick k, or just before the first tick k+1. With
-  // source timestamps from one host this changes nothing.
+  // Reception times only: in a lockstep run the robots' outputs of step k
+  // came after the world's tick k and before its tick k+1 (it waits for
+  // them), but the recorder takes a batch topic by topic (several ticks, then
+  // several outputs of each robot), and a robot_node reader keeps only the
+  // last two outputs of a peer; so an output of step k is moved to just after
+  // the first tick k, or just before the first tick k+1. Source timestamps
+  // are replayed as they are (they have this order in a lockstep run, and a
+  // real-time run's late outputs stay late).
   std::map<long long, long long> first_tick_ns;  // step -> time of its first tick
   for (const Event& e : events) {
+    if (by_source) break;
     if (e.sample->valid && publishers[e.topic]->spec().name == tp::kWorldTickTopic)
       first_tick_ns.try_emplace(e.sample->data.value("step", -1LL), e.t_ns);
   }
