@@ -3,7 +3,9 @@
 #                          the single-agent step bit for bit, far-field error
 #   formation_alloc_tests  no operator new per step (core and recorder)
 #   formation_sim_bench    throughput of the simulator core for N robots
-#   formation_dds_floor    the DDS part of a lockstep step alone (needs DDS)
+#   formation_dds_floor    the DDS part of a lockstep step alone (needs DDS),
+#                          --exchange direct | star | relay
+#   bench.dds_floor_exchanges  ctest: each exchange runs 50 steps (smoke test)
 # bench/run_all.sh runs everything and writes docs/benchmarks.md.
 if(FORMATION_BUILD_TESTS)
   find_package(GTest REQUIRED)
@@ -13,8 +15,12 @@ add_executable(formation_sim_bench sim_bench.cpp)
 target_link_libraries(formation_sim_bench PRIVATE formation_io formation_core CLI11::CLI11)
 
 if(FORMATION_BUILD_DDS)
+  # floor.idl: the bench-only tick of --exchange relay (not a project type).
+  idlc_generate(TARGET formation_bench_msgs
+    FILES ${CMAKE_CURRENT_SOURCE_DIR}/floor.idl
+    WARNINGS no-implicit-extensibility)
   add_executable(formation_dds_floor dds_floor.cpp)
-  target_link_libraries(formation_dds_floor PRIVATE formation_transport)
+  target_link_libraries(formation_dds_floor PRIVATE formation_transport formation_bench_msgs)
 endif()
 
 if(NOT FORMATION_BUILD_TESTS)
@@ -33,3 +39,9 @@ enable_testing()
 include(GoogleTest)
 gtest_discover_tests(formation_bench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 gtest_discover_tests(formation_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
+if(TARGET formation_dds_floor)
+  add_test(NAME bench.dds_floor_exchanges
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/floor_smoke.sh $<TARGET_FILE:formation_dds_floor>)
+  set_tests_properties(bench.dds_floor_exchanges PROPERTIES TIMEOUT 120 LABELS bench)
+endif()

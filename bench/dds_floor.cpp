@@ -8,7 +8,17 @@
 // No navigation, no tracking, no recording: the steps per second it reaches
 // are the "speed of light" the real nodes are compared with.
 //
-//   formation_dds_floor --robots 8 --steps 2000 [--domain D] [--runs 3]
+// --exchange chooses who reads what:
+//   direct (default) as above: each robot reads the tick and every peer's
+//                    output, N^2 deliveries a step (the nodes' exchange);
+//   star             the tick out, each robot's output back to the world;
+//                    robots read no peer (2N deliveries);
+//   relay            as star, but the world's tick also carries every
+//                    robot's output of step k-1 (bench/floor.idl RelayTick:
+//                    the poses plus N PeerState records), the tick a world
+//                    relaying the peers' states would send.
+//
+//   formation_dds_floor --robots 8 --steps 2000 [--exchange relay] [--domain D] [--runs 3]
 //
 // The world forks and execs one process per robot (this same binary with
 // --role robot) on its own DDS domain with the loopback configuration, and
@@ -30,7 +40,18 @@
 #include <string>
 #include <vector>
 
+#include "floor.h"
 #include "formation_transport/transport.hpp"
+
+namespace formation::transport {
+// The relay tick is a topic of this benchmark only.
+template <>
+struct TopicTraits<formation_bench_RelayTick> {
+  static constexpr std::string_view kName = "formation_bench/relay_tick";
+  static const dds_topic_descriptor_t& Descriptor() { return formation_bench_RelayTick_desc; }
+  static Qos DefaultQos() { return qos::WorldTick(); }
+};
+}  // namespace formation::transport
 
 namespace {
 
@@ -47,7 +68,8 @@ struct Options {
   int runs = 1;
   double lease_s = 1.0;
   double timeout_s = 60.0;
-  bool no_peers = false;   ///< robots do not read each other's outputs (world <-> robots only)
+  std::string exchange = "direct";  ///< direct, star or relay (see the top of the file)
+  bool no_peers = false;            ///< robots do not read each other's outputs (star and relay)
   bool listeners = false;  ///< handle samples in data-available listeners instead of waitsets
 };
 
@@ -63,14 +85,105 @@ tp::Qos OwnOutputsIgnored(tp::Duration lease) {
   return q;
 }
 
+/// The world's tick of step k: the poses, and for the relay every robot's
+/// last output (the outputs of step k-1).
+struct TickContent {
+  std::vector<formation_msgs_RobotPose> poses;
+  std::vector<formation_bench_RelayPose> relay_poses;
+  std::vector<formation_bench_PeerState> peers;     ///< what the tick being sent carries
+  std::vector<formation_bench_PeerState> received;  ///< the outputs of the current step
+
+  explicit TickContent(int robots)
+      : poses(static_cast<size_t>(robots)),
+        relay_poses(static_cast<size_t>(robots)),
+        peers(static_cast<size_t>(robots)) {
+    for (int i = 0; i < robots; ++i) {
+      poses[static_cast<size_t>(i)] = {i, true, 0, 0, 0, 0, 0};
+      relay_poses[static_cast<size_t>(i)] = {i, true, 0, 0, 0, 0, 0};
+      peers[static_cast<size_t>(i)] = {};
+      peers[static_cast<size_t>(i)].robot_id = i;
+      peers[static_cast<size_t>(i)].waypoint_index = -1;
+    }
+    received = peers;
+  }
+  /// An output of the current step, relayed in the next tick (not in a
+  /// repetition of the current one, which keeps what it carried).
+  void Keep(const formation_msgs_RobotOutput& out) {
+    formation_bench_PeerState& p = received[static_cast<size_t>(out.robot_id)];
+    p.robot_id = out.robot_id;
+    p.nav_x_m = out.nav_x_m;
+    p.nav_y_m = out.nav_y_m;
+    p.nav_vx_mps = out.nav_vx_mps;
+    p.nav_vy_mps = out.nav_vy_mps;
+    p.centre_x_m = out.centre_x_m;
+    p.centre_y_m = out.centre_y_m;
+    p.centre_vx_mps = out.centre_vx_mps;
+    p.centre_vy_mps = out.centre_vy_mps;
+    p.waypoint_index = out.waypoint_index;
+    p.zone_phase = out.zone_phase;
+    p.inside_mask = out.inside_mask;
+    p.batch_started = out.batch_started;
+  }
+  void Fill(formation_msgs_WorldTick& t, long long k) {
+    t = {};
+    t.step = k;
+    t.time_s = 0.01 * static_cast<double>(k);
+    t.robots._maximum = t.robots._length = static_cast<uint32_t>(poses.size());
+    t.robots._buffer = poses.data();
+    t.robots._release = false;
+  }
+  void Fill(formation_bench_RelayTick& t, long long k) {
+    peers = received;
+    t = {};
+    t.step = k;
+    t.time_s = 0.01 * static_cast<double>(k);
+    t.robots._maximum = t.robots._length = static_cast<uint32_t>(relay_poses.size());
+    t.robots._buffer = relay_poses.data();
+    t.robots._release = false;
+    t.peers._maximum = t.peers._length = static_cast<uint32_t>(peers.size());
+    t.peers._buffer = peers.data();
+    t.peers._release = false;
+  }
+};
+
+/// Relay: a robot checks that the tick of step k carries every peer's output
+/// of step k-1 (the robots' nav_x_m is their id, nav_y_m their step), so the
+/// relay is measured carrying real data. Always true for a WorldTick.
+bool PeersRelayed(const formation_msgs_WorldTick&, int) {
+  return true;
+}
+bool PeersRelayed(const formation_bench_RelayTick& t, int robots) {
+  if (t.step == 0) return true;
+  if (t.peers._length != static_cast<uint32_t>(robots)) return false;
+  for (uint32_t j = 0; j < t.peers._length; ++j) {
+    const formation_bench_PeerState& p = t.peers._buffer[j];
+    if (p.robot_id != static_cast<int32_t>(j) || p.nav_x_m != static_cast<double>(j) ||
+        p.nav_y_m != static_cast<double>(t.step - 1))
+      return false;
+  }
+  return true;
+}
+
+formation_msgs_RobotOutput MakeOutput(int id, long long step) {
+  formation_msgs_RobotOutput out{};
+  out.robot_id = id;
+  out.step = step;
+  out.time_s = 0.01 * static_cast<double>(step);
+  out.nav_x_m = id;
+  out.nav_y_m = static_cast<double>(step);
+  out.waypoint_index = -1;
+  return out;
+}
+
 /// One robot: answers every tick once it holds every peer's previous output.
+template <class Tick>
 int RunRobot(const Options& o) {
   tp::Participant participant(o.domain);
   const tp::Duration lease = Seconds(o.lease_s);
-  auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
+  auto tick_topic = tp::MakeTopic<Tick>(participant, tp::qos::WorldTick(lease));
   auto out_topic =
       tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
-  tp::Reader<formation_msgs_WorldTick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
+  tp::Reader<Tick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
   // Without the peer exchange there is no output reader at all (a reader
   // that is never read would still receive every peer's samples).
   std::optional<tp::Reader<formation_msgs_RobotOutput>> outputs;
@@ -106,10 +219,19 @@ int RunRobot(const Options& o) {
     }
     long long tick = -1;
     bool repeated = false;
-    ticks.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
-      if (info.valid_data && t.step == last + 1) tick = t.step;
+    bool relayed = true;
+    ticks.Take([&](const Tick& t, const dds_sample_info_t& info) {
+      if (info.valid_data && t.step == last + 1) {
+        tick = t.step;
+        relayed = PeersRelayed(t, o.robots);
+      }
       if (info.valid_data && t.step == last && last >= 0) repeated = true;
     });
+    if (!relayed) {
+      std::fprintf(stderr, "robot %d: tick %lld lacks the peers' outputs of step %lld\n", o.id,
+                   tick, tick - 1);
+      return 1;
+    }
     // A repeated tick: someone missed our last output (a sample written just
     // after matching can be lost, dds_notes.md): send it again.
     if (repeated && tick < 0) writer.Write(last_out);
@@ -148,11 +270,7 @@ int RunRobot(const Options& o) {
       waitset.Wait(triggered, std::chrono::milliseconds(100));
       drain();
     }
-    formation_msgs_RobotOutput out{};
-    out.robot_id = o.id;
-    out.step = tick;
-    out.time_s = 0.01 * static_cast<double>(tick);
-    out.nav_x_m = o.id;
+    const formation_msgs_RobotOutput out = MakeOutput(o.id, tick);
     writer.Write(out);
     last_out = out;
     last = tick;
@@ -165,13 +283,14 @@ int RunRobot(const Options& o) {
 /// One robot, listener variant: the same exchange, with every sample handled
 /// on Cyclone's receive thread (tp::DataListener) and the main thread only
 /// watching for time-outs and lost samples.
+template <class Tick>
 int RunRobotListeners(const Options& o) {
   tp::Participant participant(o.domain);
   const tp::Duration lease = Seconds(o.lease_s);
-  auto tick_topic = tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
+  auto tick_topic = tp::MakeTopic<Tick>(participant, tp::qos::WorldTick(lease));
   auto out_topic =
       tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
-  tp::Reader<formation_msgs_WorldTick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
+  tp::Reader<Tick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
   std::optional<tp::Reader<formation_msgs_RobotOutput>> outputs;
   if (!o.no_peers) outputs.emplace(participant, out_topic, OwnOutputsIgnored(lease), 64);
   tp::Writer<formation_msgs_RobotOutput> writer(participant, out_topic,
@@ -191,6 +310,7 @@ int RunRobotListeners(const Options& o) {
   formation_msgs_RobotOutput last_out{};
   const long long total = o.warmup + o.steps;
   bool resend = false;
+  bool broken = false;  // a relay tick without the peers' outputs
   // Takes what has arrived and answers the pending tick once every peer's
   // previous output is in. Our own write re-enters it (our reader is local):
   // the re-entry returns at once.
@@ -198,10 +318,17 @@ int RunRobotListeners(const Options& o) {
     const tp::ReentryGuard guard;
     if (!guard.entered()) return;
     std::lock_guard<std::mutex> lock(mutex);
-    ticks.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
-      if (info.valid_data && t.step == last + 1) pending = t.step;
+    ticks.Take([&](const Tick& t, const dds_sample_info_t& info) {
+      if (info.valid_data && t.step == last + 1) {
+        pending = t.step;
+        broken = broken || !PeersRelayed(t, o.robots);
+      }
       if (info.valid_data && t.step == last && last >= 0) resend = true;
     });
+    if (broken) {
+      progress.notify_one();
+      return;
+    }
     if (outputs) {
       outputs->Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
         if (info.valid_data && out.robot_id >= 0 && out.robot_id < o.robots) {
@@ -216,11 +343,7 @@ int RunRobotListeners(const Options& o) {
     for (int j = 0; j < o.robots && !o.no_peers; ++j) {
       if (j != o.id && peer_step[static_cast<size_t>(j)] < pending - 1) return;
     }
-    formation_msgs_RobotOutput out{};
-    out.robot_id = o.id;
-    out.step = pending;
-    out.time_s = 0.01 * static_cast<double>(pending);
-    out.nav_x_m = o.id;
+    const formation_msgs_RobotOutput out = MakeOutput(o.id, pending);
     last_out = out;
     last = pending;
     pending = -1;
@@ -239,6 +362,11 @@ int RunRobotListeners(const Options& o) {
   std::unique_lock<std::mutex> lock(mutex);
   while (last + 1 < total) {
     progress.wait_for(lock, std::chrono::milliseconds(100));
+    if (broken) {
+      std::fprintf(stderr, "robot %d: a tick after step %lld lacks the peers' outputs\n", o.id,
+                   last);
+      return 1;
+    }
     if (last != seen) {
       seen = last;
       since = Clock::now();
@@ -273,6 +401,7 @@ double SelfCpuSeconds() {
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
+template <class Tick>
 int RunWorld(const Options& o) {
   const Clock::time_point launch = Clock::now();
   const double children_cpu0 = ChildrenCpuSeconds();
@@ -288,11 +417,13 @@ int RunWorld(const Options& o) {
     if (pid == 0) {
       const std::string n = std::to_string(o.robots), id = std::to_string(i),
                         steps = std::to_string(o.steps), warmup = std::to_string(o.warmup),
-                        domain = std::to_string(o.domain), lease = std::to_string(o.lease_s);
+                        domain = std::to_string(o.domain), lease = std::to_string(o.lease_s),
+                        timeout = std::to_string(o.timeout_s);
       execl("/proc/self/exe", "formation_dds_floor", "--role", "robot", "--robots", n.c_str(),
             "--id", id.c_str(), "--steps", steps.c_str(), "--warmup", warmup.c_str(), "--domain",
-            domain.c_str(), "--lease", lease.c_str(), o.no_peers ? "--no-peers" : "--peers",
-            o.listeners ? "--listeners" : "--waitsets", static_cast<char*>(nullptr));
+            domain.c_str(), "--lease", lease.c_str(), "--exchange", o.exchange.c_str(), "--timeout",
+            timeout.c_str(), o.listeners ? "--listeners" : "--waitsets",
+            static_cast<char*>(nullptr));
       std::perror("execl");
       _exit(127);
     }
@@ -303,11 +434,10 @@ int RunWorld(const Options& o) {
   {
     tp::Participant participant(o.domain);
     const tp::Duration lease = Seconds(o.lease_s);
-    auto tick_topic =
-        tp::MakeTopic<formation_msgs_WorldTick>(participant, tp::qos::WorldTick(lease));
+    auto tick_topic = tp::MakeTopic<Tick>(participant, tp::qos::WorldTick(lease));
     auto out_topic =
         tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
-    tp::Writer<formation_msgs_WorldTick> writer(participant, tick_topic, tp::qos::WorldTick(lease));
+    tp::Writer<Tick> writer(participant, tick_topic, tp::qos::WorldTick(lease));
     tp::Reader<formation_msgs_RobotOutput> outputs(participant, out_topic,
                                                    tp::qos::RobotOutput(lease), 64);
     tp::ReadCondition out_cond(outputs);
@@ -323,8 +453,7 @@ int RunWorld(const Options& o) {
       std::fprintf(stderr, "world: robots not ready\n");
       rc = 1;
     } else {
-      std::vector<formation_msgs_RobotPose> poses(static_cast<size_t>(o.robots));
-      for (int i = 0; i < o.robots; ++i) poses[static_cast<size_t>(i)] = {i, true, 0, 0, 0, 0, 0};
+      TickContent content(o.robots);
       std::vector<char> answered(static_cast<size_t>(o.robots));
       dds_attach_t triggered[4];
       Clock::time_point start{};
@@ -338,16 +467,11 @@ int RunWorld(const Options& o) {
         long long k = 0;
         int missing = o.robots;
         bool done = false;
-        formation_msgs_WorldTick tick{};
+        Tick tick{};
         auto publish = [&] {
           if (k == 1) startup_s = std::chrono::duration<double>(Clock::now() - launch).count();
           if (k == o.warmup) start = Clock::now();
-          tick = {};
-          tick.step = k;
-          tick.time_s = 0.01 * static_cast<double>(k);
-          tick.robots._maximum = tick.robots._length = n;
-          tick.robots._buffer = poses.data();
-          tick.robots._release = false;
+          content.Fill(tick, k);
           std::fill(answered.begin(), answered.end(), 0);
           missing = o.robots;
           writer.Write(tick);
@@ -362,6 +486,7 @@ int RunWorld(const Options& o) {
             if (!a) {
               a = 1;
               --missing;
+              content.Keep(out);
             }
           });
           if (missing > 0) return;
@@ -401,12 +526,8 @@ int RunWorld(const Options& o) {
         // Start-up: launch to the first step answered by every robot.
         if (k == 1) startup_s = std::chrono::duration<double>(Clock::now() - launch).count();
         if (k == o.warmup) start = Clock::now();
-        formation_msgs_WorldTick tick{};
-        tick.step = k;
-        tick.time_s = 0.01 * static_cast<double>(k);
-        tick.robots._maximum = tick.robots._length = n;
-        tick.robots._buffer = poses.data();
-        tick.robots._release = false;
+        Tick tick{};
+        content.Fill(tick, k);
         writer.Write(tick);
         std::fill(answered.begin(), answered.end(), 0);
         int missing = o.robots;
@@ -425,6 +546,7 @@ int RunWorld(const Options& o) {
             if (!a) {
               a = 1;
               --missing;
+              content.Keep(out);
             }
           });
           if (missing == 0) break;
@@ -449,8 +571,9 @@ int RunWorld(const Options& o) {
   const double cpu = ChildrenCpuSeconds() - children_cpu0 + SelfCpuSeconds() - self_cpu0;
   std::printf(
       "{\"robots\": %d, \"steps\": %lld, \"steps_per_s\": %.1f, \"startup_s\": %.3f, "
-      "\"cpu_s_total\": %.3f, \"peers\": %s, \"listeners\": %s, \"ok\": %s}\n",
-      o.robots, o.steps, rate, startup_s, cpu, o.no_peers ? "false" : "true",
+      "\"cpu_s_total\": %.3f, \"exchange\": \"%s\", \"peers\": %s, \"listeners\": %s, "
+      "\"ok\": %s}\n",
+      o.robots, o.steps, rate, startup_s, cpu, o.exchange.c_str(), o.no_peers ? "false" : "true",
       o.listeners ? "true" : "false", rc == 0 ? "true" : "false");
   std::fflush(stdout);
   return rc;
@@ -471,14 +594,34 @@ int main(int argc, char** argv) {
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 230));
   app.add_option("--runs", o.runs, "launches (one JSON line each)");
   app.add_option("--lease", o.lease_s, "liveliness lease [s]");
-  app.add_flag("--no-peers,!--peers", o.no_peers,
-               "robots do not read each other's outputs (the world <-> robots exchange alone)");
+  app.add_option("--timeout", o.timeout_s,
+                 "how long the start-up matching and a step may take before the run fails [s] "
+                 "(default 60)")
+      ->check(CLI::Range(1.0, 3600.0));
+  app.add_option("--exchange", o.exchange,
+                 "direct (default: robots read every peer's output), star (robots read only the "
+                 "ticks) or relay (star, the tick carrying every robot's output of step k-1)")
+      ->check(CLI::IsMember({"direct", "star", "relay"}));
+  bool no_peers = false;
+  app.add_flag("--no-peers", no_peers, "the same as --exchange star");
   app.add_flag("--listeners,!--waitsets", o.listeners,
                "handle samples in data-available listeners (default: waitsets, as the nodes)");
   CLI11_PARSE(app, argc, argv);
+  if (no_peers) o.exchange = "star";
+  o.no_peers = o.exchange != "direct";
+  // 1 world + N robots; MaxAutoParticipantIndex = this - 1 (103 for N = 96).
   tp::ConfigureLoopbackIfUnset(std::min(o.robots + 8, tp::kMaxLoopbackParticipants));
-  if (o.role == "robot") return o.listeners ? RunRobotListeners(o) : RunRobot(o);
+  const bool relay = o.exchange == "relay";
+  if (o.role == "robot") {
+    if (relay) {
+      return o.listeners ? RunRobotListeners<formation_bench_RelayTick>(o)
+                         : RunRobot<formation_bench_RelayTick>(o);
+    }
+    return o.listeners ? RunRobotListeners<formation_msgs_WorldTick>(o)
+                       : RunRobot<formation_msgs_WorldTick>(o);
+  }
   int rc = 0;
-  for (int r = 0; r < o.runs; ++r) rc |= RunWorld(o);
+  for (int r = 0; r < o.runs; ++r)
+    rc |= relay ? RunWorld<formation_bench_RelayTick>(o) : RunWorld<formation_msgs_WorldTick>(o);
   return rc;
 }

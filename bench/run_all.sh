@@ -152,6 +152,16 @@ for spec in 4:3000 8:1500 16:2000 32:1000; do
     --runs 1 --domain "$domain" --no-peers --listeners >>"$results/dds_floor_no_peers.jsonl" || log "floor N=$n (no peers) failed"
 done
 
+# 4a. The floor of the direct, star and relay exchanges, N = 1 ... 96 (about
+#     5 minutes, most of it the start-up of 65 and 97 processes; QUICK: N <= 16).
+log "DDS floor: direct, star and relay exchanges"
+if [ "$quick" = 1 ]; then
+  RESULTS=$results BUILD_DIR=$build "$root/bench/floor_exchanges.sh" "1:600 2:600 4:400 8:200 16:100" >/dev/null ||
+    log "floor exchanges failed"
+else
+  RESULTS=$results BUILD_DIR=$build "$root/bench/floor_exchanges.sh" >/dev/null || log "floor exchanges failed"
+fi
+
 # 4b. Pacing: --pace 1, 10, 100 against an unpaced run (Fig. 4 cut to 20 s;
 #     QUICK: 5 s). About 25 s of wall time.
 log "pacing"
