@@ -17,6 +17,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools        # DDS C API, idlc, ddsperf
   python3 python3-matplotlib python3-numpy python3-yaml  # plots, scenario peeks in scripts
   procps                                 # process tools (run_scenario.sh)
+  zlib1g-dev                             # CRC32 of formation_spy's MCAP files
 )
 case "${1:-}" in
   "") ;;
@@ -35,6 +36,13 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+
+# node + npm: the independent MCAP reader of tests/mcap (@mcap/core from npm,
+# tests/mcap/install_js.sh). Checked by command, not by package: a node from
+# another source (with its own npm) is fine and must not be replaced.
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  missing+=(nodejs npm)
+fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install_deps: all ${#packages[@]} packages present"

@@ -18,6 +18,9 @@ endforeach()
 
 # Golden trajectory hashes of the shipped scenarios (formation_sim only).
 add_subdirectory(golden)
+if(FORMATION_BUILD_DDS)
+  add_subdirectory(mcap)  # MCAP recordings (label mcap)
+endif()
 
 # Command-line behaviour of the programs (help, bad input, run directory).
 if(FORMATION_BUILD_DDS)

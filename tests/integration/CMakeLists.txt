@@ -51,3 +51,5 @@ formation_integration_test(bad_scenario 30 test_bad_scenario.sh)
 foreach(mode robot world timeout)
   formation_integration_test(bounded_end.${mode} 90 test_bounded_end.sh ${mode})
 endforeach()
+# --pace 1 / 10: paced lockstep runs == formation_sim; bad --pace refused.
+formation_integration_test(pace 90 test_pace.sh)
