@@ -12,7 +12,7 @@ if(NOT TARGET formation_spy)
   return()
 endif()
 
-add_executable(formation_spy_tests codec_test.cpp)
+add_executable(formation_spy_tests codec_test.cpp schema_test.cpp)
 target_link_libraries(formation_spy_tests PRIVATE formation_spy_lib GTest::gtest_main)
 add_test(NAME inspection.codec COMMAND formation_spy_tests)
 set_tests_properties(inspection.codec PROPERTIES LABELS inspection TIMEOUT 30)

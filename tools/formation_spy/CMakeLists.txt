@@ -9,6 +9,7 @@ add_library(formation_spy_lib STATIC
   common.cpp
   session.cpp
   codec.cpp
+  schema.cpp
   project_topics.cpp
   discovery.cpp
   recording.cpp

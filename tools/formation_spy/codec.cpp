@@ -6,31 +6,10 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "codec_fields.hpp"
+
 namespace formation::spy {
 namespace {
-
-// Field lists, in IDL order: one place for both directions.
-#define FS_ROBOT_POSE(X) X(robot_id) X(active) X(x_m) X(y_m) X(theta_rad) X(v_mps) X(omega_radps)
-#define FS_WORLD_TICK_SCALARS(X) X(step) X(time_s)
-#define FS_ROBOT_OUTPUT(X)                                                                       \
-  X(robot_id)                                                                                    \
-  X(step)                                                                                        \
-  X(time_s)                                                                                      \
-  X(nav_x_m) X(nav_y_m) X(nav_vx_mps) X(nav_vy_mps) X(centre_x_m) X(centre_y_m) X(centre_vx_mps) \
-      X(centre_vy_mps) X(waypoint_index) X(zone_phase) X(mode) X(ref_x_m) X(ref_y_m)             \
-          X(ref_theta_rad) X(rho_e_m) X(phi_e_rad) X(theta_e_rad) X(tau_left_Nm) X(tau_right_Nm) \
-              X(inside_mask) X(batch_started)
-#define FS_OBSTACLE(X) \
-  X(id) X(shape) X(centre_x_m) X(centre_y_m) X(half_x_m) X(half_y_m) X(radius_m) X(influence_m)
-#define FS_WAYPOINT(X) X(x_m) X(y_m)
-#define FS_MISSION_HEAD(X)                                                                     \
-  X(valid_from_step)                                                                           \
-  X(alpha_m)                                                                                   \
-  X(k_sk)                                                                                      \
-  X(k_r) X(law_kind) X(force_x_N) X(force_y_N) X(amplitude_N) X(length_m) X(waypoint_gain_Npm) \
-      X(max_force_N) X(waypoint_tolerance_m)
-#define FS_MISSION_TAIL(X) X(centre_x0_m) X(centre_y0_m)
-#define FS_READY(X) X(node) X(robot_id) X(pid) X(role)
 
 // ---- writing ----------------------------------------------------------------
 
@@ -215,7 +194,7 @@ void FromJson(const Json& j, Owned<formation_msgs_WorldTick>& out, bool key_only
   if (key_only) return;
   auto& s = out.sample;
   FS_WORLD_TICK_SCALARS(FS_GET)
-  const Json& a = ArrayField(j, "robots", 1024);
+  const Json& a = ArrayField(j, "robots", fields::kWorldTickRobots);
   out.robots.resize(a.size());
   for (std::size_t i = 0; i < a.size(); ++i) PoseFromJson(a[i], out.robots[i]);
   PointSequence(s.robots, out.robots);
@@ -234,7 +213,7 @@ void FromJson(const Json& j, Owned<formation_msgs_RobotOutput>& out, bool key_on
 void FromJson(const Json& j, Owned<formation_msgs_ObstacleSet>& out, bool key_only) {
   out = {};
   if (key_only) return;
-  const Json& a = ArrayField(j, "obstacles", 16);
+  const Json& a = ArrayField(j, "obstacles", fields::kObstacles);
   out.obstacles.resize(a.size());
   for (std::size_t i = 0; i < a.size(); ++i) ObstacleFromJson(a[i], out.obstacles[i]);
   PointSequence(out.sample.obstacles, out.obstacles);
@@ -245,7 +224,7 @@ void FromJson(const Json& j, Owned<formation_msgs_Mission>& out, bool key_only) 
   if (key_only) return;
   auto& s = out.sample;
   FS_MISSION_HEAD(FS_GET)
-  const Json& a = ArrayField(j, "waypoints", 256);
+  const Json& a = ArrayField(j, "waypoints", fields::kWaypoints);
   out.waypoints.resize(a.size());
   for (std::size_t i = 0; i < a.size(); ++i) WaypointFromJson(a[i], out.waypoints[i]);
   PointSequence(s.waypoints, out.waypoints);
