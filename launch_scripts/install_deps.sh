@@ -16,7 +16,12 @@ packages=(
   python3 python3-matplotlib python3-numpy python3-yaml  # plots, scenario peeks in scripts
   iproute2 openssl procps                # namespaces, certificates, process tools
   clang libclang-rt-14-dev               # fuzzers: libFuzzer, ASan, UBSan (tests/fuzz)
+  libboost-dev                           # formation_spy serve: Boost.Beast HTTP + WebSocket (docs/viewer.md)
+  python3-websockets chromium            # live-view tests: independent protocol client, headless browser
 )
+# npm runs the browser test's driver (tests/view/install_js.sh). A Node.js
+# from another source that already brings npm is left alone.
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -114,6 +114,23 @@ struct ReplayOptions {
 void AddReplayOptions(CLI::App& app, ReplayOptions& o);
 int RunReplay(const ReplayOptions& o, transport::ShutdownSignals& signals);
 
+struct ServeOptions {
+  DdsOptions dds;
+  int port = 8765;                 ///< TCP port of the page and the WebSocket
+  std::string bind = "127.0.0.1";  ///< listen address
+  std::string scenario;            ///< optional scenario file (charge q, robot ids)
+  double scene_rate_hz = 20.0;     ///< derived channels rebuilt at most this often [Hz]
+  int max_clients = 64;            ///< WebSocket clients at once
+  int client_queue_kib = 1024;     ///< per-client send queue bound [KiB]
+  double stall_timeout_s = 5.0;    ///< a client over the bound this long is dropped [s]
+  bool reliable = false;           ///< reliable world_tick/robot_output readers
+  double duration_s = 0.0;         ///< stop after this long [s] (0: until a signal)
+  bool until_done = false;         ///< stop once the world is gone
+  bool quiet = false;
+};
+void AddServeOptions(CLI::App& app, ServeOptions& o);
+int RunServe(const ServeOptions& o, transport::ShutdownSignals& signals);
+
 /// Checks a --topics list against the project topics (throws SpyError
 /// kUsage); empty means all.
 std::vector<const struct TopicSpec*> SelectTopics(const std::vector<std::string>& names);

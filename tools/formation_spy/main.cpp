@@ -25,8 +25,9 @@ int main(int argc, char** argv) {
 
   CLI::App app{
       "formation_spy: inspect the DDS domain of a formation run (any DDS application for `list`),\n"
-      "echo, record, rebuild and replay the project's topics. Joins the domain with the loopback\n"
-      "configuration, as the nodes do, unless CYCLONEDDS_URI is set.",
+      "echo, record, rebuild and replay the project's topics, and serve them to a live view.\n"
+      "Joins the domain with the loopback configuration, as the nodes do, unless CYCLONEDDS_URI\n"
+      "is set.",
       "formation_spy"};
   app.footer(kExitCodes);
   app.require_subcommand(1, 1);
@@ -63,7 +64,14 @@ int main(int argc, char** argv) {
       "replay", "republish a recording with its original timing scaled by --rate");
   spy::AddReplayOptions(*replay, replay_o);
 
-  for (CLI::App* sub : {list, echo, wait_for, record, rebuild, replay}) sub->footer(kExitCodes);
+  spy::ServeOptions serve_o;
+  CLI::App* serve = app.add_subcommand(
+      "serve",
+      "live view: the run's topics over the Foxglove WebSocket protocol and a web page, one port");
+  spy::AddServeOptions(*serve, serve_o);
+
+  for (CLI::App* sub : {list, echo, wait_for, record, rebuild, replay, serve})
+    sub->footer(kExitCodes);
 
   try {
     app.parse(argc, argv);
@@ -80,6 +88,7 @@ int main(int argc, char** argv) {
     if (*record) return spy::RunRecord(record_o, signals);
     if (*rebuild) return spy::RunRebuild(rebuild_o);
     if (*replay) return spy::RunReplay(replay_o, signals);
+    if (*serve) return spy::RunServe(serve_o, signals);
   } catch (const spy::OutputClosed&) {
     return spy::kOk;
   } catch (const spy::SpyError& e) {

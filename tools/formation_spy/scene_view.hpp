@@ -1,0 +1,110 @@
+// The derived channels of `formation_spy serve` (docs/viewer.md): what the
+// bridge knows of a run (latest tick, latest output of every robot,
+// obstacles, mission) and the messages made from it — the page's compact
+// view/state and Foxglove's well-known scene schemas (foxglove.SceneUpdate,
+// foxglove.FrameTransforms). Plain data and functions: no DDS, no threads.
+#pragma once
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common.hpp"
+#include "formation.h"
+
+namespace formation::spy::scene {
+
+/// What the bridge concluded about a robot.
+enum class RobotStatus {
+  kActive,  ///< listed active in the latest tick
+  kLeft,    ///< the world made it inactive (a scheduled malfunction)
+  kLost,    ///< its process is gone mid-run (output writer lost liveliness, or disposed
+            ///< while the world still listed it active and waited for its answer)
+};
+const char* StatusName(RobotStatus s);
+
+struct RobotView {
+  int robot_id = 0;
+  bool in_tick = false;  ///< listed in the latest tick
+  formation_msgs_RobotPose pose{};
+  bool has_output = false;
+  formation_msgs_RobotOutput output{};  ///< its latest output
+  bool output_alive = false;            ///< its robot_output instance is alive
+  RobotStatus status = RobotStatus::kActive;
+};
+
+/// The latest state of a run, as seen on its topics.
+struct RunView {
+  bool has_tick = false;
+  long long step = -1;
+  double time_s = 0.0;
+  std::map<int, RobotView> robots;  ///< by robot id
+  bool has_obstacles = false;
+  std::vector<formation_msgs_Obstacle> obstacles;
+  bool has_mission = false;
+  formation_msgs_Mission mission{};                ///< sequences not kept: see waypoints
+  std::vector<std::array<double, 2>> waypoints;    ///< [m]
+  double charge_C = 1.0;                           ///< agent charge q [C] (scenario, default 1)
+  double r_star_m = 0.0;                           ///< predicted radius r*, 0 if unknown [m]
+  std::vector<std::array<double, 2>> centre_path;  ///< decimated centre positions [m]
+  double real_time_factor = 0.0;  ///< sim seconds per wall second, last ~1 s (0: unknown)
+  std::string world = "waiting";  ///< "waiting", "running", "gone"
+  long long rejected = 0;         ///< samples rejected by the transport checks
+};
+
+/// Applies a tick: poses, membership; robots the world made inactive are
+/// marked left (unless already lost).
+void ApplyTick(RunView& v, const formation_msgs_WorldTick& tick);
+/// Applies a valid robot output.
+void ApplyOutput(RunView& v, const formation_msgs_RobotOutput& out);
+/// The robot's output instance is no longer alive (disposed / no writers):
+/// lost if the latest tick lists it active and the world is still waiting
+/// for an answer it never gave (its last output is older than the tick).
+void OutputGone(RunView& v, int robot_id);
+/// The robot's output writer lost liveliness (its process stopped
+/// answering the DDS lease): lost.
+void WriterLost(RunView& v, int robot_id);
+/// Applies the mission and recomputes r* (core EquilibriumRadius with
+/// v.charge_C and the number of robots active in the latest tick).
+void ApplyMission(RunView& v, const formation_msgs_Mission& m);
+/// r* of the mission's formation for the robots active in the latest tick
+/// (0 without a mission or with fewer than two).
+void UpdateRStar(RunView& v);
+void ApplyObstacles(RunView& v, const formation_msgs_ObstacleSet& s);
+/// The formation centre: mean of the live robots' centre estimates. False
+/// if no robot has answered yet.
+bool Centre(const RunView& v, double& x_m, double& y_m);
+/// Appends the centre to centre_path if it moved more than `spacing_m`
+/// since the last point; keeps at most `max_points` (halving when full).
+/// Returns whether the path changed.
+bool ExtendCentrePath(RunView& v, double spacing_m, std::size_t max_points);
+
+/// view/state: the page's compact state (columnar robot arrays).
+Json ViewStateJson(const RunView& v);
+/// view/centre_path: {"points": [[x, y], ...]}.
+Json CentrePathJson(const RunView& v);
+/// scene/robots: a foxglove.SceneUpdate entity per robot (body, heading,
+/// label), coloured by tracking mode / status.
+Json RobotsScene(const RunView& v);
+/// scene/agents: navigation agents (spheres) and tracking references (arrows).
+Json AgentsScene(const RunView& v);
+/// scene/formation: centre, centre path, circle of radius r*, waypoints.
+Json FormationScene(const RunView& v);
+/// scene/obstacles: obstacles and their influence zones.
+Json ObstaclesScene(const RunView& v);
+/// tf: foxglove.FrameTransforms world -> robot_<id>.
+Json Transforms(const RunView& v);
+
+/// JSON Schemas of the derived channels.
+std::string ViewStateSchema();
+std::string CentrePathSchema();
+std::string SceneUpdateSchema();
+std::string FrameTransformsSchema();
+
+/// The outline of an obstacle's influence zone (points at distance
+/// influence_m from its boundary), counter-clockwise, closed implicitly.
+std::vector<std::array<double, 2>> InfluenceOutline(const formation_msgs_Obstacle& o,
+                                                    int points_per_quarter);
+
+}  // namespace formation::spy::scene
