@@ -16,6 +16,10 @@
 #   --only LIST         start only these processes on this host, e.g.
 #                       world,planner,robot_1 (the others run elsewhere or
 #                       not at all; default: all)
+#   --view [PORT]       live view: start formation_spy serve on the run's domain
+#                       (default port 8765) before the run, print the URL to
+#                       open (http://127.0.0.1:PORT/), stop it with the run
+#                       (docs/viewer.md)
 #   --secure DIR        DDS Security (docs/security.md): every process with its
 #                       own identity from DIR (launch_scripts/make_security.sh
 #                       DIR --scenario SCENARIO); nothing starts if one is missing
@@ -34,7 +38,7 @@ build_dir=${BUILD_DIR:-$root/build}
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 die() { echo "run_scenario: $*" >&2; exit 2; }
 
-scenario="" out="" domain="" realtime=0 pace="" lease=1 startup=30 plots=1 log_level=info only="" secure=""
+scenario="" out="" domain="" realtime=0 pace="" lease=1 startup=30 plots=1 log_level=info only="" secure="" view_port=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -48,6 +52,8 @@ while [ $# -gt 0 ]; do
     --log-level) log_level=${2:?--log-level needs a level}; shift 2 ;;
     --only) only=${2:?--only needs a list}; shift 2 ;;
     --secure) secure=${2:?--secure needs the directory made by make_security.sh}; shift 2 ;;
+    --view)
+      if [[ "${2:-}" =~ ^[0-9]+$ ]]; then view_port=$2; shift 2; else view_port=8765; shift; fi ;;
     -*) die "unknown option $1 (see --help)" ;;
     *) [ -z "$scenario" ] || die "one scenario only (got '$scenario' and '$1')"; scenario=$1; shift ;;
   esac
@@ -59,6 +65,12 @@ if [ -n "$pace" ]; then
     die "--pace needs a positive number (got '$pace')"
 fi
 [ -f "$scenario" ] || die "no such scenario file: $scenario"
+if [ -n "$view_port" ]; then
+  [ "$view_port" -ge 1 ] && [ "$view_port" -le 65535 ] || die "--view: port must be 1-65535 (got $view_port)"
+  [ -z "$secure" ] || die "--view and --secure exclude each other (the bridge has no identity of its own)"
+  [ -x "$build_dir/tools/formation_spy/formation_spy" ] ||
+    die "--view needs $build_dir/tools/formation_spy/formation_spy: build first (launch_scripts/build.sh)"
+fi
 for b in world_node planner_node robot_node; do
   [ -x "$build_dir/$b/$b" ] || die "missing $build_dir/$b/$b: build first (launch_scripts/build.sh)"
 done
@@ -153,6 +165,22 @@ start() {  # start NAME COMMAND...
   echo "$name ${pids[$name]}" >>"$logs/pids"
 }
 
+# --view: the bridge joins the domain first and the run starts only once it
+# listens, so it sees every tick; a viewer that connects later still gets the
+# obstacles and the mission (kept by the bridge) and the latest state.
+if [ -n "$view_port" ]; then
+  start view "$build_dir/tools/formation_spy/formation_spy" serve --domain "$domain" --port "$view_port" \
+    --scenario "$scenario"
+  for _ in $(seq 1 100); do
+    grep -q "open http://" "$logs/view.log" 2>/dev/null && break
+    kill -0 "${pids[view]}" 2>/dev/null || break
+    sleep 0.05
+  done
+  grep -q "open http://" "$logs/view.log" 2>/dev/null ||
+    die "--view: formation_spy serve did not start (nothing else started): $(tail -3 "$logs/view.log")"
+  echo "run_scenario: live view: open http://127.0.0.1:$view_port/ (Foxglove/Lichtblick: ws://127.0.0.1:$view_port)"
+fi
+
 world_args=("$scenario" --out "$out" "${common[@]}" "${rt[@]}")
 [ $plots -eq 0 ] && world_args+=(--no-plots)
 [ -n "$pace" ] && world_args+=(--pace "$pace")
@@ -179,7 +207,10 @@ if [ -n "${pids[world]:-}" ]; then
 else
   world_rc=0
   summary=("world: not started here")
-  for n in "${!pids[@]}"; do wait "${pids[$n]}" || world_rc=$?; done
+  for n in "${!pids[@]}"; do
+    [ "$n" = view ] && continue  # the bridge runs until the run is over
+    wait "${pids[$n]}" || world_rc=$?
+  done
 fi
 for n in planner $(printf 'robot_%s ' "${ids[@]}"); do
   pid=${pids[$n]:-}
@@ -194,6 +225,11 @@ for n in planner $(printf 'robot_%s ' "${ids[@]}"); do
   fi
   unset "pids[$n]"
 done
+if [ -n "${pids[view]:-}" ]; then  # the bridge goes with the run
+  kill -TERM "${pids[view]}" 2>/dev/null; wait "${pids[view]}"; rc=$?
+  summary+=("view: stopped ($rc)")
+  unset 'pids[view]'
+fi
 set -e
 
 move_logs
