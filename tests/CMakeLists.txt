@@ -22,3 +22,4 @@ if(FORMATION_BUILD_DDS)
   set_tests_properties(cli PROPERTIES TIMEOUT 60 LABELS cli
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
+add_subdirectory(view)  # live view: formation_spy serve and the page (LABELS view)

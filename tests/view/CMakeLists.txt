@@ -1,0 +1,22 @@
+# Tests of the live view (formation_spy serve, tools/viewer; docs/viewer.md):
+# LABELS view. They start real runs through launch_scripts/run_scenario.sh on
+# private DDS domains and share the RESOURCE_LOCK of the multi-process tests.
+#   view.protocol: an independent Foxglove WebSocket client (python3-websockets)
+#   view.browser:  headless Chromium via puppeteer-core (npm, tests/view/install_js.sh)
+if(NOT TARGET formation_spy)
+  return()
+endif()
+
+function(formation_view_test name timeout script)
+  add_test(NAME view.${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(view.${name} PROPERTIES
+    TIMEOUT ${timeout}
+    LABELS view
+    RESOURCE_LOCK formation_integration
+    ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+endfunction()
+
+formation_view_test(protocol 120 test_view_protocol.sh)
+formation_view_test(browser 150 test_view_browser.sh)

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# formation_spy serve against a real lockstep run (fig4, 4 robots, --pace 2),
+# checked by an independent Foxglove WebSocket client (foxglove_client.py,
+# python3-websockets):
+#   - handshake with subprotocol foxglove.websocket.v1 (none: HTTP 400),
+#     serverInfo with the time capability, one advertised channel per project
+#     topic and per derived channel, each with a JSON Schema;
+#   - subscribe: obstacles and mission (transient local) at once; frames
+#     stamped with the sample's sim time; time frames non-decreasing;
+#   - robot_output (robot 2) and world_tick frames decode to exactly the
+#     samples `formation_spy echo` prints for the same steps of the same run;
+#   - view/state poses = the ticks' poses; r* = the force-balance radius;
+#   - unsubscribe stops a channel;
+#   - malformed / oversized client messages: error status, no crash; a frame
+#     over the hard limit closes that connection only;
+#   - 50 clients connecting (half never reading) and vanishing leave the
+#     server's VmRSS under a stated bound;
+#   - the page and its files over HTTP on the same port; the run's output
+#     equals formation_sim's (the bridge never disturbs the run).
+source "$(dirname "${BASH_SOURCE[0]}")/../inspection/lib.sh"
+CLIENT=$(dirname "${BASH_SOURCE[0]}")/foxglove_client.py
+take_domain domain
+port=$(py "import socket; s = socket.socket(); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
+url=ws://127.0.0.1:$port/
+queue_kib=256
+
+"$SIM" "$SCENARIOS/fig4_obstacle_alpha1.yaml" --out "$WORK/sim" --no-plots -q >"$WORK/sim.out" 2>&1 ||
+  fail "formation_sim failed"
+
+bg "$WORK/serve.log" "$SPY" serve --domain "$domain" --port "$port" --client-queue-kib "$queue_kib" \
+  --stall-timeout 2
+serve_pid=$BG
+bg "$WORK/run.out" "$RUN_SCENARIO" "$SCENARIOS/fig4_obstacle_alpha1.yaml" --out "$WORK/run" \
+  --no-plots --domain "$domain" --pace 2
+run_pid=$BG
+for _ in $(seq 1 100); do grep -q "open http://" "$WORK/serve.log" && break; sleep 0.1; done
+grep -q "open http://127.0.0.1:$port/" "$WORK/serve.log" || fail "serve did not start: $(cat "$WORK/serve.log")"
+"$SPY" wait-for 4 --domain "$domain" --timeout 40 -q || fail "the run did not start: $(cat "$WORK/run.out")"
+log "run and bridge up on domain $domain, port $port"
+
+check "the page over HTTP on the same port"
+py "
+import sys, urllib.request, urllib.error
+base = 'http://127.0.0.1:$port'
+for path, f in (('/', 'index.html'), ('/index.html', 'index.html'), ('/viewer.js', 'viewer.js'),
+                ('/viewer.css', 'viewer.css')):
+    body = urllib.request.urlopen(base + path, timeout=5).read()
+    assert body == open('$SRC/tools/viewer/' + f, 'rb').read(), path + ' differs from ' + f
+try:
+    urllib.request.urlopen(base + '/nothing', timeout=5)
+    sys.exit('GET /nothing did not fail')
+except urllib.error.HTTPError as e:
+    assert e.code == 404, e.code
+" || fail "HTTP checks"
+ok "/, index.html, viewer.js, viewer.css byte for byte as in tools/viewer; 404 otherwise"
+
+# The echoes start once the client has subscribed (it creates 'subscribed').
+mkdir -p "$WORK/echo"
+(
+  for _ in $(seq 1 200); do [ -f "$WORK/echo/subscribed" ] && break; sleep 0.05; done
+  "$SPY" echo formation/robot_output --robot 2 --count 200 --domain "$domain" >"$WORK/echo/robot_output_2.jsonl" &
+  "$SPY" echo formation/world_tick --count 200 --domain "$domain" >"$WORK/echo/world_tick.jsonl" &
+  wait
+  touch "$WORK/echo/echo_done"
+) &
+BG_PIDS+=($!)
+/usr/bin/python3 "$CLIENT" protocol "$url" "$WORK/echo" || fail "protocol checks"
+/usr/bin/python3 "$CLIENT" hostile "$url" || fail "hostile-input checks"
+kill -0 "$serve_pid" || fail "the server died"
+/usr/bin/python3 "$CLIENT" crowd "$url" "$serve_pid" "$queue_kib" || fail "crowd checks"
+kill -0 "$serve_pid" || fail "the server died"
+
+check "the run, watched all along, is unchanged"
+wait_pid "$run_pid" 60
+expect_rc 0 "$RC" "run_scenario"
+same_file "$WORK/sim/trajectory.csv" "$WORK/run/trajectory.csv" "trajectory.csv"
+kill -INT "$serve_pid"
+wait_pid "$serve_pid" 10
+expect_rc 0 "$RC" "serve after SIGINT"
+grep "stopped (signal)" "$WORK/serve.log" || fail "no summary: $(cat "$WORK/serve.log")"
+grep -q "bad client" "$WORK/serve.log" || true
