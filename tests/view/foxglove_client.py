@@ -4,7 +4,8 @@ checks `formation_spy serve` against a live lockstep run.
 
 Usage: foxglove_client.py protocol URL ECHO_DIR    (handshake .. unsubscribe)
        foxglove_client.py hostile URL              (malformed / oversized input)
-       foxglove_client.py crowd URL SERVER_PID     (50 clients, bounded memory)
+       foxglove_client.py crowd URL SERVER_PID QUEUE_KIB  (50 clients, bounded memory)
+       foxglove_client.py final URL ROBOTS LAST_STEP  (a late client after the run's end)
 
 ECHO_DIR holds robot_output_2.jsonl and world_tick.jsonl written by
 `formation_spy echo` on the same run while this client listens; the frames
@@ -297,10 +298,12 @@ async def hostile(url):
         while True:
             await asyncio.wait_for(ws.recv(), 5)
     except websockets.ConnectionClosed as e:
-        code = e.rcvd.code if e.rcvd else None
-        if code != 1009:
+        # 1009 (message too big) normally; the close frame can be lost when
+        # the server closes while the client is still sending (1006).
+        code = e.rcvd.code if e.rcvd else 1006
+        if code not in (1009, 1006):
             fail(f"closed with code {code}, expected 1009 (message too big)")
-    ok("closed with 1009 (message too big)")
+    ok(f"that connection closed ({code})")
     ws, _, _ = await handshake(url)
     await ws.close()
     ok("the server still accepts clients")
@@ -359,6 +362,29 @@ async def crowd(url, pid, queue_kib):
     ok("resident memory within the bound; the server still accepts clients")
 
 
+async def final(url, robots, last_step):
+    print("CHECK: a client connecting after the run's end gets its last state at once")
+    ws, _, channels = await handshake(url)
+    stream = Stream(ws)
+    await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": channels["view/state"]["id"]},
+        {"id": 2, "channelId": channels["formation/obstacles"]["id"]},
+        {"id": 3, "channelId": channels["formation/mission"]["id"]}]}))
+    await asyncio.sleep(1.0)
+    for sub in (1, 2, 3):
+        if not stream.by_sub.get(sub):
+            fail(f"nothing on subscription {sub} within 1 s")
+    s = json.loads(stream.by_sub[1][-1][1])
+    if s["world"] != "gone" or s["step"] != last_step:
+        fail(f"last state: world {s['world']}, step {s['step']} (expected gone, {last_step})")
+    if s["counts"] != {"active": robots, "left": 0, "lost": 0}:
+        fail(f"robots at the end: {s['counts']} (a normal end leaves every robot active)")
+    ok(f"world gone at step {last_step}, {robots} robots active (none marked lost by the end), "
+       "obstacles and mission")
+    await ws.close()
+    stream.task.cancel()
+
+
 def main():
     mode, url = sys.argv[1], sys.argv[2]
     if mode == "protocol":
@@ -367,6 +393,8 @@ def main():
         asyncio.run(hostile(url))
     elif mode == "crowd":
         asyncio.run(crowd(url, int(sys.argv[3]), int(sys.argv[4])))
+    elif mode == "final":
+        asyncio.run(final(url, int(sys.argv[3]), int(sys.argv[4])))
     else:
         fail(f"unknown mode {mode}")
 

@@ -16,7 +16,10 @@
 #   - 50 clients connecting (half never reading) and vanishing leave the
 #     server's VmRSS under a stated bound;
 #   - the page and its files over HTTP on the same port; the run's output
-#     equals formation_sim's (the bridge never disturbs the run).
+#     equals formation_sim's (the bridge never disturbs the run);
+#   - after the run, and after a replay of its recording into another
+#     domain, a late client gets the last state at once: world gone, last
+#     step, every robot active (a normal end marks nobody lost).
 source "$(dirname "${BASH_SOURCE[0]}")/../inspection/lib.sh"
 CLIENT=$(dirname "${BASH_SOURCE[0]}")/foxglove_client.py
 take_domain domain
@@ -27,6 +30,8 @@ queue_kib=256
 "$SIM" "$SCENARIOS/fig4_obstacle_alpha1.yaml" --out "$WORK/sim" --no-plots -q >"$WORK/sim.out" 2>&1 ||
   fail "formation_sim failed"
 
+bg "$WORK/record.log" "$SPY" record "$WORK/rec" --domain "$domain" --until-done -q
+record_pid=$BG
 bg "$WORK/serve.log" "$SPY" serve --domain "$domain" --port "$port" --client-queue-kib "$queue_kib" \
   --stall-timeout 2
 serve_pid=$BG
@@ -74,8 +79,22 @@ check "the run, watched all along, is unchanged"
 wait_pid "$run_pid" 60
 expect_rc 0 "$RC" "run_scenario"
 same_file "$WORK/sim/trajectory.csv" "$WORK/run/trajectory.csv" "trajectory.csv"
+/usr/bin/python3 "$CLIENT" final "$url" 4 5999 || fail "state after the run"
 kill -INT "$serve_pid"
 wait_pid "$serve_pid" 10
 expect_rc 0 "$RC" "serve after SIGINT"
 grep "stopped (signal)" "$WORK/serve.log" || fail "no summary: $(cat "$WORK/serve.log")"
-grep -q "bad client" "$WORK/serve.log" || true
+
+check "a replayed recording of the run (--rate 0), watched by a bridge (--reliable) on another domain"
+wait_pid "$record_pid" 20
+take_domain replay_domain
+# --rate 0 replays as fast as it can: --reliable, or a best-effort reader may
+# miss samples, the last tick among them.
+bg "$WORK/serve2.log" "$SPY" serve --domain "$replay_domain" --port "$port" --reliable
+serve2_pid=$BG
+for _ in $(seq 1 100); do grep -q "open http://" "$WORK/serve2.log" && break; sleep 0.1; done
+"$SPY" replay "$WORK/rec" --domain "$replay_domain" --rate 0 -q || fail "replay exited $?"
+/usr/bin/python3 "$CLIENT" final "$url" 4 5999 || fail "state after the replay"
+kill -INT "$serve2_pid"
+wait_pid "$serve2_pid" 10
+expect_rc 0 "$RC" "serve after SIGINT"

@@ -281,7 +281,6 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
     for (dds_instance_handle_t h : liveliness.Drain()) {
       auto it = writer_robot.find(h);
       if (it != writer_robot.end()) scene::WriterLost(view, it->second);
-      dirty = true;
     }
   };
 

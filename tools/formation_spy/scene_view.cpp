@@ -178,7 +178,22 @@ void ApplyTick(RunView& v, const formation_msgs_WorldTick& tick) {
     r.robot_id = p.robot_id;
     r.in_tick = true;
     r.pose = p;
-    if (!p.active && r.status == RobotStatus::kActive) r.status = RobotStatus::kLeft;
+    if (!p.active && r.status == RobotStatus::kActive) {
+      // Removed by the world: a robot that had stopped answering before
+      // (its writer lost liveliness, its output is gone, or it skipped a
+      // tick) was lost; one that answered up to the tick before was told to
+      // leave (a scheduled malfunction).
+      const bool stopped = r.lost_pending_step >= 0 || (r.has_output && !r.output_alive) ||
+                           (r.has_output && r.output.step < tick.step - 1);
+      r.status = stopped ? RobotStatus::kLost : RobotStatus::kLeft;
+      r.lost_pending_step = -1;
+    }
+  }
+  for (auto& [id, r] : v.robots) {
+    if (r.lost_pending_step >= 0 && tick.step > r.lost_pending_step) {
+      r.status = RobotStatus::kLost;  // the run went on without it
+      r.lost_pending_step = -1;
+    }
   }
   UpdateRStar(v);
 }
@@ -203,7 +218,8 @@ void OutputGone(RunView& v, int robot_id) {
 
 void WriterLost(RunView& v, int robot_id) {
   auto it = v.robots.find(robot_id);
-  if (it != v.robots.end()) it->second.status = RobotStatus::kLost;
+  if (it != v.robots.end() && it->second.status == RobotStatus::kActive)
+    it->second.lost_pending_step = v.step;
 }
 
 void ApplyMission(RunView& v, const formation_msgs_Mission& m) {

@@ -19,8 +19,9 @@ namespace formation::spy::scene {
 enum class RobotStatus {
   kActive,  ///< listed active in the latest tick
   kLeft,    ///< the world made it inactive (a scheduled malfunction)
-  kLost,    ///< its process is gone mid-run (output writer lost liveliness, or disposed
-            ///< while the world still listed it active and waited for its answer)
+  kLost,    ///< its process is gone mid-run: its output writer lost liveliness and the
+            ///< world went on without it, or its output was disposed while the world
+            ///< still listed it active and waited for its answer
 };
 const char* StatusName(RobotStatus s);
 
@@ -32,6 +33,8 @@ struct RobotView {
   formation_msgs_RobotOutput output{};  ///< its latest output
   bool output_alive = false;            ///< its robot_output instance is alive
   RobotStatus status = RobotStatus::kActive;
+  long long lost_pending_step = -1;  ///< writer lost liveliness at this tick; lost once a
+                                     ///< later tick comes (-1: none)
 };
 
 /// The latest state of a run, as seen on its topics.
@@ -53,8 +56,10 @@ struct RunView {
   long long rejected = 0;         ///< samples rejected by the transport checks
 };
 
-/// Applies a tick: poses, membership; robots the world made inactive are
-/// marked left (unless already lost).
+/// Applies a tick: poses, membership. A robot the world makes inactive is
+/// marked left if it had answered up to the previous tick with a live
+/// output, lost otherwise; a pending liveliness loss (WriterLost) becomes
+/// lost once a later tick shows the run went on.
 void ApplyTick(RunView& v, const formation_msgs_WorldTick& tick);
 /// Applies a valid robot output.
 void ApplyOutput(RunView& v, const formation_msgs_RobotOutput& out);
@@ -62,8 +67,9 @@ void ApplyOutput(RunView& v, const formation_msgs_RobotOutput& out);
 /// lost if the latest tick lists it active and the world is still waiting
 /// for an answer it never gave (its last output is older than the tick).
 void OutputGone(RunView& v, int robot_id);
-/// The robot's output writer lost liveliness (its process stopped
-/// answering the DDS lease): lost.
+/// The robot's output writer lost liveliness (it stopped writing for a
+/// lease: killed, frozen, or simply done, as every writer at the end of a
+/// replay): lost once a later tick shows that the run went on.
 void WriterLost(RunView& v, int robot_id);
 /// Applies the mission and recomputes r* (core EquilibriumRadius with
 /// v.charge_C and the number of robots active in the latest tick).
