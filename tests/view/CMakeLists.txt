@@ -1,11 +1,17 @@
 # Tests of the live view (formation_spy serve, tools/viewer; docs/viewer.md):
 # LABELS view. They start real runs through launch_scripts/run_scenario.sh on
 # private DDS domains and share the RESOURCE_LOCK of the multi-process tests.
+#   view.scene:    the derived state (left / lost, r*, outlines), GoogleTest
 #   view.protocol: an independent Foxglove WebSocket client (python3-websockets)
 #   view.browser:  headless Chromium via puppeteer-core (npm, tests/view/install_js.sh)
 if(NOT TARGET formation_spy)
   return()
 endif()
+
+add_executable(formation_view_tests scene_view_test.cpp)
+target_link_libraries(formation_view_tests PRIVATE formation_spy_lib GTest::gtest_main)
+add_test(NAME view.scene COMMAND formation_view_tests)
+set_tests_properties(view.scene PROPERTIES LABELS view TIMEOUT 30)
 
 function(formation_view_test name timeout script)
   add_test(NAME view.${name}

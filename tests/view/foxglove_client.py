@@ -293,8 +293,8 @@ async def hostile(url):
 
     print("CHECK: a frame over the hard limit (2 MiB) closes that connection only")
     ws, _, _ = await handshake(url)
-    await ws.send("x" * (2 << 20))
     try:
+        await ws.send("x" * (2 << 20))  # the server may close while this is being sent
         while True:
             await asyncio.wait_for(ws.recv(), 5)
     except websockets.ConnectionClosed as e:
