@@ -11,7 +11,8 @@
 //      process) and waits until the page marks robot ID lost (and no other);
 //      saves OUT_DIR/lost.png;
 //   --left ID: waits until the page marks robot ID left; saves OUT_DIR/left.png;
-//   --shot-at T: waits until sim time >= T s and saves OUT_DIR/at_T.png.
+//   --shot-at T: waits until sim time >= T s and saves OUT_DIR/at_T.png;
+//   --measure S: prints redraws, messages and sim time per wall second over S s.
 // Prints one JSON line of the final state; exit 0 on success, 1 on failure.
 'use strict';
 const fs = require('fs');
@@ -22,11 +23,12 @@ const puppeteer = require('puppeteer-core');
 const args = process.argv.slice(2);
 const url = args[0];
 const outDir = args[1];
-const opt = { robots: 4, obstacles: 1, lost: null, left: null, shotAt: null, timeout: 45 };
+const opt = { robots: 4, obstacles: 1, measure: 0, lost: null, left: null, shotAt: null, timeout: 45 };
 for (let i = 2; i < args.length; i += 2) {
   const v = args[i + 1];
   if (args[i] === '--robots') opt.robots = Number(v);
   else if (args[i] === '--obstacles') opt.obstacles = Number(v);
+  else if (args[i] === '--measure') opt.measure = Number(v);
   else if (args[i] === '--lost') opt.lost = Number(v);
   else if (args[i] === '--left') opt.left = Number(v);
   else if (args[i] === '--shot-at') opt.shotAt = Number(v);
@@ -116,6 +118,23 @@ async function main() {
     await shot('running.png');
 
     let last = moving;
+    if (opt.measure > 0) {  // figures for the 1000-agent benchmark (bench_page.sh)
+      const a = await state();
+      const ta = Date.now();
+      let maxDraw = 0;
+      while (Date.now() - ta < opt.measure * 1000) {
+        await new Promise((r) => setTimeout(r, 100));
+        maxDraw = Math.max(maxDraw, (await state()).lastDrawMs);
+      }
+      const b = await state();
+      const dt = (Date.now() - ta) / 1000;
+      console.log(`figures: ${b.robots.length} robots over ${dt.toFixed(1)} s wall: ` +
+        `${((b.framesDrawn - a.framesDrawn) / dt).toFixed(1)} canvas redraws/s, ` +
+        `${((b.messages - a.messages) / dt).toFixed(1)} messages/s taken in, ` +
+        `sim time ${((b.simTime - a.simTime) / dt).toFixed(2)} s per s, ` +
+        `draw time up to ${maxDraw.toFixed(1)} ms (last ${b.lastDrawMs.toFixed(1)} ms)`);
+      last = b;
+    }
     if (opt.lost !== null) {
       fs.writeFileSync(path.join(outDir, 'kill_now'), '');
       last = await until(`robot ${opt.lost} marked lost`, (s) =>
@@ -137,6 +156,7 @@ async function main() {
       await shot(`at_${opt.shotAt}.png`);
     }
     if (external.length) throw new Error(`the page fetched from elsewhere: ${external.join(', ')}`);
+    if (last.robots.length > 16) last.robots = `${last.robots.length} robots`;
     console.log(JSON.stringify(last));
   } finally {
     await browser.close();

@@ -269,15 +269,24 @@
 
   function drawTrails() {
     if (!showTrails) return;
-    ctx.lineWidth = 1;
+    // One path per colour: a stroke per robot would cost 1000 strokes.
+    const byColour = new Map();
     for (const r of view.robots) {
       const t = trails.get(r.id);
       if (!t || t.length < 4) continue;
-      ctx.strokeStyle = robotColour(r);
-      ctx.globalAlpha = 0.35;
+      const c = robotColour(r);
+      if (!byColour.has(c)) byColour.set(c, []);
+      byColour.get(c).push(t);
+    }
+    ctx.lineWidth = 1;
+    ctx.globalAlpha = 0.35;
+    for (const [c, list] of byColour) {
+      ctx.strokeStyle = c;
       ctx.beginPath();
-      ctx.moveTo(sx(t[0]), sy(t[1]));
-      for (let i = 2; i < t.length; i += 2) ctx.lineTo(sx(t[i]), sy(t[i + 1]));
+      for (const t of list) {
+        ctx.moveTo(sx(t[0]), sy(t[1]));
+        for (let i = 2; i < t.length; i += 2) ctx.lineTo(sx(t[i]), sy(t[i + 1]));
+      }
       ctx.stroke();
     }
     ctx.globalAlpha = 1;
@@ -319,6 +328,22 @@
     const size = Math.max(many ? 3 : 6, Math.min(18, 0.35 * cam.scale));
     const dpr = window.devicePixelRatio || 1;
     ctx.font = `${12 * dpr}px sans-serif`;
+    if (many) {  // squares, one fill per colour
+      const byColour = new Map();
+      for (const r of view.robots) {
+        if (!Number.isFinite(r.x) || !Number.isFinite(r.y)) continue;
+        const c = robotColour(r);
+        if (!byColour.has(c)) byColour.set(c, []);
+        byColour.get(c).push(r);
+      }
+      for (const [c, list] of byColour) {
+        ctx.fillStyle = c;
+        ctx.beginPath();
+        for (const r of list) ctx.rect(sx(r.x) - size / 2, sy(r.y) - size / 2, size, size);
+        ctx.fill();
+      }
+      return;
+    }
     for (const r of view.robots) {
       if (!Number.isFinite(r.x) || !Number.isFinite(r.y)) continue;
       const x = sx(r.x), y = sy(r.y);
@@ -345,11 +370,6 @@
         ctx.moveTo(rx, ry);
         ctx.lineTo(rx + 9 * Math.cos(r.refTheta), ry - 9 * Math.sin(r.refTheta));
         ctx.stroke();
-      }
-      if (many) {
-        ctx.fillStyle = colour;
-        ctx.fillRect(x - size / 2, y - size / 2, size, size);
-        continue;
       }
       // body: a dart pointing along the heading
       const c = Math.cos(r.theta), s = Math.sin(r.theta);
