@@ -25,4 +25,6 @@ function(formation_view_test name timeout script)
 endfunction()
 
 formation_view_test(protocol 120 test_view_protocol.sh)
-formation_view_test(browser 150 test_view_browser.sh)
+# Chromium takes up to ~10 s to start on a loaded 2-core machine, twice:
+# 70-150 s measured here under the load of six other engineers.
+formation_view_test(browser 300 test_view_browser.sh)
