@@ -63,8 +63,7 @@ TEST(SceneView, MalfunctionIsLeftEvenAfterTheRobotDisposesAndGoes) {
   Tick t = MakeTick(11, 4, {4});  // robot 4 answered 10, removed at 11
   ApplyTick(v, t.msg);
   EXPECT_EQ(v.robots[4].status, RobotStatus::kLeft);
-  OutputGone(v, 4);  // it disposes its output and exits
-  WriterLost(v, 4);
+  OutputGone(v, 4);  // it disposes its output and exits (no liveliness loss)
   for (long long k = 12; k < 20; ++k) ApplyTick(v, MakeTick(k, 4, {4}).msg);
   EXPECT_EQ(v.robots[4].status, RobotStatus::kLeft);
   for (int id = 1; id <= 3; ++id) EXPECT_EQ(v.robots[id].status, RobotStatus::kActive);
@@ -78,11 +77,22 @@ TEST(SceneView, KilledRobotIsLostWhicheverNoticeComesFirst) {
   EXPECT_EQ(a.robots[3].status, RobotStatus::kActive);  // not yet: the run may be ending
   ApplyTick(a, MakeTick(12, 4, {3}).msg);
   EXPECT_EQ(a.robots[3].status, RobotStatus::kLost);
-  // The world's verdict first: it skipped tick 11 before being removed.
+  // The world's verdict first (it gave up on robot 3 before this bridge
+  // noticed): left for a moment, lost once the liveliness loss comes.
   RunView b = AnsweredRun(4, 10);
   ApplyTick(b, MakeTick(11, 4).msg);
   ApplyTick(b, MakeTick(12, 4, {3}).msg);
+  WriterLost(b, 3);
+  ApplyTick(b, MakeTick(13, 4, {3}).msg);
   EXPECT_EQ(b.robots[3].status, RobotStatus::kLost);
+  // Its output disposed before the world's verdict: lost at the verdict.
+  RunView d = AnsweredRun(4, 10);
+  ApplyTick(d, MakeTick(11, 4).msg);
+  d.world = "gone";  // (not waiting any more: OutputGone alone does not decide)
+  OutputGone(d, 3);
+  d.world = "running";
+  ApplyTick(d, MakeTick(12, 4, {3}).msg);
+  EXPECT_EQ(d.robots[3].status, RobotStatus::kLost);
   // Disposed while the world waits for its answer: lost at once.
   RunView c = AnsweredRun(4, 10);
   ApplyTick(c, MakeTick(11, 4).msg);

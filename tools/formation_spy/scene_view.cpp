@@ -179,12 +179,11 @@ void ApplyTick(RunView& v, const formation_msgs_WorldTick& tick) {
     r.in_tick = true;
     r.pose = p;
     if (!p.active && r.status == RobotStatus::kActive) {
-      // Removed by the world: a robot that had stopped answering before
-      // (its writer lost liveliness, its output is gone, or it skipped a
-      // tick) was lost; one that answered up to the tick before was told to
-      // leave (a scheduled malfunction).
-      const bool stopped = r.lost_pending_step >= 0 || (r.has_output && !r.output_alive) ||
-                           (r.has_output && r.output.step < tick.step - 1);
+      // Removed by the world: a robot whose writer had lost liveliness or
+      // whose output was already gone had stopped before (lost); one with a
+      // live output was told to leave (a scheduled malfunction). Which
+      // outputs arrived is not used: best-effort reading may miss some.
+      const bool stopped = r.lost_pending_step >= 0 || (r.has_output && !r.output_alive);
       r.status = stopped ? RobotStatus::kLost : RobotStatus::kLeft;
       r.lost_pending_step = -1;
     }
@@ -218,7 +217,10 @@ void OutputGone(RunView& v, int robot_id) {
 
 void WriterLost(RunView& v, int robot_id) {
   auto it = v.robots.find(robot_id);
-  if (it != v.robots.end() && it->second.status == RobotStatus::kActive)
+  // Also for a robot marked left: the world may have given up on a killed
+  // robot before this notice came. A robot that leaves as told exits at
+  // once, and a writer deleted while alive is no liveliness loss.
+  if (it != v.robots.end() && it->second.status != RobotStatus::kLost)
     it->second.lost_pending_step = v.step;
 }
 

@@ -57,8 +57,8 @@ struct RunView {
 };
 
 /// Applies a tick: poses, membership. A robot the world makes inactive is
-/// marked left if it had answered up to the previous tick with a live
-/// output, lost otherwise; a pending liveliness loss (WriterLost) becomes
+/// marked left if its output was still alive and no liveliness loss was
+/// pending, lost otherwise; a pending liveliness loss (WriterLost) becomes
 /// lost once a later tick shows the run went on.
 void ApplyTick(RunView& v, const formation_msgs_WorldTick& tick);
 /// Applies a valid robot output.
