@@ -24,7 +24,7 @@ function(formation_view_test name timeout script)
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 
-formation_view_test(protocol 120 test_view_protocol.sh)
+formation_view_test(protocol 200 test_view_protocol.sh)  # 36-93 s measured here
 # Chromium takes up to ~10 s to start on a loaded 2-core machine, twice:
 # 70-150 s measured here under the load of six other engineers.
 formation_view_test(browser 300 test_view_browser.sh)
