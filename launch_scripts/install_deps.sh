@@ -18,6 +18,7 @@ packages=(
   python3 python3-matplotlib python3-numpy python3-yaml  # plots, scenario peeks in scripts
   procps                                 # process tools (run_scenario.sh)
   zlib1g-dev                             # CRC32 of formation_spy's MCAP files
+  libboost-dev                           # formation_spy serve: Boost.Beast HTTP + WebSocket (docs/viewer.md)
 )
 case "${1:-}" in
   "") ;;
@@ -26,6 +27,7 @@ case "${1:-}" in
       libgtest-dev                       # unit tests
       iproute2 openssl                   # namespaces, certificates
       clang libclang-rt-14-dev           # fuzzers: libFuzzer, ASan, UBSan (tests/fuzz)
+      python3-websockets chromium        # live-view tests: independent protocol client, headless browser
     ) ;;
   *) echo "usage: install_deps.sh [--tests]" >&2; exit 2 ;;
 esac
@@ -37,10 +39,11 @@ for p in "${packages[@]}"; do
   fi
 done
 
-# node + npm: the independent MCAP reader of tests/mcap (@mcap/core from npm,
+# node + npm (tests only): the browser test's driver (puppeteer-core,
+# tests/view/install_js.sh) and the independent MCAP reader (@mcap/core,
 # tests/mcap/install_js.sh). Checked by command, not by package: a node from
 # another source (with its own npm) is fine and must not be replaced.
-if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+if [ "${1:-}" = --tests ] && { ! command -v node >/dev/null || ! command -v npm >/dev/null; }; then
   missing+=(nodejs npm)
 fi
 

@@ -32,3 +32,4 @@ if(FORMATION_BUILD_DDS)
   set_tests_properties(cli_no_prompt PROPERTIES TIMEOUT 120 LABELS cli SKIP_RETURN_CODE 77
     ENVIRONMENT "SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
+add_subdirectory(view)  # live view: formation_spy serve and the page (LABELS view)
