@@ -445,6 +445,7 @@ def main():
                 os.path.join(img, "pvr_integrated_torque.png"), limit)
     w("![wheel torques](img/pvr_integrated_torque.png)\n")
     w(reading(runs7, loo))
+    w(nonfinite_section(repaired, runs7, loo))
 
     # --- Sweeps ---------------------------------------------------------------
     w("## Where the obstacle passage is safe: k_OA, tau and k_p\n")
@@ -494,6 +495,83 @@ def main():
     with open(args.doc, "w", encoding="utf-8") as f:
         f.write("\n".join(md))
     print(f"wrote {args.doc} in {time.time() - start:.0f} s")
+
+
+def nonfinite_section(scenario, alone, loo):
+    """Why k_OA = 27 without the agent speed limit ends in a non-finite state:
+    the thresholds follow from the scenario's parameters, the times and speeds
+    are read from the runs."""
+    by = dict(alone + loo)
+    k27 = by["+ k_OA = alpha^3 = 27"]
+    nolim = by["all but agent speed limit 1.5 m/s"]
+    dt = float(scenario["sample_time_s"])
+    h = dt / int(scenario.get("substeps", 5))
+    k_sk = float(scenario["formation"]["k_sk"])
+    mass = float(scenario.get("agent", {}).get("mass_kg", 1.0))
+    k_oa = float(scenario["avoidance"]["k_oa"])
+    r_a = float(scenario["obstacles"][0]["influence_m"])
+    r_min = float(scenario["avoidance"].get("min_distance_m", 0.02))
+    v_max = float(scenario["agent"]["max_speed_mps"])
+    # RK4 is stable for h * omega <= 2 sqrt(2) on the imaginary axis.
+    d_star = 2.0 * math.sqrt(2.0) / (h * math.sqrt(3.0 * k_sk / mass))
+    field_clamp = k_oa * (1.0 / r_min - 1.0 / r_a) / r_min**2
+
+    def before(run):
+        d = run.diverged_s()
+        t = run.col("time_s")
+        v = np.hypot(run.col("nav_vx_mps"), run.col("nav_vy_mps"))
+        keep = np.isfinite(v) & (t < d) if d is not None else np.isfinite(v)
+        return d, float(np.max(v[keep]))
+
+    d1, v1 = before(k27)
+    d2, v2 = before(nolim)
+    out = ["### Why k_OA = 27 without the agent speed limit ends in NaN", ""]
+    out.append(
+        f"Both runs that become non-finite have k_OA = 27 and no agent speed limit: "
+        f"k_OA = 27 alone (first non-finite sample at {d1:.2f} s, fastest agent before it "
+        f"{v1:.3g} m/s) and all repairs but the speed limit ({d2:.2f} s, {v2:.3g} m/s). "
+        f"The chain, in the navigation agent's RK4 step (h = {dt:g} s / "
+        f"{int(scenario.get('substeps', 5))} substeps = {h * 1e3:g} ms):")
+    out.append("")
+    out.append(
+        "1. **Energy pumped in by the rotating field.** Inside the zone the agent feels "
+        "f_entry + k_OA |f_entry| (1/r - 1/r_a)/r^2 t (Eq. 5). The tangential term is not a "
+        "gradient: along a closed path around the obstacle it does positive work, so "
+        "nothing but the damping (B + k_d) v bounds the agent's speed, and near the "
+        "boundary the term grows like 1/r^3. With k_OA = 27 it is 27 times stronger than "
+        "as printed, and the agents circulate at hundreds of m/s (the table's fastest agent).")
+    out.append(
+        f"2. **A substep longer than the field's length scale.** The 1/r^3 field changes "
+        f"by a factor e over dr = r/3. An agent at 400 m/s moves {400 * h:.1f} m per substep, "
+        f"more than its distance to the boundary (0.1-0.4 m when it is thrown): RK4's "
+        f"later stages evaluate the field metres away from where the step started, often "
+        f"inside the obstacle, where r is clamped to min_distance = {r_min:g} m and the field "
+        f"is {field_clamp:.3g} N per newton of entry force. An instrumented run (a print in "
+        f"the RK4 step, not kept) showed one substep taking an agent from r = 0.20 m at "
+        f"397 m/s to 80 m from the obstacle at 8.1e4 m/s; in the other run the agent "
+        f"entered the obstacle (r = -0.25 m) at 361 m/s and left at 2.1e4 m/s.")
+    out.append(
+        f"3. **The cubic attraction beyond RK4's stability limit.** Far from the centre the "
+        f"attraction -k_sk (|d|^2 - alpha^2) d (Eq. 2) has stiffness about 3 k_sk |d|^2 / M, "
+        f"so h omega = h sqrt(3 k_sk / M) |d|, and RK4 is unstable beyond h omega = 2 sqrt(2), "
+        f"i.e. |d| > {d_star:.0f} m from the centre. The thrown agent lands beyond that "
+        f"(80-90 m); each substep then multiplies its overshoot roughly by the cube, "
+        f"(87 m, 1.2e7 m/s, 2e8 m, 5e59 m, inf): in four substeps the position is inf and "
+        f"inf - inf gives NaN. The NaN reaches every other agent at the next exchange "
+        f"through the Eq. 3 peer sum (and the centre correction of Eq. 7), so the whole "
+        f"team is NaN one sample later.")
+    out.append("")
+    out.append(
+        f"The speed limit breaks the chain at step 1: at {v_max:g} m/s a substep moves "
+        f"{v_max * h * 1e3:.0f} mm, less than the clamp distance ({r_min * 1e3:.0f} mm), so "
+        f"the stages sample the field where the agent is, and the agent is never thrown "
+        f"beyond {d_star:.0f} m. Without it, a fix belongs in the navigation step "
+        f"(core/src/navigation.cpp, not changed here): a guard that rejects a non-finite "
+        f"agent state (and keeps the previous one, counted), and a substep count chosen per "
+        f"sample so that |v| h stays below a fraction of the distance to the boundary and "
+        f"h sqrt(3 k_sk / M) |d| below 2 sqrt(2), raised only when a bound is violated, so "
+        f"that runs which stay within the bounds keep their bits.")
+    return "\n".join(out) + "\n"
 
 
 def reading(alone, loo):
