@@ -116,6 +116,11 @@ namespace {
 // Cubic Hermite from (p0, m0) to (p1, m1) over a segment of T seconds at
 // u in [0, 1] (tangents m in units of the segment), heading along the
 // velocity as in WaypointReference.
+// The reference along a path point with its first three time derivatives:
+// heading along the velocity (or its opposite, see below).
+Reference PathReference(const Vec2& p, const Vec2& dp, const Vec2& ddp, const Vec2& dddp,
+                        double fallback_heading_rad, double max_turn_rate_radps);
+
 Reference HermiteSegment(const Vec2& p0, const Vec2& m0, const Vec2& p1, const Vec2& m1, double T,
                          double u, double fallback_heading_rad, double max_turn_rate_radps) {
   const double u2 = u * u, u3 = u2 * u;
@@ -127,6 +132,50 @@ Reference HermiteSegment(const Vec2& p0, const Vec2& m0, const Vec2& p1, const V
   const Vec2 ddp =
       ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (T * T);
   const Vec2 dddp = (12 * p0 + 6 * m0 - 12 * p1 + 6 * m1) / (T * T * T);
+  return PathReference(p, dp, ddp, dddp, fallback_heading_rad, max_turn_rate_radps);
+}
+
+// Quintic Hermite from (p0, m0, a0) to (p1, m1, a1) over T seconds at u in
+// [0, 1] (m in units of the segment, a in units of the segment squared):
+// position, velocity and acceleration continuous at the knots, hence the
+// path's turn rate too.
+Reference QuinticSegment(const Vec2& p0, const Vec2& m0, const Vec2& a0, const Vec2& p1,
+                         const Vec2& m1, const Vec2& a1, double T, double u,
+                         double fallback_heading_rad, double max_turn_rate_radps) {
+  const double u2 = u * u, u3 = u2 * u, u4 = u3 * u, u5 = u4 * u;
+  // Basis functions and their first three derivatives in u.
+  const double h[6] = {1 - 10 * u3 + 15 * u4 - 6 * u5,    u - 6 * u3 + 8 * u4 - 3 * u5,
+                       0.5 * (u2 - 3 * u3 + 3 * u4 - u5), 0.5 * (u3 - 2 * u4 + u5),
+                       -4 * u3 + 7 * u4 - 3 * u5,         10 * u3 - 15 * u4 + 6 * u5};
+  const double h1[6] = {-30 * u2 + 60 * u3 - 30 * u4,
+                        1 - 18 * u2 + 32 * u3 - 15 * u4,
+                        0.5 * (2 * u - 9 * u2 + 12 * u3 - 5 * u4),
+                        0.5 * (3 * u2 - 8 * u3 + 5 * u4),
+                        -12 * u2 + 28 * u3 - 15 * u4,
+                        30 * u2 - 60 * u3 + 30 * u4};
+  const double h2[6] = {-60 * u + 180 * u2 - 120 * u3,
+                        -36 * u + 96 * u2 - 60 * u3,
+                        0.5 * (2 - 18 * u + 36 * u2 - 20 * u3),
+                        0.5 * (6 * u - 24 * u2 + 20 * u3),
+                        -24 * u + 84 * u2 - 60 * u3,
+                        60 * u - 180 * u2 + 120 * u3};
+  const double h3[6] = {-60 + 360 * u - 360 * u2,       -36 + 192 * u - 180 * u2,
+                        0.5 * (-18 + 72 * u - 60 * u2), 0.5 * (6 - 48 * u + 60 * u2),
+                        -24 + 168 * u - 180 * u2,       60 - 360 * u + 360 * u2};
+  const Vec2* c[6] = {&p0, &m0, &a0, &a1, &m1, &p1};
+  Vec2 p = Vec2::Zero(), dp = Vec2::Zero(), ddp = Vec2::Zero(), dddp = Vec2::Zero();
+  for (int k = 0; k < 6; ++k) {
+    p += h[k] * *c[k];
+    dp += h1[k] * *c[k];
+    ddp += h2[k] * *c[k];
+    dddp += h3[k] * *c[k];
+  }
+  return PathReference(p, dp / T, ddp / (T * T), dddp / (T * T * T), fallback_heading_rad,
+                       max_turn_rate_radps);
+}
+
+Reference PathReference(const Vec2& p, const Vec2& dp, const Vec2& ddp, const Vec2& dddp,
+                        double fallback_heading_rad, double max_turn_rate_radps) {
   Reference ref;
   ref.x_m = p.x();
   ref.y_m = p.y();
@@ -208,7 +257,36 @@ Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSc
   }
   const Vec2 p1 = state.waypoints[i + 1].p_m;
   const Vec2 m1 = to_real * d * state.waypoints[i + 1].v_mps;
-  return HermiteSegment(p0, m0, p1, m1, length, u, state.reference.theta_rad, max_turn_rate_radps);
+  if (schedule.curve == ReferenceCurve::kCubic) {
+    return HermiteSegment(p0, m0, p1, m1, length, u, state.reference.theta_rad,
+                          max_turn_rate_radps);
+  }
+  // Quintic: the acceleration at each knot as well. Segment 0 starts with
+  // the extrapolated motion's (centripetal v omega); waypoint k's is the
+  // central difference of the waypoint velocities, on the stretched time
+  // base (divided by S^2), in units of the segment squared. Waypoint k + 1
+  // exists whenever knot k is in use for 2 <= k < n_total (segment k - 1
+  // starts at (k - 1) T = 3 (k - 1) d >= (k + 1) d); waypoint 1 (used from
+  // tau = d, when waypoint 2 does not exist yet) and the last one take the
+  // backward difference, so no knot changes while it is in use.
+  const double S = T / d;
+  auto knot_acceleration = [&](int k) -> Vec2 {
+    const int hi = std::min(k == 1 || k == n_total ? k : k + 1, last), lo = k - 1;
+    const Vec2 a_nav = (state.waypoints[hi].v_mps - state.waypoints[lo].v_mps) /
+                       (static_cast<double>(hi - lo) * d);
+    return length * length * a_nav / (S * S);
+  };
+  Vec2 a0;
+  if (i == 0) {
+    const RobotState at_d = AdvancePoseExact(j, j.v_mps, j.omega_radps, d);
+    a0 = length * length * j.v_mps * j.omega_radps *
+         Vec2(-std::sin(at_d.theta_rad), std::cos(at_d.theta_rad));
+  } else {
+    a0 = knot_acceleration(i);
+  }
+  const Vec2 a1 = knot_acceleration(i + 1);
+  return QuinticSegment(p0, m0, a0, p1, m1, a1, length, u, state.reference.theta_rad,
+                        max_turn_rate_radps);
 }
 
 OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& state,

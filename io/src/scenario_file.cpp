@@ -401,6 +401,11 @@ void ParseSchedule(Fields f, Scenario& s) {
            "continuous needs batch_s >= 2 generation_s (the stretched reference may only use "
            "waypoints already generated)");
   }
+  c.curve = f.Choice<ReferenceCurve>(
+      "curve", c.curve, {{"cubic", ReferenceCurve::kCubic}, {"quintic", ReferenceCurve::kQuintic}});
+  if (c.curve != ReferenceCurve::kCubic && c.join != BatchJoin::kContinuous) {
+    f.Fail(f.node()["curve"], f.Key("curve"), "needs join: continuous");
+  }
   const ScheduleSteps st = ToSteps(c, dt);
   // Only present keys are range-checked above, so a default can still be
   // shorter than a sample (waypoint_period_s = 0.1 s with sample_time_s =

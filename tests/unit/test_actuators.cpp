@@ -229,6 +229,66 @@ TEST(ContinuousJoin, StartsFromTheRobotAndIsC1AtEveryKnot) {
   EXPECT_NEAR(end.xd_mps, st.waypoints[10].v_mps.x() / ContinuousTimeScale(sch), 1e-9);
 }
 
+TEST(ContinuousJoin, QuinticCurveIsC2AtEveryKnotWhereTheCubicIsNot) {
+  IntegratedSchedule sch;
+  sch.join = BatchJoin::kContinuous;
+  const double dt = 0.01;
+  OnboardState st;
+  st.join_pose = {1.0, 2.0, 0.3, 0.4, 0.2};
+  // An agent weaving across its line of travel (navigation time): neither
+  // piecewise cubic nor quintic, so no interpolant reproduces it exactly.
+  for (int i = 0; i <= 10; ++i) {
+    const double t = 0.1 * i;
+    st.waypoints[i] = {Vec2(1.1 + 1.2 * t, 2.05 + 0.3 * std::sin(5.0 * t)),
+                       Vec2(1.2, 1.5 * std::cos(5.0 * t))};
+  }
+  st.waypoint_count = 11;
+  st.reference.theta_rad = 0.3;
+  const double max_rate = 4.5;
+  const double d = sch.waypoint_period_s;
+  const double T = sch.batch_s / 10.0;
+  std::vector<double> knots{d};
+  for (int i = 1; i < 10; ++i) knots.push_back(i * T);
+  // Close enough to the knots that the smooth change of the rates (a jerk
+  // of up to ~1e3 m/s^3 in segment 0) stays far below the tolerance.
+  const double e = 1e-10;
+  auto jump = [&](double t, auto field) {
+    const Reference a = ContinuousBatchReference(st, sch, dt, t - e, max_rate);
+    const Reference b = ContinuousBatchReference(st, sch, dt, t + e, max_rate);
+    return std::abs(field(a) - field(b));
+  };
+  auto xdd = [](const Reference& r) { return r.xdd_mps2; };
+  auto ydd = [](const Reference& r) { return r.ydd_mps2; };
+  auto rate = [](const Reference& r) { return r.thetad_radps; };
+  double cubic_jump = 0.0;
+  for (double t : knots) cubic_jump = std::max(cubic_jump, jump(t, ydd));
+  EXPECT_GT(cubic_jump, 0.1);  // the cubic's acceleration jumps somewhere
+  sch.curve = ReferenceCurve::kQuintic;
+  for (double t : knots) {
+    EXPECT_LT(jump(t, xdd), 1e-4) << t;
+    EXPECT_LT(jump(t, ydd), 1e-4) << t;
+    EXPECT_LT(jump(t, rate), 1e-4) << t;
+    const Reference a = ContinuousBatchReference(st, sch, dt, t - e, max_rate);
+    const Reference b = ContinuousBatchReference(st, sch, dt, t + e, max_rate);
+    EXPECT_NEAR(a.x_m, b.x_m, 1e-5) << t;
+    EXPECT_NEAR(a.yd_mps, b.yd_mps, 1e-4) << t;
+  }
+  // Still through every waypoint with its velocity on the stretched time
+  // base, and the acceleration at an inner knot is the central difference
+  // of the waypoint velocities, divided by S^2.
+  const double S = ContinuousTimeScale(sch);
+  const Reference w4 = ContinuousBatchReference(st, sch, dt, 4 * T, max_rate);
+  EXPECT_NEAR(w4.x_m, st.waypoints[4].p_m.x(), 1e-12);
+  EXPECT_NEAR(w4.y_m, st.waypoints[4].p_m.y(), 1e-12);
+  EXPECT_NEAR(w4.yd_mps, st.waypoints[4].v_mps.y() / S, 1e-9);
+  EXPECT_NEAR(w4.ydd_mps2,
+              (st.waypoints[5].v_mps.y() - st.waypoints[3].v_mps.y()) / (2 * d) / (S * S), 1e-9);
+  // At the join it starts from the robot's motion, as the cubic does.
+  const Reference r0 = ContinuousBatchReference(st, sch, dt, 0.0, max_rate);
+  EXPECT_DOUBLE_EQ(r0.x_m, 1.0);
+  EXPECT_DOUBLE_EQ(r0.thetad_radps, 0.2);
+}
+
 /// Runs a robot scenario the way formation_sim does and returns its
 /// metrics.json; `check` sees every sample.
 template <typename Check>
@@ -318,12 +378,13 @@ TEST(RepairedIntegrated, MeetsItsTargetsInMetricsJson) {
   EXPECT_LE(f["max_gap_error_deg"].get<double>(), 10.0);
 }
 
-// NOT MET (disabled so that it is listed, not hidden): the wheels of the
-// repaired scenario sit at their torque limit for 4-15 % of the run, not
-// < 1 %: while the formation forms, in the obstacle passage (the agents
-// jitter at the edge of the influence zone for several seconds and the
-// reference follows them) and briefly after batch joins
-// (docs/tracking.md, section 15).
+// NOT MET (disabled so that it is listed, not hidden): with the quintic
+// curve the wheels of the repaired scenario sit at their torque limit for
+// 5.5-8.9 % of the run, not < 1 %: two thirds of it in the obstacle
+// passage (the agents jitter at the edge of the influence zone for
+// several seconds, their paths double back at a crawl and the reference
+// follows them), most of the rest while the formation forms
+// (docs/tracking.md, sections 15-16).
 TEST(RepairedIntegrated, DISABLED_WheelTorqueAtItsLimitLessThanOnePercent) {
   const std::string path = test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml");
   const Scenario s = io::LoadScenario(path);
@@ -363,6 +424,15 @@ TEST(NewKeys, ParsedDefaultedAndValidated) {
                io::ScenarioError);
   // The stretched reference may only use waypoints already generated.
   EXPECT_THROW(io::ParseScenario(base + "schedule: {join: continuous, batch_s: 1.5}\n", "t.yaml"),
+               io::ScenarioError);
+  EXPECT_EQ(d.schedule.curve, ReferenceCurve::kCubic);
+  EXPECT_EQ(io::ParseScenario(base + "schedule: {join: continuous, curve: quintic}\n", "t.yaml")
+                .schedule.curve,
+            ReferenceCurve::kQuintic);
+  // The curve belongs to the continuous join; a typo is not a default.
+  EXPECT_THROW(io::ParseScenario(base + "schedule: {curve: quintic}\n", "t.yaml"),
+               io::ScenarioError);
+  EXPECT_THROW(io::ParseScenario(base + "schedule: {join: continuous, curve: spline}\n", "t.yaml"),
                io::ScenarioError);
 }
 

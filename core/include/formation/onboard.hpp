@@ -30,6 +30,17 @@ enum class BatchJoin : std::uint8_t {
   kContinuous = 1,
 };
 
+/// The curve through the waypoints of the continuous join (docs/tracking.md,
+/// section 16).
+enum class ReferenceCurve : std::uint8_t {
+  /// Cubic Hermite through positions and velocities: the acceleration, and
+  /// with it the reference's turn rate, jumps at every waypoint.
+  kCubic = 0,
+  /// Quintic Hermite through positions, velocities and accelerations (from
+  /// the waypoints' velocities): the turn rate is continuous.
+  kQuintic = 1,
+};
+
 /// The batch schedule of Section V.
 struct IntegratedSchedule {
   double hold_s = 20.0;            ///< reference held at the initial pose so the heading aligns [s]
@@ -37,6 +48,7 @@ struct IntegratedSchedule {
   double generation_s = 1.0;       ///< navigation runs this long at the start of each batch [s]
   double waypoint_period_s = 0.1;  ///< one waypoint every period (10 per batch) [s]
   BatchJoin join = BatchJoin::kPaper;  ///< reference through the waypoints (paper: stop and go)
+  ReferenceCurve curve = ReferenceCurve::kCubic;  ///< curve of the continuous join
 };
 
 /// Reference trajectory of a tracking-only scenario: a unicycle that starts
