@@ -165,7 +165,8 @@ INTEGRATED_REPAIRS = [
     ("entry force (B + k_d) p'", {"avoidance.entry_force": "damping"},
      {"avoidance.entry_force": "formation"}),
     ("k_OA = alpha^3 = 27", {"avoidance.k_oa": 27.0}, {"avoidance.k_oa": 1.0}),
-    ("continuous batch join", {"schedule.join": "continuous"}, {"schedule.join": "paper"}),
+    ("continuous batch join", {"schedule.join": "continuous"},
+     {"schedule.join": "paper", "schedule.curve": "cubic"}),
     ("mode dwell 2 s + hysteresis 0.5",
      {"tracking.mode_dwell_s": 2.0, "tracking.direction_hysteresis": 0.5},
      {"tracking.mode_dwell_s": 0.0, "tracking.direction_hysteresis": 0.0}),
@@ -173,6 +174,9 @@ INTEGRATED_REPAIRS = [
      {"tracking.boundary_layer": [0.0, 0.0]}),
     ("wheel actuators (dc_motor)", {"robot.actuator": {"kind": "dc_motor"}},
      {"robot.actuator": {"kind": "unlimited"}}),
+    # The quintic curve belongs to the continuous join: alone, both.
+    ("quintic reference curve", {"schedule.join": "continuous", "schedule.curve": "quintic"},
+     {"schedule.curve": "cubic"}),
 ]
 
 FIG4_REPAIRS = [
@@ -433,7 +437,8 @@ def main():
     w("### All repairs but one\n")
     w(table(INTEGRATED_HEADER,
             [integrated_row(n, r, hold_s, "actuator" not in n) for n, r in loo]) + "\n")
-    runs7.append(("all repairs, unlimited torque", loo[-1][1]))
+    runs7.append(("all repairs, unlimited torque",
+                  dict(loo)["all but wheel actuators (dc_motor)"]))
     plot_paths([runs7[0][1], runs7[-2][1]], ["as printed", "all repairs"],
                os.path.join(img, "pvr_integrated_paths.png"),
                suptitle="Figs. 7-9: the robots' paths")
@@ -539,17 +544,18 @@ def nonfinite_section(scenario, alone, loo):
         "gradient: along a closed path around the obstacle it does positive work, so "
         "nothing but the damping (B + k_d) v bounds the agent's speed, and near the "
         "boundary the term grows like 1/r^3. With k_OA = 27 it is 27 times stronger than "
-        "as printed, and the agents circulate at hundreds of m/s (the table's fastest agent).")
+        "as printed, and the agents circulate at tens to hundreds of m/s.")
     out.append(
         f"2. **A substep longer than the field's length scale.** The 1/r^3 field changes "
         f"by a factor e over dr = r/3. An agent at 400 m/s moves {400 * h:.1f} m per substep, "
         f"more than its distance to the boundary (0.1-0.4 m when it is thrown): RK4's "
         f"later stages evaluate the field metres away from where the step started, often "
         f"inside the obstacle, where r is clamped to min_distance = {r_min:g} m and the field "
-        f"is {field_clamp:.3g} N per newton of entry force. An instrumented run (a print in "
-        f"the RK4 step, not kept) showed one substep taking an agent from r = 0.20 m at "
-        f"397 m/s to 80 m from the obstacle at 8.1e4 m/s; in the other run the agent "
-        f"entered the obstacle (r = -0.25 m) at 361 m/s and left at 2.1e4 m/s.")
+        f"is {field_clamp:.3g} N per newton of entry force. Instrumented runs (a print in "
+        f"the RK4 step, not kept; the second one before the quintic curve was added, so its "
+        f"time differs from the table's) showed one substep taking an agent from r = 0.20 m "
+        f"at 397 m/s to 80 m from the obstacle at 8.1e4 m/s, and in the other run an agent "
+        f"entering the obstacle (r = -0.25 m) at 361 m/s and leaving at 2.1e4 m/s.")
     out.append(
         f"3. **The cubic attraction beyond RK4's stability limit.** Far from the centre the "
         f"attraction -k_sk (|d|^2 - alpha^2) d (Eq. 2) has stiffness about 3 k_sk |d|^2 / M, "
@@ -616,12 +622,16 @@ def reading(alone, loo):
         f"further). The tracker repairs and the actuator model alone do not keep anyone clear "
         f"(robot clearance {clear(a[names[4]]):.2f}, {clear(a[names[5]]):.2f}, "
         f"{clear(a[names[6]]):.2f} m): they change how the robots move, hence where the "
-        f"agents are reset, and the printed navigation layer does the rest.")
+        f"agents are reset, and the printed navigation layer does the rest. So does the "
+        f"quintic curve with the continuous join it needs (robot clearance "
+        f"{clear(a[names[7]]):.2f} m): it smooths the reference through the agents' "
+        f"waypoints, not the agents' paths.")
     out.append(
         f"- **All repairs**: clearance {clear(allr):.2f} m, at most {sw(allr)} switches, "
         f"torque bounded at {peak(allr):.2f} N m, but a wheel at its limit for up to "
-        f"{tsat(allr):.1f} s of 180 s: the < 1 % torque target is not met (tracking.md, "
-        f"section 15).")
+        f"{tsat(allr):.1f} s of 180 s ({100 * tsat(allr) / 180:.1f} %): the < 1 % torque "
+        f"target is not met (tracking.md, sections 15-16: what is left falls mostly in the "
+        f"obstacle passage, where the agents' paths double back at a crawl).")
     out.append(
         f"- **All but one**: without the agent speed limit {div(b[names[0]])}; without the "
         f"continuous join the robots enter the obstacle ({clear(b[j]):.2f} m) and switch "
@@ -629,7 +639,9 @@ def reading(alone, loo):
         f"{clear(b[names[2]]):.2f} m (below the 0.3 m target): k_OA gives the margin; "
         f"without the dwell up to {sw(b[names[4]])} switches; without the boundary layer "
         f"a wheel is at its limit for {tsat(b[names[5]]):.1f} s instead of {tsat(allr):.1f} s; "
-        f"without the actuator model the peak torque is {peak(b[names[6]]):.0f} N m; the "
+        f"without the actuator model the peak torque is {peak(b[names[6]]):.0f} N m; "
+        f"without the quintic curve (cubic, the turn rate jumps at every waypoint) a wheel "
+        f"is at its limit for {tsat(b[names[7]]):.1f} s instead of {tsat(allr):.1f} s; the "
         f"entry force makes little difference once the others are on (clearance "
         f"{clear(b[names[1]]):.2f} m).")
     return "\n".join(out) + "\n"
