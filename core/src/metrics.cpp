@@ -16,8 +16,10 @@ FormationShape MeasureShape(double predicted_radius_m, std::span<const PeerState
   // correctly rounded and monotonic, so sqrt(min d^2) == min sqrt(d^2), the
   // same bits as taking the norm of every pair.
   double min_d2 = std::numeric_limits<double>::infinity();
+  bool finite = true;  // a diverged state (inf, NaN) is never a formation
   for (int i = 0; i < n; ++i) {
     const Vec2 d = team[i].p_m - c_m;
+    finite = finite && std::isfinite(d.x()) && std::isfinite(d.y());
     shape.max_radius_error_m =
         std::max(shape.max_radius_error_m, std::abs(d.norm() - shape.predicted_radius_m));
     scratch.push_back(std::atan2(d.y(), d.x()));
@@ -36,6 +38,12 @@ FormationShape MeasureShape(double predicted_radius_m, std::span<const PeerState
                                    : scratch[0] + 2.0 * std::numbers::pi - scratch[i];
       shape.max_gap_error_rad = std::max(shape.max_gap_error_rad, std::abs(gap - ideal));
     }
+  }
+  // std::max drops a NaN operand: without this a NaN team measured as a
+  // perfect polygon and counted as converged.
+  if (!finite) {
+    shape.max_radius_error_m = std::numeric_limits<double>::infinity();
+    shape.max_gap_error_rad = std::numeric_limits<double>::infinity();
   }
   return shape;
 }

@@ -140,6 +140,23 @@ TEST(PolygonOracle, AcceptsRegularPolygonsAndRejectsDistortedOnes) {
   }
 }
 
+// A diverged team (one agent's position NaN or infinite) is never measured
+// as a formation: std::max drops NaN operands, which once made such a team a
+// perfect polygon and its run "converged".
+TEST(PolygonOracle, NonFiniteTeamIsNotAFormation) {
+  const FormationParams f{1.0, 33.3, 111.1};
+  const Vec2 c(0.0, 0.0);
+  std::vector<double> scratch;
+  for (const double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    auto team = RegularRing(4, EquilibriumRadius(f, 1.0, 4), c, 0.0);
+    team[0].p_m.x() = bad;
+    const FormationShape shape = MeasureShape(f, 1.0, team, c, scratch);
+    EXPECT_FALSE(shape.max_radius_error_m <= 0.05 * shape.predicted_radius_m) << bad;
+    EXPECT_FALSE(shape.max_gap_error_rad <= 0.1) << bad;
+  }
+}
+
 TEST(EquilibriumRadius, SolvesTheForceBalance) {
   for (double alpha : {0.5, 1.0, 3.0}) {
     const FormationParams f{alpha, ScaledAttractionGain(alpha), ScaledRepulsionGain(alpha)};
