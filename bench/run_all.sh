@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every benchmark of docs/benchmarks.md and rewrites it (tables, plots in
 # docs/img/). Takes about 7 - 9.5 minutes on the 2-core reference machine (most
-# of it the 33- and 65-process runs); needs a
+# of it the 33- and 65-process runs), plus bench/floor_exchanges.sh (4 minutes up to
+# N = 32, minutes per run for the start-up of 65 and 97 processes); needs a
 # Release build with DDS and the benchmarks:
 #
 #   cmake -S . -B /tmp/build-perf -DFORMATION_BUILD_DDS=ON -DFORMATION_BUILD_TESTS=ON
@@ -152,8 +153,8 @@ for spec in 4:3000 8:1500 16:2000 32:1000; do
     --runs 1 --domain "$domain" --no-peers --listeners >>"$results/dds_floor_no_peers.jsonl" || log "floor N=$n (no peers) failed"
 done
 
-# 4a. The floor of the direct, star and relay exchanges, N = 1 ... 96 (about
-#     5 minutes, most of it the start-up of 65 and 97 processes; QUICK: N <= 16).
+# 4a. The floor of the direct, star and relay exchanges, N = 1 ... 96 (most of
+#     it the start-up of 65 and 97 processes; QUICK: N <= 16).
 log "DDS floor: direct, star and relay exchanges"
 if [ "$quick" = 1 ]; then
   RESULTS=$results BUILD_DIR=$build "$root/bench/floor_exchanges.sh" "1:600 2:600 4:400 8:200 16:100" >/dev/null ||
