@@ -11,7 +11,8 @@
 # $RESULTS/dds_floor_exchanges.jsonl and $RESULTS/dds_floor_exchanges.json
 # (date, commit, load at start and end); report.py writes the table.
 # Usage: bench/floor_exchanges.sh [SIZES (default "1:3000 2:3000 4:2000 8:1000
-#        16:600 32:300 64:120 96:60", N:STEPS)]; FLOOR_TIMEOUT (default 180 s).
+#        16:600 32:300 64:120 96:60", N:STEPS)]; FLOOR_TIMEOUT (default 180 s);
+#        EXCHANGES (default "direct star relay", the order of each round).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${BUILD_DIR:-$root/build}
@@ -40,7 +41,7 @@ load_start=$(load) date_start=$(date -u +%Y-%m-%dT%H:%M:%SZ)
 for spec in $sizes; do
   n=${spec%%:*} steps=${spec##*:}
   rounds=3; [ "$n" -ge 32 ] && rounds=1  # 33+ processes on 2 cores: one round
-  for round in $(seq 1 "$rounds"); do for exchange in direct star relay; do
+  for round in $(seq 1 "$rounds"); do for exchange in ${EXCHANGES:-direct star relay}; do
     l=$(load)
     line=$("$floor" --robots "$n" --steps "$steps" --warmup $((steps / 10 + 10)) --runs 1 \
       --domain "$domain" --exchange "$exchange" --listeners --timeout "$timeout") || true

@@ -410,11 +410,13 @@ def exchanges_section(rows, meta):
                "start-up direct / star / relay [s] | load (1 min) |")
     out.append("|---|---|---|---|---|---|---|---|")
     for n in ns:
-        loads = [r["load"].split()[0] for ex in ("direct", "star", "relay") for r in by.get((n, ex), [])]
+        loads = sorted((float(r["load"].split()[0]) for ex in ("direct", "star", "relay")
+                        for r in by.get((n, ex), []) if r.get("load")))
+        loads = [f"{x:.1f}" for x in loads]
         out.append(f"| {n} | {cell(n, 'direct')} | {cell(n, 'star')} | {cell(n, 'relay')} | "
                    f"{fmt(rate(n, 'relay') / rate(n, 'star'), 2)} | {fmt(rate(n, 'relay') / rate(n, 'direct'), 2)} | "
                    f"{startup(n, 'direct')} / {startup(n, 'star')} / {startup(n, 'relay')} | "
-                   f"{min(loads, default='')}-{max(loads, default='')} |")
+                   f"{loads[0] if loads else ''}-{loads[-1] if loads else ''} |")
     out.append("")
     big = [n for n in ns if n >= 32]
     if big:
@@ -436,7 +438,7 @@ def exchanges_section(rows, meta):
         out.append("by the exchange. It does not remove the start-up problem: every participant still")
         out.append("discovers every other one (N^2 participant and endpoint announcements on the")
         out.append("loopback), so a row that *failed* at 64 for star as for direct is the discovery of")
-        out.append("65 processes on 2 loaded cores, not the exchange. At small N the three are within")
+        out.append("65 processes on 2 cores, not the exchange. At small N the three are within")
         out.append("the spread of the rounds (the ranges): the machine's load dominates there. These")
         out.append("are floors (no navigation or tracking), single runs above N = 16, on a machine")
         out.append("shared with other builds (load column).")
