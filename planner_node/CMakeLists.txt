@@ -1,2 +1,2 @@
 add_executable(planner_node planner_node.cpp)
-target_link_libraries(planner_node PRIVATE formation_transport formation_io formation_core)
+target_link_libraries(planner_node PRIVATE formation_nodes formation_transport formation_io formation_core)

@@ -9,6 +9,7 @@
 #include <chrono>
 
 #include "formation_io/scenario_file.hpp"
+#include "formation_nodes/admission.hpp"
 #include "formation_transport/convert.hpp"
 #include "formation_transport/hostile.hpp"
 #include "formation_transport/node_runtime.hpp"
@@ -25,10 +26,6 @@ struct PlannerOptions {
   tp::NodeOptions node;
 };
 
-struct Interrupted : std::runtime_error {
-  Interrupted() : std::runtime_error("interrupted by a signal") {}
-};
-
 int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSignals& signals) {
   tp::Participant participant(options.node.domain);
   // The planner reads no per-step topic: a reader of world_tick would make
@@ -41,7 +38,10 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   // Hostile input (README, "Hostile input"): only the participant that
   // announced "world" counts; anyone else's obstacle samples are counted.
   tp::RejectionLog rejections;
-  const std::string obstacles_name(tp::kObstaclesTopic);
+  // Only the world's obstacle set counts; nothing of it is used but its
+  // presence, so a writer that cannot be checked is not refused.
+  nodes::Admission admission(std::string(tp::kObstaclesTopic), rejections,
+                             {.unbound = nodes::Verdict::kIgnore, .gone = nodes::Verdict::kIgnore});
   tp::WriterDirectory directory;
   auto mission_topic = tp::MakeTopic<formation_msgs_Mission>(participant);
   auto obstacle_topic = tp::MakeTopic<formation_msgs_ObstacleSet>(participant);
@@ -75,15 +75,14 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   const Clock::time_point give_up = Clock::now() + options.node.startup_timeout();
   dds_attach_t triggered[2];
   while (true) {
-    if (signals.Requested()) throw Interrupted();
+    if (signals.Requested()) throw tp::Interrupted();
     barrier.Poll();
     const auto world = barrier.Owner("world");
     obstacle_reader.Take([&](const formation_msgs_ObstacleSet&, const dds_sample_info_t& info) {
       // Looked up at once: a writer is found (and remembered) while matched.
       const auto writer = directory.Lookup(obstacle_reader.Handle(), info.publication_handle);
-      if (world && writer && *writer != *world) {
-        rejections.Count(obstacles_name, tp::kImpostor);
-        return;
+      if (admission.Data(nodes::Classify(writer, world), 0, 0, 0) == nodes::Verdict::kRejectDeny) {
+        return;  // another participant's: counted as an impostor's
       }
       // The world's obstacle set gone (instance not alive; the sample may
       // still carry the set if it was never read). A short run can come and
@@ -112,7 +111,7 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
                                std::to_string(options.node.startup_timeout_s) + " s");
     }
     // Woken by the obstacle topic's changes; the ready topic is polled.
-    waitset.Wait(triggered, std::chrono::milliseconds(100));
+    waitset.Wait(triggered, tp::timing::kWatchPeriod);
   }
   spdlog::info("the world has finished ({}); leaving", how);
   mission_writer.WaitForAcks(std::chrono::seconds(1));
@@ -134,18 +133,9 @@ int main(int argc, char** argv) {
   tp::AddNodeOptions(app, options.node);
   CLI11_PARSE(app, argc, argv);
   tp::SetUpLogging("planner", options.node.log_level);
-  try {
+  return tp::RunWithExitCodes<io::ScenarioError>([&] {
     const Scenario scenario = io::LoadScenario(options.scenario_path);
     tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
     return Run(scenario, options, signals);
-  } catch (const io::ScenarioError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const Interrupted& e) {
-    spdlog::warn("{}: stopping", e.what());
-    return 130;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -1,2 +1,2 @@
-add_executable(robot_node robot_node.cpp)
-target_link_libraries(robot_node PRIVATE formation_transport formation_io formation_core)
+add_executable(robot_node main.cpp robot.cpp)
+target_link_libraries(robot_node PRIVATE formation_nodes formation_transport formation_io formation_core)

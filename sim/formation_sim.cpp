@@ -72,7 +72,7 @@ void RunNavigation(const formation::Scenario& scenario, formation::io::RunRecord
   record();
   while (state.step < scenario.StepCount()) {
     StepTeam(scenario, state, events, &parallel);
-    for (const TeamEvent& e : events) recorder.AddEvent(e);
+    recorder.RecordEvents(events);
     record();
     progress.Update(state.step);
   }
@@ -82,39 +82,17 @@ void RunNavigation(const formation::Scenario& scenario, formation::io::RunRecord
 void RunRobots(const formation::Scenario& scenario, formation::io::RunRecorder& recorder,
                Progress& progress) {
   using namespace formation;
-  const double dt = scenario.navigation.sample_time_s;
   const OnboardModel onboard = scenario.Onboard();
-  const ScheduleSteps schedule = ToSteps(scenario.schedule, dt);
   RobotTeamState state = MakeRobotTeamState(scenario);
-  std::vector<int> ids;
-  for (const RobotSpec& r : scenario.robots) ids.push_back(r.id);
-  TrackingMetrics tracking(ids);
   std::vector<TeamEvent> events;
   std::vector<MemberSample> samples;
-  std::vector<io::TrajectoryRow> rows;
-  std::vector<PeerState> team;
-  std::vector<Vec2> positions;
   while (state.step < scenario.StepCount()) {
     const long long step = state.step;
     StepRobotTeam(scenario, onboard, state, events, samples);
-    for (const TeamEvent& e : events) recorder.AddEvent(e);
-    const SchedulePosition at = LocateStep(schedule, step + 1);
-    const bool batch_end = scenario.kind == ScenarioKind::kIntegrated && at.j == 0 && at.batch >= 0;
-    rows.clear();
-    team.clear();
-    positions.clear();
-    for (const MemberSample& s : samples) {
-      rows.push_back(io::RobotRow(step * dt, s));
-      team.push_back(s.nav);
-      positions.push_back(Vec2(s.pose.x_m, s.pose.y_m));
-      tracking.Add(s.robot_id, s.pose, s.out.reference, s.out.tracking, scenario.robot, dt,
-                   batch_end);
-    }
-    tracking.AddTeam(positions, scenario.navigation.obstacles);
-    recorder.AddSample(step, rows, team);
+    recorder.RecordEvents(events);
+    recorder.RecordRobotSample(step, samples);
     progress.Update(state.step);
   }
-  recorder.AddTrackingMetrics(tracking);
 }
 
 int Run(const SimOptions& options) {
@@ -141,9 +119,7 @@ int Run(const SimOptions& options) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
-  recorder.AddMetrics("timing",
-                      "{\"wall_s\": " + std::to_string(wall_s) + ", \"real_time_factor\": " +
-                          std::to_string(scenario.duration_s / std::max(wall_s, 1e-9)) + "}");
+  recorder.AddTiming(wall_s);
   recorder.Finish(
       options.no_plots ? "" : (options.plotter.empty() ? DefaultPlotter() : options.plotter));
   if (!options.quiet) {

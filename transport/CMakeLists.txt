@@ -13,6 +13,7 @@ add_library(formation_transport STATIC
   src/node_runtime.cpp
   src/participant.cpp
   src/qos.cpp
+  src/rejection_log.cpp
   src/reader.cpp
   src/topic.cpp
   src/waitset.cpp)

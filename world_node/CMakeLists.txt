@@ -1,3 +1,3 @@
-add_executable(world_node world_node.cpp)
-target_link_libraries(world_node PRIVATE formation_transport formation_io formation_core)
+add_executable(world_node main.cpp world.cpp)
+target_link_libraries(world_node PRIVATE formation_nodes formation_transport formation_io formation_core)
 target_compile_definitions(world_node PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -7,24 +7,6 @@ namespace formation {
 
 namespace {
 
-/// Applies the faults due at `step` to any member type with robot_id/active.
-template <typename Member>
-bool ApplyFaults(const Scenario& scenario, long long step, std::vector<Member>& members,
-                 std::vector<TeamEvent>& events) {
-  bool changed = false;
-  for (const FaultSpec& fault : scenario.faults) {
-    if (FaultStep(fault, scenario.navigation.sample_time_s) != step) continue;
-    for (Member& m : members) {
-      if (m.robot_id == fault.robot_id && m.active) {
-        m.active = false;
-        changed = true;
-        events.push_back({TeamEvent::Kind::kRobotLeft, step, m.robot_id, -1});
-      }
-    }
-  }
-  return changed;
-}
-
 /// Appends zone entered/left events of one agent between two contact states.
 void ZoneEvents(const NavigationModel& model, long long step, int robot_id,
                 const std::array<ZonePhase, kMaxObstacles>& before, const AgentState& after,
@@ -121,7 +103,9 @@ void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>
 
   // Stage 1: scheduled faults. A robot that leaves stops publishing, so it
   // drops out of this sample's exchange.
-  if (ApplyFaults(scenario, state.step, state.members, events)) PublishExchange(state);
+  if (ApplyScheduledFaults(scenario, state.step, std::span(state.members), events)) {
+    PublishExchange(state);
+  }
 
   // Stage 2: every active robot steps on the exchange of this sample (all
   // together: StepNavigationTeam gives each the bits of StepNavigation).
@@ -142,6 +126,20 @@ void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>
   // Stage 3: the exchange at the start of the next sample.
   ++state.step;
   PublishExchange(state);
+}
+
+void AppendBatchStart(long long step, bool batch_started, bool& logged,
+                      std::vector<TeamEvent>& events) {
+  if (!batch_started || logged) return;
+  events.push_back({TeamEvent::Kind::kBatchStart, step, -1, -1});
+  logged = true;
+}
+
+RobotState IntegrateRobot(const Scenario& scenario, int robot_id, const RobotState& pose,
+                          const WheelTorques& torques, double t_s) {
+  const WheelTorques disturbance = DisturbanceTorque(scenario.disturbance, t_s, robot_id);
+  return StepRobot(scenario.robot, pose, torques, disturbance, scenario.navigation.sample_time_s,
+                   scenario.robot_substeps);
 }
 
 RobotTeamState MakeRobotTeamState(const Scenario& scenario) {
@@ -195,7 +193,7 @@ void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotT
   auto agent_of = [](const RobotMember& m) -> const AgentState& { return m.onboard.agent; };
 
   // Stage 1: scheduled faults; a robot that leaves stops and is dropped.
-  if (ApplyFaults(scenario, state.step, state.members, events)) {
+  if (ApplyScheduledFaults(scenario, state.step, std::span(state.members), events)) {
     Publish(state.members, state.exchange, agent_of);
   }
 
@@ -223,10 +221,7 @@ void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotT
       e.to_mode = static_cast<int>(sample.out.tracking.mode);
       events.push_back(e);
     }
-    if (sample.out.batch_started && !batch_logged) {
-      events.push_back({TeamEvent::Kind::kBatchStart, state.step, -1, -1});
-      batch_logged = true;
-    }
+    AppendBatchStart(state.step, sample.out.batch_started, batch_logged, events);
     samples.push_back(sample);
   }
 
@@ -234,9 +229,7 @@ void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotT
   size_t i = 0;
   for (RobotMember& m : state.members) {
     if (!m.active) continue;
-    const WheelTorques disturbance = DisturbanceTorque(scenario.disturbance, t, m.robot_id);
-    m.pose = StepRobot(scenario.robot, m.pose, samples[i++].out.tracking.torques, disturbance, dt,
-                       scenario.robot_substeps);
+    m.pose = IntegrateRobot(scenario, m.robot_id, m.pose, samples[i++].out.tracking.torques, t);
   }
 
   // Stage 4: the exchange at the start of the next sample.

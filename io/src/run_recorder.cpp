@@ -2,6 +2,7 @@
 
 #include "formation_io/scenario_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -82,14 +83,33 @@ std::string EventDetail(const TeamEvent& e) {
   return "";
 }
 
+namespace {
+
+std::vector<int> RobotIds(const Scenario& scenario) {
+  std::vector<int> ids;
+  for (const RobotSpec& r : scenario.robots) ids.push_back(r.id);
+  return ids;
+}
+
+nlohmann::json FiniteOrNull(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
+}
+
+}  // namespace
+
 RunRecorder::RunRecorder(const Scenario& scenario, const std::string& scenario_path,
                          const fs::path& out_dir)
     : scenario_(scenario),
       dir_(out_dir),
       trajectory_(dir_.File("trajectory.csv"), TrajectoryHeader()),
-      events_(dir_.File("events.csv"), EventsHeader()) {
+      events_(dir_.File("events.csv"), EventsHeader()),
+      tracking_(RobotIds(scenario)),
+      schedule_(ToSteps(scenario.schedule, scenario.navigation.sample_time_s)) {
   fs::copy_file(scenario_path, dir_.File("scenario.yaml"), fs::copy_options::overwrite_existing);
   last_team_.reserve(scenario.robots.size());
+  rows_.reserve(scenario.robots.size());
+  team_.reserve(scenario.robots.size());
+  positions_.reserve(scenario.robots.size());
   // obstacles.csv: the environment, so that plots need no YAML parser.
   CsvFile obstacles(dir_.File("obstacles.csv"),
                     "id,shape,centre_x_m,centre_y_m,half_x_m,half_y_m,radius_m,influence_m");
@@ -118,6 +138,30 @@ void RunRecorder::AddSample(long long step, std::span<const TrajectoryRow> rows,
   ++samples_;
 }
 
+void RunRecorder::RecordRobotSample(long long step, std::span<const MemberSample> samples) {
+  const double dt = scenario_.navigation.sample_time_s;
+  // A batch ends where the next sample is the first of a batch.
+  const SchedulePosition next = LocateStep(schedule_, step + 1);
+  const bool batch_end =
+      scenario_.kind == ScenarioKind::kIntegrated && next.j == 0 && next.batch >= 0;
+  rows_.clear();
+  team_.clear();
+  positions_.clear();
+  for (const MemberSample& s : samples) {
+    rows_.push_back(RobotRow(static_cast<double>(step) * dt, s));
+    team_.push_back(s.nav);
+    positions_.push_back(Vec2(s.pose.x_m, s.pose.y_m));
+    tracking_.Add(s.robot_id, s.pose, s.out.reference, s.out.tracking, scenario_.robot, dt,
+                  batch_end);
+  }
+  tracking_.AddTeam(positions_, scenario_.navigation.obstacles);
+  AddSample(step, rows_, team_);
+}
+
+void RunRecorder::RecordEvents(std::span<const TeamEvent> events) {
+  for (const TeamEvent& e : events) AddEvent(e);
+}
+
 void RunRecorder::AddEvent(double time_s, int robot_id, const std::string& event,
                            const std::string& detail) {
   events_.WriteLine(EventLine(time_s, robot_id, event, detail));
@@ -128,10 +172,8 @@ void RunRecorder::AddEvent(const TeamEvent& e) {
            EventName(e.kind), EventDetail(e));
 }
 
-void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
-  auto finite_or_null = [](double x) {
-    return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
-  };
+nlohmann::json RunRecorder::TrackingJson() const {
+  const TrackingMetrics& metrics = tracking_;
   nlohmann::json robots = nlohmann::json::array();
   for (const RobotTrackingStats& r : metrics.robots()) {
     nlohmann::json modes = nlohmann::json::object();
@@ -154,15 +196,19 @@ void RunRecorder::AddTrackingMetrics(const TrackingMetrics& metrics) {
                       {"max_batch_end_position_error_m", r.max_batch_end_error_m},
                       {"final_position_error_m", r.final_position_error_m}});
   }
-  nlohmann::json doc = {
-      {"robots", robots},
-      {"min_robot_distance_m", finite_or_null(metrics.min_robot_distance_m())},
-      {"min_robot_obstacle_clearance_m", finite_or_null(metrics.min_robot_clearance_m())}};
-  extra_metrics_.emplace_back("tracking", doc.dump());
+  return {{"robots", robots},
+          {"min_robot_distance_m", FiniteOrNull(metrics.min_robot_distance_m())},
+          {"min_robot_obstacle_clearance_m", FiniteOrNull(metrics.min_robot_clearance_m())}};
 }
 
-void RunRecorder::AddMetrics(const std::string& key, const std::string& json_text) {
-  extra_metrics_.emplace_back(key, json_text);
+void RunRecorder::AddMetrics(const std::string& key, nlohmann::json value) {
+  extra_metrics_.emplace_back(key, std::move(value));
+}
+
+void RunRecorder::AddTiming(double wall_s, nlohmann::json more) {
+  more["wall_s"] = wall_s;
+  more["real_time_factor"] = scenario_.duration_s / std::max(wall_s, 1e-9);
+  AddMetrics("timing", std::move(more));
 }
 
 void RunRecorder::Finish(const std::string& plotter) {
@@ -176,9 +222,7 @@ void RunRecorder::Finish(const std::string& plotter) {
                       {"final_radius_m", (p.p_m - last_centre_m_).norm()},
                       {"predicted_radius_m", shape.predicted_radius_m}});
   }
-  auto finite_or_null = [](double x) {
-    return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
-  };
+  auto finite_or_null = FiniteOrNull;
   nlohmann::json doc = {
       {"scenario", scenario_.name},
       {"kind", KindName(scenario_.kind)},
@@ -197,7 +241,8 @@ void RunRecorder::Finish(const std::string& plotter) {
       {"min_inter_robot_distance_m", finite_or_null(metrics_.min_pair_distance_m())},
       {"min_obstacle_clearance_m", finite_or_null(metrics_.min_obstacle_clearance_m())},
   };
-  for (const auto& [key, text] : extra_metrics_) doc[key] = nlohmann::json::parse(text);
+  if (scenario_.kind != ScenarioKind::kNavigation) doc["tracking"] = TrackingJson();
+  for (const auto& [key, value] : extra_metrics_) doc[key] = value;
   dir_.WriteJson("metrics.json", doc);
 
   if (!plotter.empty() && scenario_.output.plots) {

@@ -1,9 +1,10 @@
 // Fuzz target "robot_output": bytes on the wire of formation/robot_output,
 // Cyclone's deserializer (fuzz_support.hpp), CheckRobotOutput, then what the
 // receivers do with an accepted sample:
-//   - world_node: the trajectory row (through formation_io's number format,
-//     checked against %.10g for every double of the sample), the zone and
-//     mode events, and the robot's dynamics integrated with its torques;
+//   - world_node: the sample it records (SampleFromOutputs), its trajectory
+//     row (through formation_io's number format, checked against %.10g for
+//     every double of the sample), and the robot's dynamics integrated with
+//     its torques;
 //   - robot_node: the peer's navigation state in the exchange of one
 //     navigation step and one integrated on-board step of robot 1.
 #include <algorithm>
@@ -27,27 +28,16 @@ void AsTheWorld(const formation_msgs_RobotOutput& o) {
         o.phi_e_rad, o.theta_e_rad, o.tau_left_Nm, o.tau_right_Nm}) {
     fuzz::CheckNumberFormat(x);
   }
-  MemberSample m;  // world_node ToSample
-  m.robot_id = o.robot_id;
-  m.nav = tp::PeerFromOutput(o);
-  m.centre_m = Vec2(o.centre_x_m, o.centre_y_m);
-  m.zone_phase = o.zone_phase;
-  m.out.reference.x_m = o.ref_x_m;
-  m.out.reference.y_m = o.ref_y_m;
-  m.out.reference.theta_rad = o.ref_theta_rad;
-  m.out.tracking.mode = static_cast<TrackingMode>(o.mode);
-  m.out.tracking.rho_e_m = o.rho_e_m;
-  m.out.tracking.phi_e_rad = o.phi_e_rad;
-  m.out.tracking.theta_e_rad = o.theta_e_rad;
-  m.out.tracking.torques = {o.tau_left_Nm, o.tau_right_Nm};
+  // What the world records of it (LockstepCollector::FinishStep), as this
+  // step's output and as the previous one.
+  const RobotState pose{s.robots[0].position_m.x(), s.robots[0].position_m.y(), 0.0, 0.0, 0.0};
+  const MemberSample m = tp::SampleFromOutputs(o.robot_id, pose, o, o);
   const io::TrajectoryRow row = io::RobotRow(o.time_s, m);
   (void)row;
   (void)io::ModeName(o.mode);
   for (std::size_t j = 0; j < 16; ++j) (void)((o.inside_mask >> j) & 1u);
-  const RobotState pose{s.robots[0].position_m.x(), s.robots[0].position_m.y(), 0.0, 0.0, 0.0};
   const WheelTorques torques{o.tau_left_Nm, o.tau_right_Nm};
-  (void)StepRobot(s.robot, pose, torques, DisturbanceTorque(s.disturbance, 0.0, o.robot_id),
-                  s.navigation.sample_time_s, s.robot_substeps);
+  (void)IntegrateRobot(s, o.robot_id, pose, torques, 0.0);
 }
 
 void AsAPeer(const formation_msgs_RobotOutput& o) {

@@ -19,7 +19,7 @@ add_library(formation_spy_lib STATIC
   cmd_rebuild.cpp
   cmd_replay.cpp)
 target_include_directories(formation_spy_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(formation_spy_lib PUBLIC
+target_link_libraries(formation_spy_lib PUBLIC formation_nodes
   formation_transport formation_io formation_core CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(formation_spy_lib PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

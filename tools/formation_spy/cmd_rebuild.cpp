@@ -1,12 +1,9 @@
 // formation_spy rebuild: a run directory from a recording.
 //
-// Replays, offline, what world_node does with the samples it receives
-// (world_node.cpp, World::RunSamples): the world's ticks give the true poses
-// and who was active, the robots' outputs give the rest. Navigation runs:
-// sample k holds the outputs of step k-1 (the initial state for k = 0).
-// Robot runs: sample k combines tick k's poses, the outputs of step k-1
-// (navigation state and centre at t_k) and of step k (reference, tracking,
-// torques). Keep in step with world_node.cpp.
+// Replays, offline, what world_node does with the samples it receives: the
+// same nodes::LockstepCollector, fed from the recording instead of DDS. The
+// world's ticks give the true poses and who was active, the robots' outputs
+// give the rest; the recording is read first (Load), then stepped (Run).
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -17,6 +14,7 @@
 #include "formation/team.hpp"
 #include "formation_io/run_recorder.hpp"
 #include "formation_io/scenario_file.hpp"
+#include "formation_nodes/lockstep_collector.hpp"
 #include "formation_transport/convert.hpp"
 #include "formation_transport/topics.hpp"
 #include "recording.hpp"
@@ -49,15 +47,6 @@ std::string DefaultPlotter() {
   if (fs::exists(script)) return "/usr/bin/python3 '" + script.string() + "'";
   return "";
 }
-
-struct Slot {
-  int robot_id = 0;
-  bool active = true;
-  RobotState pose;
-  bool has_output = false;
-  formation_msgs_RobotOutput now{};
-  formation_msgs_RobotOutput prev{};
-};
 
 struct Tick {
   double time_s = 0;
@@ -101,97 +90,29 @@ class Rebuilder {
   }
 
   void Run() {
-    const double dt = scenario_.navigation.sample_time_s;
     const long long steps = scenario_.StepCount();
-    const ScheduleSteps schedule = ToSteps(scenario_.schedule, dt);
-    for (const RobotSpec& r : scenario_.robots) {
-      Slot slot;
-      slot.robot_id = r.id;
-      slot.pose.x_m = r.position_m.x();
-      slot.pose.y_m = r.position_m.y();
-      slot.pose.theta_rad = r.heading_rad;
-      slot.prev = tp::MakeRobotOutput(r.id, -1, 0.0, MakeAgentState(r.position_m),
-                                      scenario_.centre_initial, scenario_.navigation, nullptr);
-      slots_.push_back(slot);
-    }
+    // Poses come from the ticks: no dynamics to integrate.
+    nodes::LockstepCollector collector(scenario_, {.realtime = o_.realtime, .integrate = false});
+    collector_ = &collector;
     io::RunRecorder recorder(scenario_, o_.scenario, o_.out);
-    recorder_ = &recorder;
     try {
-      std::vector<int> ids;
-      for (const Slot& s : slots_) ids.push_back(s.robot_id);
-      TrackingMetrics tracking(ids);
-      std::vector<io::TrajectoryRow> rows;
-      std::vector<PeerState> team;
-      std::vector<Vec2> positions;
-      if (!robots_kind()) RecordNavigationSample(0, rows, team);
+      nodes::StepRecord record;
+      std::vector<TeamEvent> events;
+      collector.InitialSample(record);
+      if (record.has_navigation_sample) nodes::RecordStep(recorder, record);
       for (long long k = 0; k < steps; ++k) {
         // Stage 1: scheduled faults, before the tick (as the world).
-        for (const FaultSpec& fault : scenario_.faults) {
-          if (FaultStep(fault, dt) != k) continue;
-          Slot& s = SlotOf(fault.robot_id);
-          if (!s.active) continue;
-          s.active = false;
-          recorder.AddEvent(k * dt, s.robot_id, "robot_left", "scheduled");
-        }
+        events.clear();
+        collector.BeginStep(k, events);
+        recorder.RecordEvents(events);
         // Stage 2: the tick's true poses.
-        const Tick& tick = ticks_.at(k);
-        for (Slot& s : slots_) {
-          auto it = tick.robots.find(s.robot_id);
-          if (it == tick.robots.end()) continue;
-          const formation_msgs_RobotPose& p = it->second;
-          if (s.active && !p.active) {
-            throw SpyError(
-                kFailure,
-                "world tick " + std::to_string(k) + " shows robot " + std::to_string(s.robot_id) +
-                    " inactive, but neither the scenario nor the recorded outputs say why "
-                    "(a different scenario?)");
-          }
-          s.pose.x_m = p.x_m;
-          s.pose.y_m = p.y_m;
-          s.pose.theta_rad = p.theta_rad;
-          s.pose.v_mps = p.v_mps;
-          s.pose.omega_radps = p.omega_radps;
-        }
+        SetPoses(k);
         // Stage 3: the outputs of step k.
-        Collect(k, steps);
-        // Stage 4: record.
-        if (robots_kind()) {
-          rows.clear();
-          team.clear();
-          positions.clear();
-          const bool batch_end = scenario_.kind == ScenarioKind::kIntegrated &&
-                                 LocateStep(schedule, k + 1).j == 0 &&
-                                 LocateStep(schedule, k + 1).batch >= 0;
-          bool batch_logged = false;
-          for (Slot& s : slots_) {
-            if (!s.active || !s.has_output) continue;
-            ZoneAndModeEvents(k, s);
-            if (s.now.batch_started && !batch_logged) {
-              recorder.AddEvent(k * dt, -1, "batch_start", "");
-              batch_logged = true;
-            }
-            const MemberSample sample = ToSample(s);
-            rows.push_back(io::RobotRow(k * dt, sample));
-            team.push_back(sample.nav);
-            positions.push_back(Vec2(s.pose.x_m, s.pose.y_m));
-            tracking.Add(s.robot_id, s.pose, sample.out.reference, sample.out.tracking,
-                         scenario_.robot, dt, batch_end);
-          }
-          tracking.AddTeam(positions, scenario_.navigation.obstacles);
-          recorder.AddSample(k, rows, team);
-        } else {
-          for (Slot& s : slots_) {
-            if (s.active && s.has_output) ZoneAndModeEvents(k, s);
-          }
-        }
-        // Stage 6: this step's outputs become the exchange of the next.
-        for (Slot& s : slots_) {
-          if (s.has_output) s.prev = s.now;
-          s.has_output = false;
-        }
-        if (!robots_kind()) RecordNavigationSample(k + 1, rows, team);
+        Collect(k, steps, recorder);
+        // Stages 4-6: record, and the outputs become the next exchange.
+        collector.FinishStep(record, nodes::Clock::now());
+        nodes::RecordStep(recorder, record);
       }
-      if (robots_kind()) recorder.AddTrackingMetrics(tracking);
       Json meta;
       meta["recording"] = fs::absolute(o_.recording).string();
       meta["recording_start_time"] = index_.value("start_time", "");
@@ -199,8 +120,8 @@ class Rebuilder {
       meta["ticks"] = static_cast<long long>(ticks_.size());
       meta["robot_outputs"] = output_count_;
       meta["held_outputs"] = held_;
-      meta["lost_robots"] = lost_;
-      recorder.AddMetrics("rebuild", meta.dump());
+      meta["lost_robots"] = static_cast<long long>(collector.lost().size());
+      recorder.AddMetrics("rebuild", meta);
     } catch (const std::exception& e) {
       recorder.Fail(e.what());
       throw;
@@ -209,15 +130,6 @@ class Rebuilder {
   }
 
  private:
-  bool robots_kind() const { return scenario_.kind != ScenarioKind::kNavigation; }
-
-  Slot& SlotOf(int robot_id) {
-    for (Slot& s : slots_) {
-      if (s.robot_id == robot_id) return s;
-    }
-    throw SpyError(kFailure, "no robot " + std::to_string(robot_id) + " in the scenario");
-  }
-
   bool FaultAt(int robot_id, long long k) const {
     for (const FaultSpec& f : scenario_.faults) {
       if (f.robot_id == robot_id && FaultStep(f, scenario_.navigation.sample_time_s) == k)
@@ -263,30 +175,47 @@ class Rebuilder {
     }
   }
 
-  /// What the world took as the outputs of step k (CollectAll / CollectUntil).
-  void Collect(long long k, long long steps) {
+  /// Tick k's poses as the robots' true state (an inactive robot's too: the
+  /// world publishes them frozen).
+  void SetPoses(long long k) {
+    const Tick& tick = ticks_.at(k);
+    for (const nodes::RobotSlot& s : collector_->slots()) {
+      auto it = tick.robots.find(s.robot_id);
+      if (it == tick.robots.end()) continue;
+      const formation_msgs_RobotPose& p = it->second;
+      if (s.active && !p.active) {
+        throw SpyError(kFailure,
+                       "world tick " + std::to_string(k) + " shows robot " +
+                           std::to_string(s.robot_id) +
+                           " inactive, but neither the scenario nor the recorded outputs say why "
+                           "(a different scenario?)");
+      }
+      collector_->SetPose(s.robot_id, {p.x_m, p.y_m, p.theta_rad, p.v_mps, p.omega_radps});
+    }
+  }
+
+  /// What the world took as the outputs of step k.
+  void Collect(long long k, long long steps, io::RunRecorder& recorder) {
     const auto next = ticks_.find(k + 1);
-    for (Slot& s : slots_) {
+    for (const nodes::RobotSlot& s : collector_->slots()) {
       if (!s.active) continue;
+      const int id = s.robot_id;
       // The world dropped the robot during step k: tick k+1 shows it
       // inactive with no scheduled fault to explain it.
       const bool lost = next != ticks_.end() && k + 1 < steps &&
-                        !next->second.robots.at(s.robot_id).active && !FaultAt(s.robot_id, k + 1);
-      auto out = outputs_.find({s.robot_id, k});
+                        !next->second.robots.at(id).active && !FaultAt(id, k + 1);
+      auto out = outputs_.find({id, k});
       if (lost) {
-        RobotLost(k, s);
+        RobotLost(id, recorder);
       } else if (out != outputs_.end()) {
-        s.now = out->second;
-        s.has_output = true;
+        collector_->Accept(out->second, nodes::Clock::now());
       } else if (o_.realtime) {
-        s.now = s.prev;  // the world holds the last command
-        s.has_output = true;
-        ++held_;
+        if (collector_->Hold(id)) ++held_;  // the world holds the last command
       } else if (k + 1 == steps) {
-        RobotLost(k, s);  // no later tick can tell; the world must have lost it
+        RobotLost(id, recorder);  // no later tick can tell; the world must have lost it
       } else {
         throw SpyError(kFailure,
-                       "the recording has no robot_output of robot " + std::to_string(s.robot_id) +
+                       "the recording has no robot_output of robot " + std::to_string(id) +
                            " for step " + std::to_string(k) +
                            ", but the run went on with it (tick " + std::to_string(k + 1) +
                            " shows it active): the recorder missed samples, or the run was real "
@@ -295,52 +224,20 @@ class Rebuilder {
     }
   }
 
-  void RobotLost(long long k, Slot& s) {
-    s.active = false;
-    s.has_output = false;
-    s.pose.v_mps = 0.0;
-    s.pose.omega_radps = 0.0;
-    ++lost_;
-    recorder_->AddEvent(k * scenario_.navigation.sample_time_s, s.robot_id, "robot_left",
-                        "liveliness lost (rebuilt from a recording: detection latency unknown)");
-  }
-
-  void RecordNavigationSample(long long k, std::vector<io::TrajectoryRow>& rows,
-                              std::vector<PeerState>& team) {
-    rows.clear();
-    team.clear();
-    for (const Slot& s : slots_) {
-      if (!s.active) continue;
-      team.push_back(tp::PeerFromOutput(s.prev));
-      rows.push_back(io::NavigationRow(k * scenario_.navigation.sample_time_s, team.back(),
-                                       Vec2(s.prev.centre_x_m, s.prev.centre_y_m),
-                                       s.prev.zone_phase));
-    }
-    recorder_->AddSample(k, rows, team);
-  }
-
-  MemberSample ToSample(const Slot& s) const {
-    return tp::SampleFromOutputs(s.robot_id, s.pose, s.prev, s.now);
-  }
-
-  void ZoneAndModeEvents(long long k, const Slot& s) {
-    events_.clear();
-    tp::AppendOutputEvents(scenario_.navigation, robots_kind(), k, s.robot_id, s.prev, s.now,
-                           events_);
-    for (const TeamEvent& e : events_) recorder_->AddEvent(e);
+  void RobotLost(int robot_id, io::RunRecorder& recorder) {
+    const nodes::LostRobot lost = collector_->Lose(robot_id, nodes::Clock::now());
+    recorder.AddEvent(lost.step * scenario_.navigation.sample_time_s, lost.robot_id, "robot_left",
+                      "liveliness lost (rebuilt from a recording: detection latency unknown)");
   }
 
   const Scenario& scenario_;
-  std::vector<TeamEvent> events_;  ///< reused by ZoneAndModeEvents
   const RebuildOptions& o_;
   Json index_;
   std::map<long long, Tick> ticks_;
   std::map<std::pair<int, long long>, formation_msgs_RobotOutput> outputs_;
   long long output_count_ = 0;
   long long held_ = 0;
-  long long lost_ = 0;
-  std::vector<Slot> slots_;
-  io::RunRecorder* recorder_ = nullptr;
+  nodes::LockstepCollector* collector_ = nullptr;  ///< Run's
 };
 
 }  // namespace

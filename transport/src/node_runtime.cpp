@@ -15,6 +15,7 @@
 #include <system_error>
 
 #include "formation_transport/config.hpp"
+#include "formation_transport/listener.hpp"
 
 namespace formation::transport {
 
@@ -126,6 +127,41 @@ void ShutdownSignals::Watch(GuardCondition& guard) {
 void ShutdownSignals::Unwatch() {
   std::lock_guard<std::mutex> lock(mutex_);
   guard_ = nullptr;
+}
+
+void ListenerLoop::FromListener(const std::function<void()>& pump) {
+  const ReentryGuard reentry;
+  if (!reentry.entered()) return;
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (done_ || error_) return;
+  try {
+    pump();
+  } catch (...) {
+    error_ = std::current_exception();  // rethrown by Run on the node's thread
+  }
+  if (done_ || error_) wake_.Set(true);
+}
+
+void ListenerLoop::Run(WaitSet& waitset, const std::function<void()>& watch) {
+  dds_attach_t triggered[8];
+  while (true) {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      if (error_) std::rethrow_exception(error_);
+      if (done_) return;
+      try {
+        watch();
+        if (done_) return;
+      } catch (...) {
+        // The run ends here: the listeners do nothing more (they may still
+        // be called until the DataListeners are gone, while this unwinds).
+        done_ = true;
+        throw;
+      }
+    }
+    waitset.Wait(triggered, timing::kWatchPeriod);
+    wake_.Take();
+  }
 }
 
 }  // namespace formation::transport

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <span>
 #include <vector>
 
 #include "formation/scenario.hpp"
@@ -28,6 +29,40 @@ struct TeamEvent {
 
 /// Name of an event kind as written in events.csv.
 const char* EventName(TeamEvent::Kind kind);
+
+// ---------------------------------------------------------------------------
+// Stages of one sample, shared by StepTeam / StepRobotTeam and the world node
+// ---------------------------------------------------------------------------
+
+/// Stage 1: the scheduled faults due at `step`. Every active member (any type
+/// with `robot_id` and `active`) whose fault is due becomes inactive, with a
+/// kRobotLeft event, in the order of the scenario's faults. True if any left.
+template <typename Member>
+bool ApplyScheduledFaults(const Scenario& scenario, long long step, std::span<Member> members,
+                          std::vector<TeamEvent>& events) {
+  bool changed = false;
+  for (const FaultSpec& fault : scenario.faults) {
+    if (FaultStep(fault, scenario.navigation.sample_time_s) != step) continue;
+    for (Member& m : members) {
+      if (m.robot_id == fault.robot_id && m.active) {
+        m.active = false;
+        changed = true;
+        events.push_back({TeamEvent::Kind::kRobotLeft, step, m.robot_id, -1});
+      }
+    }
+  }
+  return changed;
+}
+
+/// The one kBatchStart event of a sample: appended for the first robot (in
+/// id order) whose on-board step started a batch; `logged` remembers it.
+void AppendBatchStart(long long step, bool batch_started, bool& logged,
+                      std::vector<TeamEvent>& events);
+
+/// The world's stage: one robot's true state integrated over one sample from
+/// t_s with its wheel torques and the scenario's disturbance.
+RobotState IntegrateRobot(const Scenario& scenario, int robot_id, const RobotState& pose,
+                          const WheelTorques& torques, double t_s);
 
 /// Per-robot state of a navigation run, in the order of Scenario::robots.
 struct TeamMember {

@@ -1,9 +1,13 @@
 // Writes a run, sample by sample, into a run directory: trajectory.csv,
-// events.csv, metrics.json, scenario.yaml and status.json. Shared by the
-// single-process simulator and the world node, so both write the same bytes
+// events.csv, metrics.json, scenario.yaml and status.json. The one recording
+// path of the project: the single-process simulator, the world node and
+// formation_spy rebuild record through it, so all three write the same bytes
 // for the same run.
 #pragma once
 
+#include <nlohmann/json.hpp>
+
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -39,9 +43,19 @@ class RunRecorder {
 
   /// Records sample `step`: one trajectory row per active robot (ascending
   /// id) when the step is due for output, and the metrics of the navigation
-  /// team about the first active robot's centre copy.
+  /// team about the first active robot's centre copy. Navigation runs record
+  /// through this directly.
   void AddSample(long long step, std::span<const TrajectoryRow> rows,
                  std::span<const PeerState> team);
+
+  /// Records sample `step` of a robot team (tracking and integrated runs):
+  /// what every active robot saw and did (ascending id), as StepRobotTeam
+  /// returns it — the trajectory rows, the run metrics and the tracking
+  /// metrics (written under "tracking" by Finish). No allocation per step.
+  void RecordRobotSample(long long step, std::span<const MemberSample> samples);
+
+  /// Records the events of a sample, in order.
+  void RecordEvents(std::span<const TeamEvent> events);
 
   /// Waits until the trajectory rows recorded so far are written out (they
   /// are formatted on a thread of their own); a run's timing ends after it.
@@ -52,11 +66,12 @@ class RunRecorder {
   /// Records a core event with its standard name and detail.
   void AddEvent(const TeamEvent& event);
 
-  /// Adds the execution-layer metrics under "tracking" in metrics.json.
-  void AddTrackingMetrics(const TrackingMetrics& metrics);
+  /// An extra top-level block of metrics.json (e.g. the DDS counters).
+  void AddMetrics(const std::string& key, nlohmann::json value);
 
-  /// Extra key/values merged into metrics.json (e.g. the tracking metrics, DDS counters).
-  void AddMetrics(const std::string& key, const std::string& json_text);
+  /// The "timing" block: `wall_s`, the real-time factor (scenario duration
+  /// over wall time), and any further keys in `more`.
+  void AddTiming(double wall_s, nlohmann::json more = nlohmann::json::object());
 
   /// Writes metrics.json and commits the directory. Plots (if requested)
   /// are made before the commit by `plotter`, a command given the partial
@@ -69,12 +84,20 @@ class RunRecorder {
   const RunDirectory& directory() const { return dir_; }
 
  private:
+  /// The execution-layer metrics, as the "tracking" block of metrics.json.
+  nlohmann::json TrackingJson() const;
+
   const Scenario& scenario_;
   RunDirectory dir_;
   TrajectoryWriter trajectory_;  ///< on its own thread
   CsvFile events_;
   RunMetrics metrics_;
-  std::vector<std::pair<std::string, std::string>> extra_metrics_;
+  TrackingMetrics tracking_;         ///< robot teams: fed by RecordRobotSample
+  ScheduleSteps schedule_;           ///< the waypoint schedule in samples (batch ends)
+  std::vector<TrajectoryRow> rows_;  ///< RecordRobotSample's buffers, sized once
+  std::vector<PeerState> team_;
+  std::vector<Vec2> positions_;
+  std::vector<std::pair<std::string, nlohmann::json>> extra_metrics_;
   std::vector<PeerState> last_team_;
   Vec2 last_centre_m_ = Vec2::Zero();
   double last_time_s_ = 0.0;

@@ -1,6 +1,7 @@
-// Defences against hostile or broken peers on the domain (issue 7):
-//   - RejectionLog: every rejected sample counted by topic and reason, with a
-//     rate-limited warning (never one log line per sample);
+// Defences against hostile or broken peers on the domain (README.md,
+// "Hostile input"; docs/dds.md#who-wrote-a-sample):
+//   - RejectionLog (rejection_log.hpp): every rejected sample counted by
+//     topic and reason, with a rate-limited warning;
 //   - WriterDirectory: which participant a received sample's writer belongs
 //     to (sample_info.publication_handle -> participant key), so a node can
 //     accept a robot's output only from the process that announced itself
@@ -34,53 +35,10 @@
 
 #include "formation.h"
 #include "formation/scenario.hpp"
+#include "formation_transport/rejection_log.hpp"
 #include "formation_transport/topic.hpp"
 
 namespace formation::transport {
-
-/// A DDS participant's GUID prefix + entity id, as in the built-in topics.
-using ParticipantKey = std::array<std::uint8_t, 16>;
-/// "0110a2f3..." (32 hex digits), for logs.
-std::string FormatKey(const ParticipantKey& key);
-
-// Rejection reasons shared by every node (metrics.json and the exit summary
-// use these strings).
-inline constexpr const char* kImpostor = "impostor";  ///< writer is not the bound owner
-inline constexpr const char* kStepFromPast = "step from the past";
-inline constexpr const char* kStepFromFuture = "step from the future";
-inline constexpr const char* kUnknownRobot = "unknown robot id";  ///< in range, not in the scenario
-
-/// Thread-safe counts of rejected samples per (topic, reason). Count() may be
-/// called from Cyclone's receive thread (SampleFilter) and the node's thread.
-/// Warnings: the first rejection of a (topic, reason) is logged at once; the
-/// following ones at most once per `period` per (topic, reason), with the
-/// count since the previous line.
-class RejectionLog {
- public:
-  explicit RejectionLog(std::chrono::steady_clock::duration period = std::chrono::seconds(1))
-      : period_(period) {}
-
-  void Count(const std::string& topic, const std::string& reason, const std::string& detail = "");
-
-  /// Total over every topic and reason.
-  long long Total() const;
-  /// Count of one (topic, reason).
-  long long Get(const std::string& topic, const std::string& reason) const;
-  /// {"formation/robot_output": {"impostor": 12, ...}, ...} (sorted, valid JSON).
-  std::string Json() const;
-  /// "formation/robot_output: impostor 12, non-finite value 3; ..." or "none".
-  std::string Summary() const;
-
- private:
-  struct Entry {
-    long long count = 0;
-    long long logged = 0;  ///< count at the last warning
-    std::chrono::steady_clock::time_point last_log{};
-  };
-  std::chrono::steady_clock::duration period_;
-  mutable std::mutex mutex_;
-  std::map<std::pair<std::string, std::string>, Entry> entries_;
-};
 
 /// Maps the publication handle of a received sample (dds_sample_info_t::
 /// publication_handle) to its writer's participant key, through

@@ -1,12 +1,19 @@
 // What every node process shares: clean shutdown on SIGINT/SIGTERM through a
-// guard condition, the common command-line options, and logging.
+// guard condition, the common command-line options, logging, the timing
+// constants of the protocol, the exit-code ladder, and the loop of a node
+// whose samples are handled in DDS listeners while its own thread watches.
 #pragma once
 
+#include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include <atomic>
+#include <chrono>
+#include <exception>
+#include <functional>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -14,6 +21,91 @@
 #include "formation_transport/waitset.hpp"
 
 namespace formation::transport {
+
+/// The protocol's timing constants, in one place (docs/dds.md#timing).
+namespace timing {
+/// A node's thread wakes at least this often to watch the run (signals and
+/// the end of the run wake it at once).
+inline constexpr std::chrono::milliseconds kWatchPeriod{100};
+/// After this long with nothing received and nothing sent, the world
+/// repeats its tick and a robot its last two outputs. Nothing is lost on a
+/// reliable link, but an outsider's burst can push a sample out of a
+/// reader's keep-last history before the reader identifies the outsider;
+/// receivers ignore repeats of what they hold. Not "no step for 100 ms":
+/// a step of a large team can take longer, and repeats would only add load.
+inline constexpr std::chrono::milliseconds kRepeatAfter{100};
+/// Start-up waits for matching and the barrier, between checks of the
+/// signals and of the start-up deadline.
+inline constexpr std::chrono::milliseconds kStartupSlice{100};
+/// Start-up polls of the matching by participant (no event tells it).
+inline constexpr std::chrono::milliseconds kStartupPoll{10};
+/// A robot's wait for the mission and the obstacles, between takes.
+inline constexpr std::chrono::milliseconds kSetupPoll{20};
+/// A live process silent for this many leases fails the run: a dead one is
+/// detected by its lease long before, so this catches only a live process
+/// that stopped answering (a bug, or one paused much longer than a lease).
+inline constexpr int kSilentLeases = 20;
+}  // namespace timing
+
+/// Thrown on the node's thread when SIGINT or SIGTERM asked it to stop.
+struct Interrupted : std::runtime_error {
+  Interrupted() : std::runtime_error("interrupted by a signal") {}
+};
+
+/// The exit-code ladder of every node: runs `body` and returns its code, or
+/// 2 for a configuration error (`ConfigurationError`, e.g. a bad scenario),
+/// 130 when interrupted by a signal, 1 for any other error; each logged.
+template <class ConfigurationError>
+int RunWithExitCodes(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const ConfigurationError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const Interrupted& e) {
+    spdlog::warn("{}: stopping", e.what());
+    return 130;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
+
+/// The run of a node whose samples are handled where they arrive, in DDS
+/// data-available listeners (one thread wake-up per sample less than a
+/// waitset: docs/dds.md#listeners), while the node's own thread only
+/// watches (signals, silent peers, repeats). The run's state is guarded by
+/// mutex(); a listener's exception ends the run and is rethrown by Run().
+class ListenerLoop {
+ public:
+  /// `wake` is attached to the waitset given to Run(): set when a listener
+  /// ends the run or fails.
+  explicit ListenerLoop(GuardCondition& wake) : wake_(wake) {}
+  ListenerLoop(const ListenerLoop&) = delete;
+  ListenerLoop& operator=(const ListenerLoop&) = delete;
+
+  /// For a DataListener: runs `pump` under the lock unless the run has
+  /// ended; skips a synchronous re-entry (a write delivered to this
+  /// process's own reader, docs/dds.md#listeners).
+  void FromListener(const std::function<void()>& pump);
+
+  /// The node's thread until the run ends: under the lock, `watch` (take
+  /// what arrived, check for silence, throw on a signal), then waits on
+  /// `waitset` for at most timing::kWatchPeriod. Rethrows what a listener
+  /// threw; what `watch` throws ends the run and propagates.
+  void Run(WaitSet& waitset, const std::function<void()>& watch);
+
+  /// Ends the run (from `pump` or `watch`, under the lock).
+  void End() { done_ = true; }
+  bool ended() const { return done_; }
+  std::mutex& mutex() { return mutex_; }
+
+ private:
+  GuardCondition& wake_;
+  std::mutex mutex_;
+  std::exception_ptr error_;  ///< what a listener's pump threw
+  bool done_ = false;
+};
 
 /// Options every node takes, with the same meaning everywhere.
 struct NodeOptions {

@@ -1,0 +1,33 @@
+// robot_node: one robot of a multi-process run. It holds the robot's
+// on-board navigation and tracking layers and learns everything else from
+// DDS: its own pose and the team's membership from the world's tick, its
+// peers' navigation states from their outputs, the obstacles from the world
+// and the mission from the planner. Per tick it runs the same step function
+// as the single-process simulator and publishes its output. The protocol is
+// in robot.cpp, its logic in nodes/ (RobotExchange, RobotSoftware).
+#include "formation_io/scenario_file.hpp"
+#include "robot.hpp"
+
+int main(int argc, char** argv) {
+  using namespace formation;
+  namespace tp = formation::transport;
+  tp::ShutdownSignals signals;  // first: DDS threads inherit the blocked mask
+  robot::RobotOptions options;
+  CLI::App app{
+      "robot_node: one robot of a multi-process formation run (navigation and tracking\n"
+      "layers on board). Learns its pose, its peers, the obstacles and the mission from DDS."};
+  app.add_option("scenario", options.scenario_path,
+                 "scenario YAML file (this robot's configuration)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--id", options.robot_id, "robot id in the scenario")->required();
+  app.add_flag("--realtime", options.realtime, "real-time clock mode: use the latest peer states");
+  tp::AddNodeOptions(app, options.node);
+  CLI11_PARSE(app, argc, argv);
+  tp::SetUpLogging("robot_" + std::to_string(options.robot_id), options.node.log_level);
+  return tp::RunWithExitCodes<io::ScenarioError>([&] {
+    const Scenario scenario = io::LoadScenario(options.scenario_path);
+    tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
+    return robot::RunRobot(scenario, options, signals);
+  });
+}
