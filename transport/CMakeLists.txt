@@ -1,24 +1,37 @@
-# formation_transport: thin RAII C++20 layer over the Cyclone DDS C API
-# (participants, typed topics/writers/readers, waitsets, QoS profiles, the
-# loopback configuration and the start-up barrier).
+# transport/ in two parts:
+#   dds/      formation_dds: generic RAII C++20 wrappers over the Cyclone DDS
+#             C API (participant, topic, reader, writer, QoS object, waitset,
+#             listener, errors, durations, the loopback configuration).
+#             Knows nothing of this project's messages.
+#   protocol/ formation_transport: this project's protocol on top of it (QoS
+#             profiles, topics, message conversions and checks, start-up
+#             barrier, hostile-input rules, node runtime and timing).
+# Both keep the include prefix formation_transport/. docs/dds.md says what
+# the code relies on from Cyclone.
+add_library(formation_dds STATIC
+  dds/src/config.cpp
+  dds/src/endpoint.cpp
+  dds/src/entity.cpp
+  dds/src/error.cpp
+  dds/src/listener.cpp
+  dds/src/participant.cpp
+  dds/src/qos_object.cpp
+  dds/src/reader.cpp
+  dds/src/topic.cpp
+  dds/src/waitset.cpp)
+target_include_directories(formation_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/dds/include)
+target_link_libraries(formation_dds PUBLIC CycloneDDS::ddsc)
+target_compile_features(formation_dds PUBLIC cxx_std_20)
+
 add_library(formation_transport STATIC
-  src/barrier.cpp
-  src/config.cpp
-  src/convert.cpp
-  src/endpoint.cpp
-  src/entity.cpp
-  src/error.cpp
-  src/hostile.cpp
-  src/listener.cpp
-  src/node_runtime.cpp
-  src/participant.cpp
-  src/qos.cpp
-  src/rejection_log.cpp
-  src/reader.cpp
-  src/topic.cpp
-  src/waitset.cpp)
-target_include_directories(formation_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(formation_transport PUBLIC formation_msgs formation_core CycloneDDS::ddsc CLI11::CLI11 spdlog::spdlog)
+  protocol/src/barrier.cpp
+  protocol/src/convert.cpp
+  protocol/src/hostile.cpp
+  protocol/src/node_runtime.cpp
+  protocol/src/qos.cpp
+  protocol/src/rejection_log.cpp)
+target_include_directories(formation_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/protocol/include)
+target_link_libraries(formation_transport PUBLIC formation_dds formation_msgs formation_core CLI11::CLI11 spdlog::spdlog)
 target_compile_features(formation_transport PUBLIC cxx_std_20)
 
 # The same loopback configuration as a file, for scripts and tools.

@@ -42,13 +42,13 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${FORMATION_ROOT}/core/src/*.cpp)
 file(GLOB IO_SOURCES CONFIGURE_DEPENDS ${FORMATION_ROOT}/io/src/*.cpp)
 add_library(fuzz_under_test STATIC
   ${CORE_SOURCES} ${IO_SOURCES}
-  ${FORMATION_ROOT}/transport/src/convert.cpp
+  ${FORMATION_ROOT}/transport/protocol/src/convert.cpp
   ${FUZZ_DIR}/fuzz_support.cpp)
 # One translation unit per directory: the Eigen and yaml-cpp headers are
 # parsed once instead of once per file (the instrumented build is slow).
 set_target_properties(fuzz_under_test PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH UNITY_BUILD_BATCH_SIZE 8)
 target_include_directories(fuzz_under_test PUBLIC
-  ${FORMATION_ROOT}/core/include ${FORMATION_ROOT}/io/include ${FORMATION_ROOT}/transport/include ${FUZZ_DIR})
+  ${FORMATION_ROOT}/core/include ${FORMATION_ROOT}/io/include ${FORMATION_ROOT}/transport/dds/include ${FORMATION_ROOT}/transport/protocol/include ${FUZZ_DIR})
 target_link_libraries(fuzz_under_test PUBLIC fuzz_msgs Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json
   CycloneDDS::ddsc)
 

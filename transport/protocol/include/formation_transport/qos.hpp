@@ -1,4 +1,5 @@
-// QoS: an owning wrapper over dds_qos_t and one profile per topic.
+// QoS: one profile per topic of the project (the owning wrapper over
+// dds_qos_t is in qos_object.hpp).
 //
 // Every process must build the QoS of a topic with the same profile function
 // and the same arguments, for writers and readers alike. DDS matches a writer
@@ -45,28 +46,9 @@
 #include <cstdint>
 
 #include "formation_transport/duration.hpp"
+#include "formation_transport/qos_object.hpp"
 
 namespace formation::transport {
-
-// Owning, copyable, movable wrapper over dds_qos_t (dds_create_qos /
-// dds_copy_qos / dds_delete_qos).
-class Qos {
- public:
-  // Empty QoS: every policy unset (the entity's defaults apply).
-  Qos();
-  ~Qos();
-  Qos(const Qos& other);
-  Qos& operator=(const Qos& other);
-  Qos(Qos&& other) noexcept;
-  Qos& operator=(Qos&& other) noexcept;
-
-  // For dds_qset_* / dds_qget_* and dds_create_*; never null unless moved from.
-  dds_qos_t* get() noexcept { return qos_; }
-  const dds_qos_t* get() const noexcept { return qos_; }
-
- private:
-  dds_qos_t* qos_;
-};
 
 namespace qos {
 
@@ -128,7 +110,7 @@ Qos Mission();
 //     (auto-dispose on writer deletion) and drops out of the barrier.
 Qos Ready();
 
-// Reader profiles (issue 7): the writer's profile plus a deeper history and
+// Reader profiles (README.md, "Hostile input"): the writer's profile plus a deeper history and
 // resource limits. History depth and resource limits are not request/offer
 // policies, so these readers match the same writers. Why deeper: without
 // DDS Security any process can write these topics; every node drops invalid

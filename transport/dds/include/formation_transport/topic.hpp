@@ -10,8 +10,7 @@
 
 #include "formation_transport/entity.hpp"
 #include "formation_transport/participant.hpp"
-#include "formation_transport/qos.hpp"
-#include "formation_transport/topics.hpp"
+#include "formation_transport/qos_object.hpp"
 
 namespace formation::transport {
 
@@ -47,12 +46,5 @@ class Topic {
   const dds_topic_descriptor_t* descriptor_;
   Entity entity_;
 };
-
-// The topic of message type T with its standard name (topics.hpp) and, unless
-// given, its default QoS profile (qos.hpp).
-template <class T>
-Topic<T> MakeTopic(const Participant& participant, const Qos& qos = TopicTraits<T>::DefaultQos()) {
-  return Topic<T>(participant, TopicTraits<T>::kName, TopicTraits<T>::Descriptor(), qos);
-}
 
 }  // namespace formation::transport

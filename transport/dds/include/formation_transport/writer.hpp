@@ -11,7 +11,7 @@
 #include "formation_transport/entity.hpp"
 #include "formation_transport/error.hpp"
 #include "formation_transport/participant.hpp"
-#include "formation_transport/qos.hpp"
+#include "formation_transport/qos_object.hpp"
 #include "formation_transport/topic.hpp"
 
 namespace formation::transport {

@@ -1,4 +1,5 @@
-// Start-up barrier over the keyed TRANSIENT_LOCAL "formation/ready" topic.
+// Start-up barrier over the keyed TRANSIENT_LOCAL "formation/ready" topic
+// (why: docs/dds.md#matching-is-asymmetric-the-start-up-barrier).
 #pragma once
 
 #include <dds/dds.h>
@@ -46,7 +47,7 @@ struct ReadyInfo {
 // topic has no writer lease of its own. The barrier is for start-up; watch the
 // RobotOutput liveliness for failures while running.
 //
-// Binding (issue 7): a name belongs to the participant that announced (or
+// Binding (docs/dds.md#who-wrote-a-sample): a name belongs to the participant that announced (or
 // disposed) it first. A later announcement of the same name from another participant is
 // an impostor: counted (RejectionLog, topic formation/ready, "impostor") and
 // ignored, and so is a dispose of the name by anyone but its owner. Except

@@ -7,6 +7,7 @@
 
 #include "formation.h"
 #include "formation_transport/qos.hpp"
+#include "formation_transport/topic.hpp"
 
 namespace formation::transport {
 
@@ -55,5 +56,12 @@ struct TopicTraits<formation_msgs_Ready> {
   static const dds_topic_descriptor_t& Descriptor() { return formation_msgs_Ready_desc; }
   static Qos DefaultQos() { return qos::Ready(); }
 };
+
+// The topic of message type T with its standard name (topics.hpp) and, unless
+// given, its default QoS profile (qos.hpp).
+template <class T>
+Topic<T> MakeTopic(const Participant& participant, const Qos& qos = TopicTraits<T>::DefaultQos()) {
+  return Topic<T>(participant, TopicTraits<T>::kName, TopicTraits<T>::Descriptor(), qos);
+}
 
 }  // namespace formation::transport

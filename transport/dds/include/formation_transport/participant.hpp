@@ -4,7 +4,7 @@
 #include <dds/dds.h>
 
 #include "formation_transport/entity.hpp"
-#include "formation_transport/qos.hpp"
+#include "formation_transport/qos_object.hpp"
 
 namespace formation::transport {
 

@@ -14,8 +14,8 @@ namespace formation::transport {
 // Calls `on_data` each time samples (or state changes) arrive on `reader`:
 // on Cyclone's receive thread for samples from another process, inside
 // dds_write on the writer's thread for samples from this process. Handling a sample there saves the
-// wake-up of a waiting thread per sample (dds_notes.md: ~16 us one way with listeners against ~34
-// us with waitsets), which a lockstep step pays several times.
+// wake-up of a waiting thread per sample (docs/dds.md#listeners: ~16 us one way with listeners
+// against ~34 us with waitsets), which a lockstep step pays several times.
 //
 // Rules for `on_data` (what Cyclone allows in a listener):
 //   - it may take from any reader and write to any writer;
