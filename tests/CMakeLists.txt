@@ -10,6 +10,9 @@ gtest_discover_tests(formation_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/transport/CMakeLists.txt AND FORMATION_BUILD_DDS)
   add_subdirectory(transport)
 endif()
+if(FORMATION_BUILD_DDS)
+  add_subdirectory(nodes)  # the node logic (nodes/), without DDS entities
+endif()
 foreach(dir integration inspection reliability)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt AND FORMATION_BUILD_DDS)
     add_subdirectory(${dir})
