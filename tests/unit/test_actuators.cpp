@@ -301,38 +301,18 @@ nlohmann::json RunAndReadMetrics(const Scenario& s, const std::string& scenario_
   nlohmann::json metrics;
   {
     io::RunRecorder recorder(s, scenario_path, out);
-    const double dt = s.navigation.sample_time_s;
     const OnboardModel onboard = s.Onboard();
     const ScheduleSteps schedule = ToSteps(s.schedule, dt);
     RobotTeamState state = MakeRobotTeamState(s);
-    std::vector<int> ids;
-    for (const RobotSpec& r : s.robots) ids.push_back(r.id);
-    TrackingMetrics tracking(ids);
     std::vector<TeamEvent> events;
     std::vector<MemberSample> samples;
-    std::vector<io::TrajectoryRow> rows;
-    std::vector<PeerState> team;
-    std::vector<Vec2> positions;
     while (state.step < s.StepCount()) {
       const long long step = state.step;
       StepRobotTeam(s, onboard, state, events, samples);
-      for (const TeamEvent& e : events) recorder.AddEvent(e);
-      const SchedulePosition at = LocateStep(schedule, step + 1);
-      const bool batch_end = s.kind == ScenarioKind::kIntegrated && at.j == 0 && at.batch >= 0;
-      rows.clear();
-      team.clear();
-      positions.clear();
-      for (const MemberSample& m : samples) {
-        check(step, LocateStep(schedule, step), m);
-        rows.push_back(io::RobotRow(step * dt, m));
-        team.push_back(m.nav);
-        positions.push_back(Vec2(m.pose.x_m, m.pose.y_m));
-        tracking.Add(m.robot_id, m.pose, m.out.reference, m.out.tracking, s.robot, dt, batch_end);
-      }
-      tracking.AddTeam(positions, s.navigation.obstacles);
-      recorder.AddSample(step, rows, team);
+      recorder.RecordEvents(events);
+      for (const MemberSample& m : samples) check(step, LocateStep(schedule, step), m);
+      recorder.RecordRobotSample(step, samples);
     }
-    recorder.AddTrackingMetrics(tracking);
     recorder.DrainTrajectory();
     recorder.Finish("");
   }
