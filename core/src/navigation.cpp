@@ -66,6 +66,45 @@ Vec2 FormationForce(const FormationParams& formation, double charge_C, int self_
 }
 
 // ---------------------------------------------------------------------------
+// Centre escape: the optional remedy for the centre-trapped end state
+// (docs/model.md#remedy-centre-escape), not the paper
+// ---------------------------------------------------------------------------
+
+namespace {
+
+/// The remedy's constants for one sample (they depend on the team size
+/// through r*); inactive when the option is off, and then never evaluated.
+struct CentreEscape {
+  bool active = false;
+  double radius_m = 0.0;  ///< radius_fraction r*(N)
+  double force_N = 0.0;   ///< push at the centre
+};
+
+CentreEscape MakeCentreEscape(const NavigationModel& model, size_t team_size) {
+  const CentreEscapeParams& e = model.centre_escape;
+  if (!(e.gain > 0.0)) return {};
+  const FormationParams& f = model.formation;
+  const double r = EquilibriumRadius(f, model.agent.charge_C, static_cast<int>(team_size));
+  return {true, e.radius_fraction * r, e.gain * f.k_sk * r * (r * r - f.alpha_m * f.alpha_m)};
+}
+
+/// Adds the push to f: away from the centre c, +x for an agent exactly at c.
+void AddCentreEscape(const CentreEscape& e, const Vec2& p_m, const Vec2& c_m, Vec2& f) {
+  if (!e.active) return;
+  const double dx = p_m.x() - c_m.x(), dy = p_m.y() - c_m.y();
+  const double s = std::sqrt(dx * dx + dy * dy);
+  if (!(s < e.radius_m)) return;
+  const double magnitude = e.force_N * (1.0 - s / e.radius_m);
+  if (s > 0.0) {
+    f += Vec2(magnitude * (dx / s), magnitude * (dy / s));
+  } else {
+    f += Vec2(magnitude, 0.0);
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
 // Obstacle avoidance (Eq. 5, three phases: docs/model.md#eq-5-obstacle-avoidance)
 // ---------------------------------------------------------------------------
 
@@ -168,8 +207,8 @@ Joint Add(const Joint& x, const JointRate& k, double h) {
 
 /// Phase transitions of Eq. 5 (docs/model.md#eq-5-obstacle-avoidance),
 /// evaluated at a substep boundary from the agent's own position.
-void UpdateContacts(const NavigationModel& model, int self_id, std::span<const PeerState> team,
-                    AgentState& agent, const Vec2& c) {
+void UpdateContacts(const NavigationModel& model, const CentreEscape& escape, int self_id,
+                    std::span<const PeerState> team, AgentState& agent, const Vec2& c) {
   for (size_t j = 0; j < model.obstacles.size(); ++j) {
     const Obstacle& obstacle = model.obstacles[j];
     ObstacleContact& contact = agent.contacts[j];
@@ -182,10 +221,14 @@ void UpdateContacts(const NavigationModel& model, int self_id, std::span<const P
     if (contact.phase == ZonePhase::kNeverInside) {
       // First entry: freeze the entry force and pick the rotation sense so the
       // field never opposes the motion: sigma = sign((p - c_obs) x f_entry).
-      contact.entry_force_N =
-          model.avoidance.entry_force == EntryForce::kFormation
-              ? FormationForce(model.formation, model.agent.charge_C, self_id, agent.p_m, c, team)
-              : Vec2((model.agent.damping_Nspm + model.agent.extra_damping_Nspm) * agent.v_mps);
+      if (model.avoidance.entry_force == EntryForce::kFormation) {
+        contact.entry_force_N =
+            FormationForce(model.formation, model.agent.charge_C, self_id, agent.p_m, c, team);
+        AddCentreEscape(escape, agent.p_m, c, contact.entry_force_N);
+      } else {
+        contact.entry_force_N =
+            (model.agent.damping_Nspm + model.agent.extra_damping_Nspm) * agent.v_mps;
+      }
       contact.sigma =
           Cross(agent.p_m - obstacle.centre_m, contact.entry_force_N) < 0.0 ? -1.0 : 1.0;
     }
@@ -274,6 +317,8 @@ void StepNavigation(const NavigationModel& model, int self_id, std::span<const P
   // Eq. 6: mean position x_m and closest approach r_m of the team, from the
   // exchange, which is held over the sample.
   const TeamObstacleSummary summary = SummariseTeam(model, team);
+  // Centre-escape option (off unless the scenario asks for it).
+  const CentreEscape escape = MakeCentreEscape(model, team.size());
   // Far-field option: the expansion about the position at the start of the
   // sample (unused when the option is off).
   const bool far_field = model.repulsion.far_field_m > 0.0;
@@ -290,6 +335,8 @@ void StepNavigation(const NavigationModel& model, int self_id, std::span<const P
                          : RepulsionForce(formation, q, self_id, y.p, team);
     // Eq. 2: f^FC = f^E - k_sk (p - c)(|p - c|^2 - alpha^2).
     Vec2 f = f_e + AttractionForce(formation, y.p, y.c);
+    // Optional remedy: pushed off the centre (docs/model.md#remedy-centre-escape).
+    AddCentreEscape(escape, y.p, y.c, f);
     // Eq. 5: each obstacle whose zone the agent has entered bends f in turn.
     for (size_t j = 0; j < model.obstacles.size(); ++j) {
       const ObstacleContact& contact = agent.contacts[j];
@@ -313,7 +360,7 @@ void StepNavigation(const NavigationModel& model, int self_id, std::span<const P
   for (int i = 0; i < model.substeps; ++i) {
     // Discrete updates at the substep boundary: obstacle phases (Eq. 5) and
     // the planner's waypoint.
-    UpdateContacts(model, self_id, team, agent, centre.p_m);
+    UpdateContacts(model, escape, self_id, team, agent, centre.p_m);
     AdvanceWaypoint(model.centre_law, centre);
     // Classical RK4 on (agent, centre).
     const Joint x{agent.p_m, agent.v_mps, centre.p_m, centre.v_mps};
@@ -359,9 +406,10 @@ namespace {
 
 /// Net force on the agent: f^FC (from the peer sum) passed through each
 /// obstacle's law in turn (as in StepNavigation).
-Vec2 AgentForce(const NavigationModel& model, const AgentState& agent, const Vec2& p, const Vec2& c,
-                const Vec2& repulsion_sum) {
+Vec2 AgentForce(const NavigationModel& model, const CentreEscape& escape, const AgentState& agent,
+                const Vec2& p, const Vec2& c, const Vec2& repulsion_sum) {
   Vec2 f = FormationForceFromSum(model.formation, model.agent.charge_C, p, c, repulsion_sum);
+  AddCentreEscape(escape, p, c, f);
   for (size_t j = 0; j < model.obstacles.size(); ++j) {
     const ObstacleContact& contact = agent.contacts[j];
     if (contact.phase == ZonePhase::kNeverInside) continue;
@@ -373,12 +421,13 @@ Vec2 AgentForce(const NavigationModel& model, const AgentState& agent, const Vec
 }
 
 JointRate Rate(const NavigationModel& model, const TeamObstacleSummary& summary,
-               const CentreCorrection& correction, const AgentState& agent,
-               const CentreState& centre_held, const Joint& x, const Vec2& repulsion_sum) {
+               const CentreCorrection& correction, const CentreEscape& escape,
+               const AgentState& agent, const CentreState& centre_held, const Joint& x,
+               const Vec2& repulsion_sum) {
   CentreState centre = centre_held;
   centre.p_m = x.c;
   centre.v_mps = x.cv;
-  const Vec2 f_agent = AgentForce(model, agent, x.p, x.c, repulsion_sum);
+  const Vec2 f_agent = AgentForce(model, escape, agent, x.p, x.c, repulsion_sum);
   const Vec2 f_centre = CorrectedCentreForce(model, centre, summary, correction);
   return {x.v, PointMassAcceleration(model.agent, f_agent, x.v), x.cv,
           PointMassAcceleration(model.agent, f_centre, x.cv)};
@@ -398,14 +447,14 @@ struct Lane {
 /// out)` writes the peer sum at lanes[l].y.p to out[l].
 template <typename Sums>
 void StepLanes(const NavigationModel& model, std::span<const PeerState> team,
-               const TeamObstacleSummary& summary, const CentreCorrection& correction, Lane* lanes,
-               int count, Sums&& sums) {
+               const TeamObstacleSummary& summary, const CentreCorrection& correction,
+               const CentreEscape& escape, Lane* lanes, int count, Sums&& sums) {
   const double h = model.sample_time_s / model.substeps;
   Vec2 repulsion_sum[repulsion::kLanes];
   for (int i = 0; i < model.substeps; ++i) {
     for (int l = 0; l < count; ++l) {
       Lane& a = lanes[l];
-      UpdateContacts(model, a.self_id, team, *a.agent, a.centre->p_m);
+      UpdateContacts(model, escape, a.self_id, team, *a.agent, a.centre->p_m);
       AdvanceWaypoint(model.centre_law, *a.centre);
       a.x = {a.agent->p_m, a.agent->v_mps, a.centre->p_m, a.centre->v_mps};
     }
@@ -417,7 +466,8 @@ void StepLanes(const NavigationModel& model, std::span<const PeerState> team,
       sums(lanes, count, repulsion_sum);
       for (int l = 0; l < count; ++l) {
         Lane& a = lanes[l];
-        a.k[stage] = Rate(model, summary, correction, *a.agent, *a.centre, a.y, repulsion_sum[l]);
+        a.k[stage] =
+            Rate(model, summary, correction, escape, *a.agent, *a.centre, a.y, repulsion_sum[l]);
       }
     }
     for (int l = 0; l < count; ++l) {
@@ -438,8 +488,8 @@ void StepLanes(const NavigationModel& model, std::span<const PeerState> team,
 /// One group of at most kLanes agents, exact or with the far-field option.
 void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
                const TeamObstacleSummary& summary, const CentreCorrection& correction,
-               const repulsion::TeamColumns& columns, repulsion::NearList& near, Lane* lanes,
-               int count) {
+               const CentreEscape& escape, const repulsion::TeamColumns& columns,
+               repulsion::NearList& near, Lane* lanes, int count) {
   constexpr int kLanes = repulsion::kLanes;
   const InstructionSet isa = model.repulsion.instruction_set;
   double self_id[kLanes];
@@ -461,7 +511,7 @@ void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
     near.lanes.reserve(team.size());
   }
   if (!(far > 0.0)) {
-    StepLanes(model, team, summary, correction, lanes, count,
+    StepLanes(model, team, summary, correction, escape, lanes, count,
               [&](const Lane* ls, int n, Vec2* out) {
                 alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
                 positions(ls, px, py);
@@ -482,12 +532,13 @@ void StepGroup(const NavigationModel& model, std::span<const PeerState> team,
     }
     repulsion::ExpandLanes(isa, columns, p0x, p0y, self_id, far * far, expansion, near);
   }
-  StepLanes(model, team, summary, correction, lanes, count, [&](const Lane* ls, int n, Vec2* out) {
-    alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
-    positions(ls, px, py);
-    repulsion::ApproximateSumLanes(isa, columns, expansion, near, px, py, sx, sy);
-    for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
-  });
+  StepLanes(model, team, summary, correction, escape, lanes, count,
+            [&](const Lane* ls, int n, Vec2* out) {
+              alignas(64) double px[kLanes], py[kLanes], sx[kLanes], sy[kLanes];
+              positions(ls, px, py);
+              repulsion::ApproximateSumLanes(isa, columns, expansion, near, px, py, sx, sy);
+              for (int l = 0; l < n; ++l) out[l] = Vec2(sx[l], sy[l]);
+            });
 }
 
 }  // namespace
@@ -499,6 +550,7 @@ void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState>
   NavigationScratch::Buffers& buffers = scratch.buffers();
   const TeamObstacleSummary summary = SummariseTeam(model, team);
   const CentreCorrection correction = MakeCentreCorrection(model, summary);
+  const CentreEscape escape = MakeCentreEscape(model, team.size());
   buffers.columns.Assign(team);
   constexpr int kLanes = repulsion::kLanes;
   const int groups = static_cast<int>((agents.size() + kLanes - 1) / kLanes);
@@ -520,7 +572,7 @@ void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState>
         lanes[l].agent = slot.agent;
         lanes[l].centre = slot.centre;
       }
-      StepGroup(model, team, summary, correction, buffers.columns,
+      StepGroup(model, team, summary, correction, escape, buffers.columns,
                 buffers.job_near[static_cast<size_t>(job)], lanes, count);
     }
   };

@@ -176,7 +176,8 @@ double Gain(Fields& f, const std::string& name, double scaled) {
   return f.Double(name, scaled, 0.0, kBig);
 }
 
-void ParseFormation(Fields f, FormationParams& p, RepulsionEvaluation& repulsion) {
+void ParseFormation(Fields f, FormationParams& p, RepulsionEvaluation& repulsion,
+                    CentreEscapeParams& escape) {
   p.alpha_m = f.Double("alpha_m", p.alpha_m, 0.0, kBig, true);
   // Default "auto": the paper's scaling with alpha (docs/model.md#gains-scaling-with-alpha).
   p.k_sk = Gain(f, "k_sk", ScaledAttractionGain(p.alpha_m));
@@ -184,6 +185,10 @@ void ParseFormation(Fields f, FormationParams& p, RepulsionEvaluation& repulsion
   if (p.k_sk <= 0.0) f.Fail(f.node()["k_sk"], f.Key("k_sk"), "must be > 0");
   // Approximation of the peer sum for large teams; 0 (default) = exact.
   repulsion.far_field_m = f.Double("far_field_m", repulsion.far_field_m, 0.0, kBig);
+  // Remedy for the centre-trapped end state, not the paper; 0 (default) = off
+  // (docs/model.md#remedy-centre-escape).
+  escape.gain = f.Double("centre_escape_gain", escape.gain, 0.0, 100.0);
+  escape.radius_fraction = f.Double("centre_escape_radius", escape.radius_fraction, 0.0, 1.0, true);
   f.Finish();
 }
 
@@ -455,7 +460,8 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
     top.Fail(root["duration_s"], "duration_s", "more than 1e8 samples");
   }
   ParseAgent(top.Sub("agent"), s.navigation.agent);
-  ParseFormation(top.Sub("formation"), s.navigation.formation, s.navigation.repulsion);
+  ParseFormation(top.Sub("formation"), s.navigation.formation, s.navigation.repulsion,
+                 s.navigation.centre_escape);
   ParseAvoidance(top.Sub("avoidance"), s.navigation.avoidance);
   ParseCentre(top.Sub("centre"), s);
   ParseObstacles(top, s);

@@ -3,7 +3,8 @@
 // give every agent the same state, bit for bit: every field of AgentState
 // and CentreState, on random teams and on the navigation layer of every
 // shipped scenario, on every instruction set this CPU runs, with the exact
-// sums and with the far-field option.
+// sums and with the far-field option, with and without the centre-escape
+// remedy.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "formation/navigation.hpp"
@@ -79,6 +81,7 @@ struct Comparison {
   long long compared = 0;  ///< agent-samples compared, over all instruction sets
   long long moved = 0;     ///< agent-samples in which the agent moved
   long long in_zone = 0;   ///< agent-samples spent inside an obstacle's zone
+  long long escaping = 0;  ///< agent-samples started inside the centre-escape radius (option on)
 };
 Comparison CompareSteppers(NavigationModel model, std::vector<Member> members,
                            const std::vector<size_t>& stepped, int samples) {
@@ -95,6 +98,14 @@ Comparison CompareSteppers(NavigationModel model, std::vector<Member> members,
     const std::vector<PeerState> exchange = publish(members);
     for (size_t i : stepped) {
       const Vec2 before = members[i].agent.p_m;
+      if (model.centre_escape.gain > 0.0) {
+        const double r_star = EquilibriumRadius(model.formation, model.agent.charge_C,
+                                                static_cast<int>(exchange.size()));
+        if ((before - members[i].centre.p_m).norm() <
+            model.centre_escape.radius_fraction * r_star) {
+          ++c.escaping;
+        }
+      }
       StepNavigation(model, members[i].robot_id, exchange, members[i].agent, members[i].centre);
       // A diverging run would compare NaNs, whose sign bits the instruction
       // sets need not agree on: the cases must stay finite.
@@ -225,15 +236,27 @@ std::vector<Member> RandomTeam(std::mt19937_64& rng, int n, const NavigationMode
   return team;
 }
 
-class RandomTeams : public ::testing::TestWithParam<double> {};
+/// far_field_m, centre-escape gain (0 = off).
+using Variant = std::pair<double, double>;
+class RandomTeams : public ::testing::TestWithParam<Variant> {};
 
 TEST_P(RandomTeams, TeamStepperGivesThePlainStepsBits) {
-  std::mt19937_64 rng(20261216u + static_cast<unsigned>(GetParam() * 10));
+  const auto [far_field_m, escape_gain] = GetParam();
+  std::mt19937_64 rng(20261216u + static_cast<unsigned>(far_field_m * 10) +
+                      static_cast<unsigned>(escape_gain * 100));
   Comparison total;
   for (int trial = 0; trial < 24; ++trial) {
     const int n = 1 + static_cast<int>(rng() % 40);  // one lane group or several, partial ones
-    const NavigationModel model = RandomModel(rng, n, GetParam());
-    const std::vector<Member> team = RandomTeam(rng, n, model);
+    NavigationModel model = RandomModel(rng, n, far_field_m);
+    std::vector<Member> team = RandomTeam(rng, n, model);
+    if (escape_gain > 0.0) {
+      // The remedy on: the team starts near alpha, inside radius_fraction
+      // r*; sometimes one agent exactly at its centre copy (the push's fixed
+      // direction).
+      model.centre_escape.gain = escape_gain * (0.5 + (rng() % 100) / 100.0);
+      model.centre_escape.radius_fraction = 0.5 + 0.5 * (rng() % 100) / 100.0;
+      if (trial % 2 == 0) team.back().agent.p_m = team.back().centre.p_m;
+    }
     std::vector<size_t> stepped;
     for (size_t i = 0; i < team.size(); ++i) {
       // Mostly every agent; sometimes a subset (peers stepped elsewhere).
@@ -244,15 +267,24 @@ TEST_P(RandomTeams, TeamStepperGivesThePlainStepsBits) {
     total.compared += c.compared;
     total.moved += c.moved;
     total.in_zone += c.in_zone;
+    total.escaping += c.escaping;
   }
-  // The comparisons were of moving agents, some inside an obstacle's zone.
+  // The comparisons were of moving agents, some inside an obstacle's zone
+  // and, with the remedy on, at least one in twenty of them pushed by it.
   EXPECT_GT(total.compared, 0);
-  EXPECT_GT(total.moved, total.compared / static_cast<long long>(AvailableSets().size()) / 2);
+  const long long per_set = total.compared / static_cast<long long>(AvailableSets().size());
+  EXPECT_GT(total.moved, per_set / 2);
   EXPECT_GT(total.in_zone, 0);
+  if (escape_gain > 0.0) EXPECT_GT(total.escaping, per_set / 20);  // not a vacuous pass
 }
 
-INSTANTIATE_TEST_SUITE_P(ExactAndFarField, RandomTeams, ::testing::Values(0.0, 1.5),
-                         [](const auto& info) { return info.param > 0 ? "FarField" : "Exact"; });
+INSTANTIATE_TEST_SUITE_P(ExactFarFieldAndCentreEscape, RandomTeams,
+                         ::testing::Values(Variant{0.0, 0.0}, Variant{1.5, 0.0}, Variant{0.0, 1.0},
+                                           Variant{1.5, 1.0}),
+                         [](const auto& info) {
+                           return std::string(info.param.first > 0 ? "FarField" : "Exact") +
+                                  (info.param.second > 0 ? "CentreEscape" : "");
+                         });
 
 TEST(ShippedScenarios, TeamStepperGivesThePlainStepsBits) {
   // The navigation layer of every shipped scenario (navigation, tracking and

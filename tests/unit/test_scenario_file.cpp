@@ -137,10 +137,30 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"non_scalar_key",
                               Edit("{alpha_m: 1.0}", "{alpha_m: 1.0, {a: b}: 1}"),
                               {":3:", "formation.?", "plain name"}},
+                      BadCase{"centre_escape_gain_negative",
+                              Edit("{alpha_m: 1.0}", "{alpha_m: 1.0, centre_escape_gain: -1}"),
+                              {":3:", "formation.centre_escape_gain", "out of range"}},
+                      BadCase{"centre_escape_radius_zero",
+                              Edit("{alpha_m: 1.0}", "{alpha_m: 1.0, centre_escape_radius: 0}"),
+                              {":3:", "formation.centre_escape_radius", "out of range"}},
+                      BadCase{"centre_escape_radius_beyond_r_star",
+                              Edit("{alpha_m: 1.0}", "{alpha_m: 1.0, centre_escape_radius: 1.5}"),
+                              {":3:", "formation.centre_escape_radius", "out of range"}},
                       BadCase{"default_waypoint_period_below_one_sample",
                               Edit("duration_s: 2.0", "duration_s: 2.0\nsample_time_s: 0.5"),
                               {"schedule.waypoint_period_s", "shorter than one sample"}}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
+
+TEST(ScenarioFile, CentreEscapeIsOffByDefaultAndParsed) {
+  const Scenario off = ParseScenario(kValid, "ok.yaml");
+  EXPECT_EQ(off.navigation.centre_escape.gain, 0.0);
+  EXPECT_EQ(off.navigation.centre_escape.radius_fraction, 0.8);
+  const Scenario on = ParseScenario(
+      Edit("{alpha_m: 1.0}", "{alpha_m: 1.0, centre_escape_gain: 2, centre_escape_radius: 0.6}"),
+      "ok.yaml");
+  EXPECT_EQ(on.navigation.centre_escape.gain, 2.0);
+  EXPECT_EQ(on.navigation.centre_escape.radius_fraction, 0.6);
+}
 
 TEST(ScenarioFile, LargestRobotIdIsAcceptedByLoaderAndReceivers) {
   // The loader's bound is the one the receivers check (kMaxRobotId).

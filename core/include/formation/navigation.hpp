@@ -101,10 +101,22 @@ struct RepulsionEvaluation {
   InstructionSet instruction_set = InstructionSet::kScalar;
 };
 
+/// Remedy for the centre-trapped end state (docs/model.md#remedy-centre-escape),
+/// NOT the paper and off by default: an agent closer to the centre than
+/// `radius_fraction` r*(N) is pushed away from it with a force that falls
+/// linearly from `gain` k_sk r* (r*^2 - alpha^2) at the centre (the size of
+/// each force on an agent of the polygon) to 0 at that radius, so the
+/// polygon of radius r* is untouched. N is the exchange's team size.
+struct CentreEscapeParams {
+  double gain = 0.0;             ///< push at the centre over the polygon's force scale [-]; 0 = off
+  double radius_fraction = 0.8;  ///< radius of the push over r*(N) [-], in (0, 1)
+};
+
 /// Everything the navigation layer of one robot needs; identical on every robot.
 struct NavigationModel {
   AgentParams agent;
   FormationParams formation;
+  CentreEscapeParams centre_escape;  ///< off unless a scenario asks for it
   AvoidanceParams avoidance;
   CentreLaw centre_law;
   std::vector<Obstacle> obstacles;  ///< at most kMaxObstacles
