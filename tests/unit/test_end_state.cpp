@@ -1,4 +1,4 @@
-// End states of a navigation team (docs/model.md, "End states"): the
+// End states of a navigation team (docs/model.md#end-states): the
 // regular N-gon of radius r*, the centre-trapped equilibrium (one agent at
 // the centre, N-1 on a regular ring) and the classifier that names them.
 // The expected radii follow from the force balance of Eqs. 2-3, evaluated

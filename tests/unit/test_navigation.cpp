@@ -329,6 +329,59 @@ TEST(Formation, RandomTeamsEndInANamedEquilibrium) {
   std::printf("\n");
 }
 
+TEST(CentreEscape, RandomTeamsEndAsPolygonsOfRadiusRStar) {
+  // The remedy (docs/model.md#remedy-centre-escape) vanishes beyond
+  // radius_fraction r* < r*, so the regular N-gon of radius r* is still an
+  // equilibrium; it must also be where random teams end. N = 3..9 (beyond,
+  // at small alpha, the polygon itself is unstable: docs/model.md#remedy-centre-escape),
+  // alpha log-uniform in 0.3..3, the remedy's default radius and gain 1.
+  // Each start is also run without the remedy, to see that the set holds
+  // teams that end centre-trapped there.
+  int trapped_without = 0, polygons_with = 0;
+  for (unsigned seed : {2024u, 7u, 4242u}) {
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> n_dist(3, 9);
+    std::uniform_real_distribution<double> log_alpha(std::log(0.3), std::log(3.0));
+    for (int trial = 0; trial < 10; ++trial) {
+      const int n = n_dist(rng);
+      const double alpha = std::exp(log_alpha(rng));
+      Scenario s = FixedCentreScenario(n, alpha, rng);
+      s.duration_s = 120.0;
+      SCOPED_TRACE("seed " + std::to_string(seed) + " trial " + std::to_string(trial) +
+                   ": N=" + std::to_string(n) + " alpha=" + std::to_string(alpha));
+      const FormationParams& f = s.navigation.formation;
+      for (bool remedy : {false, true}) {
+        s.navigation.centre_escape.gain = remedy ? 1.0 : 0.0;
+        TeamState end = MakeTeamState(s);
+        std::vector<TeamEvent> events;
+        EndState e;
+        for (long long until = 4000; until <= s.StepCount(); until += 1000) {
+          while (end.step < until) StepTeam(s, end, events);
+          e = ClassifyEndState(f, 1.0, end.exchange, end.members.front().centre.p_m, Vec2::Zero());
+          if (e.kind == EndStateKind::kPolygon) break;
+        }
+        if (!remedy) {
+          if (e.kind == EndStateKind::kCentreTrapped) ++trapped_without;
+          continue;
+        }
+        EXPECT_EQ(e.kind, EndStateKind::kPolygon) << EndStateName(e.kind);
+        if (e.kind != EndStateKind::kPolygon) continue;
+        ++polygons_with;
+        // Radius r* and regular gaps, by the independent oracle and the
+        // metrics, and no force left (the remedy is zero at r*).
+        ExpectRegularPolygon(s, end, 1e-3, 1e-2);
+        const Vec2 c = end.members.front().centre.p_m;
+        EXPECT_LT(MaxFormationForce(s, end.exchange, c), 1e-3 * f.k_sk * alpha * alpha * alpha);
+      }
+    }
+  }
+  std::printf(
+      "[ centre escape ] 30 random teams: %d centre-trapped without the remedy, %d "
+      "polygons with it\n",
+      trapped_without, polygons_with);
+  EXPECT_GT(trapped_without, 0) << "no start of the set is trapped without the remedy";
+}
+
 TEST(Formation, CentreCopiesAreBitIdenticalAcrossRobots) {
   // Decentralised: every robot integrates its own copy of the centre from
   // the shared exchange only, so all copies agree to the last bit.

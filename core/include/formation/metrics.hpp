@@ -77,7 +77,7 @@ class RunMetrics {
 };
 
 /// What a navigation team has settled into at the end of a run
-/// (docs/model.md, "End states"). Eqs. 2-3 have more than one stable
+/// (docs/model.md#end-states). Eqs. 2-3 have more than one stable
 /// equilibrium: besides the regular N-gon of radius r*, a team can end with
 /// one agent held at the centre (attraction and the ring's repulsion both
 /// vanish there) and the N-1 others on a regular ring around it.
