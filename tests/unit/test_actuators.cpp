@@ -302,7 +302,7 @@ nlohmann::json RunAndReadMetrics(const Scenario& s, const std::string& scenario_
   {
     io::RunRecorder recorder(s, scenario_path, out);
     const OnboardModel onboard = s.Onboard();
-    const ScheduleSteps schedule = ToSteps(s.schedule, dt);
+    const ScheduleSteps schedule = ToSteps(s.schedule, s.navigation.sample_time_s);
     RobotTeamState state = MakeRobotTeamState(s);
     std::vector<TeamEvent> events;
     std::vector<MemberSample> samples;
