@@ -1,6 +1,6 @@
 // formation_dds_floor: the DDS part of a lockstep step and nothing else,
 // with the project's topics, message types and QoS profiles
-// (transport/include/formation_transport/qos.hpp):
+// (transport/protocol/include/formation_transport/qos.hpp):
 //   world  -> WorldTick{k, N poses}
 //   robot i: takes tick k, waits for every peer's RobotOutput k-1 (as
 //            robot_node does), publishes RobotOutput k

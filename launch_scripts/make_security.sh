@@ -105,8 +105,8 @@ for n in "${nodes[@]}"; do
   [ -n "$(role_of "$n")" ] || die "unknown role for node '$n' (world, planner, robot_<N>, observer*, tool*)"
 done
 
-# Topics each role publishes / subscribes (the node sources: world_node.cpp,
-# planner_node.cpp, robot_node.cpp, and the Barrier every node runs).
+# Topics each role publishes / subscribes (the node sources: world_node/world.cpp,
+# planner_node/planner_node.cpp, robot_node/robot.cpp, and the Barrier every node runs).
 publishes() {
   case "$1" in
     world) echo "world_tick obstacles ready" ;;

@@ -2,7 +2,7 @@
 <!--
   Cyclone DDS configuration for runs where every process is on this host.
   Same content as formation::transport::LoopbackConfigXml(101)
-  (transport/src/config.cpp): keep the two in sync.
+  (transport/dds/src/config.cpp): keep the two in sync.
 
   Use: export CYCLONEDDS_URI=file://$PWD/transport/config/loopback.xml
   (nodes set the built-in equivalent themselves when CYCLONEDDS_URI is unset).
