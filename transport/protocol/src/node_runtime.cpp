@@ -64,6 +64,13 @@ void ConfigureTransport(const NodeOptions& options, int n_robots) {
   }
 }
 
+bool ShutdownSignals::Requested() const {
+  if (requested_.load()) return true;
+  sigset_t pending;
+  if (sigpending(&pending) != 0) return false;
+  return sigismember(&pending, SIGINT) == 1 || sigismember(&pending, SIGTERM) == 1;
+}
+
 ShutdownSignals::ShutdownSignals() {
   sigset_t set;
   sigemptyset(&set);

@@ -145,7 +145,11 @@ class ShutdownSignals {
   void Watch(GuardCondition& guard);
   /// Forgets the guard condition (call before it is destroyed).
   void Unwatch();
-  bool Requested() const { return requested_.load(); }
+  /// A SIGINT/SIGTERM has arrived: taken by the watcher thread, or still
+  /// pending for the process (sent but the watcher has not run yet, e.g. a
+  /// process continued after SIGSTOP with SIGTERM waiting: its other threads
+  /// may run first and must see it too).
+  bool Requested() const;
   int Signal() const { return signal_.load(); }
 
  private:
