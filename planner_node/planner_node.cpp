@@ -105,6 +105,10 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
       how = "its obstacle writer is gone";
       break;
     }
+    if (barrier.Departed("world")) {  // a run that came and went between two polls
+      how = "its ready announcement was withdrawn";
+      break;
+    }
     world_announced = world_announced || announced_now;
     if (!world_announced && Clock::now() > give_up) {
       throw std::runtime_error("no world_node announced itself within " +

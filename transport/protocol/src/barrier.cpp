@@ -95,6 +95,7 @@ void Barrier::Poll() {
         return;
       }
       ready_.erase(node);  // disposed by its owner, or its writer is gone
+      departed_.insert(node);
       return;
     }
     if (!info.valid_data) return;

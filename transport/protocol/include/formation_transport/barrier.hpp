@@ -81,6 +81,12 @@ class Barrier {
   const std::map<std::string, ReadyInfo>& Ready() const noexcept { return ready_; }
   // Takes pending announcements without waiting.
   void Poll();
+  /// Whether `node`'s announcement has been withdrawn or its writer has gone
+  /// since this process started (not by another participant than its
+  /// owner). Seen even when the announcement itself was never read: a run
+  /// short enough to come and go between two polls leaves only the
+  /// withdrawal in the reader (keep last 1 per node).
+  bool Departed(const std::string& node) const { return departed_.count(node) > 0; }
 
   const std::string& Node() const noexcept { return node_; }
 
@@ -111,6 +117,7 @@ class Barrier {
   GuardCondition interrupt_;
   WaitSet waitset_;
   std::map<std::string, ReadyInfo> ready_;
+  std::set<std::string> departed_;  ///< names whose announcement was withdrawn (Departed)
   // Bindings outlive a dispose: a name, once bound, stays with its
   // participant (a restarted robot is a new participant and is refused).
   std::map<std::string, ParticipantKey> owners_;
