@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# MCAP recordings against a real lockstep run (run_scenario.sh --pace 10,
+# MCAP recordings against a real lockstep run (run_scenario.sh --pace 4,
 # Fig. 4, 4 robots, 20 s of sim time) and an independent MCAP reader (@mcap/core,
 # read_mcap.mjs):
 #   - `record --format mcap` and a JSON-lines `record`, both live, both
@@ -39,10 +39,11 @@ mcap_pid=$BG
 bg "$WORK/rec_jsonl.log" "$SPY" record "$WORK/rec" --domain "$domain" --until-done
 jsonl_pid=$BG
 sleep 0.3  # both recorders are on the domain before the run (they record from tick 0)
-# --pace 10 (2 s instead of ~0.7 s): the recorders are ordinary readers that
-# the world does not wait for; on a loaded 2-core machine an unpaced run can
-# outrun them (a lost tick makes the rebuild fail). The output is the same.
-"$RUN_SCENARIO" "$scenario" --out "$WORK/run" --no-plots --domain "$domain" --pace 10 >"$WORK/run.out" 2>&1 ||
+# --pace 4 (5 s instead of ~0.7 s): the recorders are ordinary readers that
+# the world does not wait for; on a loaded 2-core machine a fast run can
+# outrun them (at --pace 10 one recorder once missed 24 of 8000 outputs in
+# CI; a lost sample makes the rebuild fail). The output is the same.
+"$RUN_SCENARIO" "$scenario" --out "$WORK/run" --no-plots --domain "$domain" --pace 4 >"$WORK/run.out" 2>&1 ||
   { tail -20 "$WORK/run.out" >&2; fail "run_scenario.sh exited $?"; }
 run_complete "$WORK/run"
 
