@@ -44,6 +44,21 @@ OnboardState MakeOnboardState(const RobotState& pose, const CentreState& centre)
 namespace {
 /// Below this reference speed the heading is held, not taken from the path [m/s].
 constexpr double kMinHeadingSpeed_mps = 0.05;
+
+/// The reference's turn rate c / n (and its derivative) from the path's
+/// cross term c = x' y'' - y' x'' and n = |p'|^2, with their derivatives dc,
+/// dn; clamped at the robot's limit, where the derivative is dropped.
+void SetTurnRate(double c, double dc, double n, double dn, double max_turn_rate_radps,
+                 Reference& ref) {
+  const double rate = c / n;
+  if (std::abs(rate) > max_turn_rate_radps) {
+    ref.thetad_radps = std::copysign(max_turn_rate_radps, rate);
+    ref.thetadd_radps2 = 0.0;
+  } else {
+    ref.thetad_radps = rate;
+    ref.thetadd_radps2 = (dc * n - c * dn) / (n * n);
+  }
+}
 }  // namespace
 
 Reference WaypointReference(const OnboardState& state, double period_s, double tau_s,
@@ -94,14 +109,7 @@ Reference WaypointReference(const OnboardState& state, double period_s, double t
     // The robot cannot turn faster than its limit, so neither does the
     // reference: where the path's turn rate exceeds it (a crawl through a
     // bend), the rate is clamped and its derivative dropped.
-    const double rate = c / n;
-    if (std::abs(rate) > max_turn_rate_radps) {
-      ref.thetad_radps = std::copysign(max_turn_rate_radps, rate);
-      ref.thetadd_radps2 = 0.0;
-    } else {
-      ref.thetad_radps = rate;
-      ref.thetadd_radps2 = (dc * n - c * dn) / (n * n);
-    }
+    SetTurnRate(c, dc, n, dn, max_turn_rate_radps, ref);
   }
   ref.stationary = false;
   return ref;
@@ -199,14 +207,7 @@ Reference PathReference(const Vec2& p, const Vec2& dp, const Vec2& ddp, const Ve
       delta = WrapToPi(delta + std::numbers::pi);
     }
     ref.theta_rad = fallback_heading_rad + delta;
-    const double rate = c / n;
-    if (std::abs(rate) > max_turn_rate_radps) {
-      ref.thetad_radps = std::copysign(max_turn_rate_radps, rate);
-      ref.thetadd_radps2 = 0.0;
-    } else {
-      ref.thetad_radps = rate;
-      ref.thetadd_radps2 = (dc * n - c * dn) / (n * n);
-    }
+    SetTurnRate(c, dc, n, dn, max_turn_rate_radps, ref);
   }
   ref.stationary = false;
   return ref;
