@@ -5,39 +5,13 @@
 #include <filesystem>
 
 #include "formation_io/scenario_file.hpp"
+#include "scenario_text.hpp"
 #include "test_support.hpp"
 
 namespace formation::io {
 namespace {
 
-const char* kValid = R"(name: t
-duration_s: 2.0
-formation: {alpha_m: 1.0}
-centre:
-  position_m: [0, 0]
-obstacles:
-  - {id: 1, shape: circle, centre_m: [5, 5], radius_m: 1.0, influence_m: 1.0}
-robots:
-  - {id: 1, position_m: [0, 2]}
-  - {id: 2, position_m: [1, 2]}
-)";
-
-std::string ErrorOf(const std::string& text) {
-  try {
-    ParseScenario(text, "bad.yaml");
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-/// Replaces the first occurrence of `from` in the valid scenario.
-std::string Edit(const std::string& from, const std::string& to) {
-  std::string s = kValid;
-  const size_t at = s.find(from);
-  EXPECT_NE(at, std::string::npos) << from;
-  return s.replace(at, from.size(), to);
-}
+using namespace scenario_text;
 
 TEST(ScenarioFile, ValidTextLoadsWithDefaults) {
   const Scenario s = ParseScenario(kValid, "ok.yaml");
