@@ -16,15 +16,19 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 strict=OFF
 [ "${FORMATION_REQUIRE_ALL:-0}" = 1 ] && strict=ON
+phase_start=$SECONDS
 "$root/launch_scripts/build.sh" -DFORMATION_BUILD_TESTS=ON -DFORMATION_BUILD_BENCH=ON \
   -DFORMATION_BUILD_FUZZ=ON -DFORMATION_REQUIRE_ALL=$strict
+echo "run_tests: installed and built in $((SECONDS - phase_start)) s"
 build_dir=${BUILD_DIR:-$root/build}
 cd "$build_dir"
 junit=$build_dir/Testing/junit.xml
 rm -f "$junit"
 rc=0
+ctest_start=$SECONDS
 FORMATION_REQUIRE_ALL=${FORMATION_REQUIRE_ALL:-0} \
   ctest --output-on-failure --timeout 600 -j"$(nproc)" --output-junit "$junit" "$@" || rc=$?
+echo "run_tests: ctest ran for $((SECONDS - ctest_start)) s"
 summary_args=()
 [ "$strict" = ON ] && summary_args+=(--strict)
 src=$root/tests

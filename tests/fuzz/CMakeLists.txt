@@ -52,4 +52,8 @@ endforeach()
 # (about 25 s in all). ctest -E fuzz_libfuzzer leaves it out.
 add_test(NAME fuzz_libfuzzer
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzers.sh ${CMAKE_BINARY_DIR}/fuzz-clang)
-set_tests_properties(fuzz_libfuzzer PROPERTIES LABELS "fuzz" SKIP_RETURN_CODE 77 TIMEOUT 900)
+# COST (here and at the other long tests: typical seconds on two cores) makes
+# ctest start the long tests first even on a fresh clone, which has no timing
+# history: started last, this one (a whole instrumented build there) was the
+# tail of the run.
+set_tests_properties(fuzz_libfuzzer PROPERTIES LABELS "fuzz" SKIP_RETURN_CODE 77 TIMEOUT 900 COST 300)

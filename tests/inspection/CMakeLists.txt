@@ -33,7 +33,7 @@ endfunction()
 
 # Exit 77 (tests/prerequisites.sh): a skip, a failure in CI.
 formation_spy_test(cli 60 test_spy_cli.sh SKIP_RETURN_CODE 77)
-formation_spy_test(lockstep 120 test_spy_lockstep.sh)
+formation_spy_test(lockstep 120 test_spy_lockstep.sh COST 23)  # COST: start long tests first
 formation_spy_test(realtime 90 test_spy_realtime.sh)
 # Network namespaces (root / CAP_NET_ADMIN): skipped with exit 77 elsewhere
 # (a failure with FORMATION_REQUIRE_ALL=1, tests/prerequisites.sh).

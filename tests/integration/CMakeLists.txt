@@ -33,6 +33,7 @@ formation_integration_test(scheduled_malfunction 90 test_scheduled_malfunction.s
 # 3. kill -9 of a robot, at three times of the run (simulated seconds).
 foreach(t 2 8 15)
   formation_integration_test(kill_robot.at_${t}s 120 test_kill_robot.sh ${t})
+  set_tests_properties(integration.kill_robot.at_${t}s PROPERTIES COST 14)  # typical seconds: start long tests first
 endforeach()
 # 4. kill -9 of the planner.
 formation_integration_test(kill_planner 120 test_kill_planner.sh)

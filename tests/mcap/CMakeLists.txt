@@ -25,4 +25,5 @@ set_tests_properties(mcap.recording PROPERTIES
   TIMEOUT 180
   LABELS mcap
   RESOURCE_LOCK formation_integration
+  COST 12  # typical seconds: ctest starts long tests first
   ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")

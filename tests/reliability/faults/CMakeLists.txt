@@ -36,11 +36,15 @@ formation_fault_test(restart_robot.now_at_4s 60 faults test_restart_robot.sh now
 formation_fault_test(restart_robot.after_at_10s 60 faults test_restart_robot.sh after 10)
 # 3. The planner killed and restarted.
 formation_fault_test(restart_planner 60 faults test_restart_planner.sh)
+set_tests_properties(faults.restart_planner PROPERTIES COST 12)  # typical seconds
 # 4. Packet loss and delay between network namespaces (10 %, 5 ms; then
 #    with +-3 ms jitter, which reorders packets).
 formation_fault_test(netem.lockstep 90 faults test_netem.sh lockstep)
 formation_fault_test(netem.lockstep_reorder 90 faults test_netem.sh lockstep 10 5 3)
 formation_fault_test(netem.realtime 60 faults test_netem.sh realtime)
+# Typical seconds: ctest starts long tests first.
+set_tests_properties(faults.netem.lockstep PROPERTIES COST 16)
+set_tests_properties(faults.netem.lockstep_reorder PROPERTIES COST 22)
 # 5. What a crash of the world leaves.
 foreach(mode kill over term)
   formation_fault_test(crash_record.${mode} 60 faults test_crash_record.sh ${mode})

@@ -31,3 +31,4 @@ foreach(mode rogue flood)
     RESOURCE_LOCK formation_integration
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};ROGUE=$<TARGET_FILE:rogue_publisher>")
 endforeach()
+set_tests_properties(hostile.flood PROPERTIES COST 28)  # start long tests first
