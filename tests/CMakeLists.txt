@@ -1,6 +1,11 @@
 # Unit tests of the core and the I/O layer (GoogleTest), one binary.
 file(GLOB FORMATION_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(formation_unit_tests ${FORMATION_UNIT_TESTS})
+# Compiled in batches of files (unity build): the gtest and Eigen headers are
+# parsed once per batch, not once per file. Helpers of a test file live in its
+# anonymous namespace, which a batch shares: shared ones go to test_support.hpp.
+set_target_properties(formation_unit_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH
+                      UNITY_BUILD_BATCH_SIZE 5)
 target_link_libraries(formation_unit_tests PRIVATE formation_io formation_core formation_worker_pool GTest::gtest_main)
 target_compile_definitions(formation_unit_tests PRIVATE
   FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

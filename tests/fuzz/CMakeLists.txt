@@ -17,8 +17,11 @@ add_library(formation_fuzz_support STATIC fuzz_support.cpp)
 target_include_directories(formation_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_fuzz_support PUBLIC formation_transport formation_io formation_core)
 
+# The corpus runner, compiled once for every target.
+add_library(formation_fuzz_regress_main OBJECT regress_main.cpp)
+target_link_libraries(formation_fuzz_regress_main PRIVATE formation_fuzz_support)
 foreach(t IN LISTS FORMATION_FUZZ_TARGETS)
-  add_executable(fuzz_${t}_regress fuzz_${t}.cpp regress_main.cpp)
+  add_executable(fuzz_${t}_regress fuzz_${t}.cpp $<TARGET_OBJECTS:formation_fuzz_regress_main>)
   target_link_libraries(fuzz_${t}_regress PRIVATE formation_fuzz_support)
   set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
   if(t STREQUAL "scenario")

@@ -13,6 +13,10 @@ add_executable(formation_transport_tests
   lifecycle_test.cpp
   roundtrip_test.cpp
   waitset_test.cpp)
+# Compiled in batches of files (unity build): the gtest, Eigen and Cyclone
+# headers are parsed once per batch, not once per file.
+set_target_properties(formation_transport_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH
+                      UNITY_BUILD_BATCH_SIZE 6)
 target_link_libraries(formation_transport_tests PRIVATE formation_transport GTest::gtest)
 target_compile_definitions(formation_transport_tests PRIVATE
   FORMATION_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/transport/config/loopback.xml")

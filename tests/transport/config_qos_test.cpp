@@ -13,9 +13,7 @@ namespace {
 using namespace std::chrono_literals;
 using testing::TestDomain;
 
-bool Contains(const std::string& haystack, const std::string& needle) {
-  return haystack.find(needle) != std::string::npos;
-}
+using testing::Contains;
 
 // Sets an environment variable for the scope and restores the old value.
 class ScopedEnv {

@@ -10,9 +10,7 @@ namespace {
 
 using testing::TestDomain;
 
-bool Contains(const std::string& haystack, const std::string& needle) {
-  return haystack.find(needle) != std::string::npos;
-}
+using testing::Contains;
 
 TEST(DdsError, InvalidTopicNameMessageHasRetcodeText) {
   Participant p(TestDomain());

@@ -16,7 +16,7 @@ using namespace std::chrono_literals;
 using testing::TakeWithin;
 using testing::TestDomain;
 
-constexpr Duration kTimeout = 2s;
+using testing::kTimeout;
 
 struct Seen {
   int32_t robot_id;

@@ -17,7 +17,7 @@ using testing::Pattern;
 using testing::TakeWithin;
 using testing::TestDomain;
 
-constexpr Duration kTimeout = 2s;
+using testing::kTimeout;
 
 class RoundTrip : public ::testing::Test {
  protected:

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <string>
 
 #include "formation_transport/transport.hpp"
 
@@ -16,6 +17,14 @@ namespace formation::transport::testing {
 // The private domain id of this test process: FORMATION_TEST_DDS_DOMAIN if
 // set, else 100 + pid % 100 (so parallel runs do not see each other).
 dds_domainid_t TestDomain();
+
+// How long a test waits for a sample it expects.
+inline constexpr Duration kTimeout = std::chrono::seconds(2);
+
+// `haystack` contains `needle`.
+inline bool Contains(const std::string& haystack, const std::string& needle) {
+  return haystack.find(needle) != std::string::npos;
+}
 
 // Bit-for-bit equality of two doubles (NaN payloads and -0.0 included).
 inline bool BitEq(double a, double b) {

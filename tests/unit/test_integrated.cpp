@@ -171,7 +171,9 @@ TEST(Integrated, PaperScenarioMeetsItsBoundsEndToEnd) {
   // batches only (the reference stands still for the last 2 s); with the
   // continuous join the reference never stops, and test_actuators.cpp
   // checks that pipeline's join instead.
-  if (s.schedule.join == BatchJoin::kPaper) EXPECT_LE(run.worst_batch_end_excess_m, 0.0);
+  if (s.schedule.join == BatchJoin::kPaper) {
+    EXPECT_LE(run.worst_batch_end_excess_m, 0.0);
+  }
   // The real robots never enter the obstacle and respect their limits.
   EXPECT_GT(run.min_robot_clearance_m, 0.0);
   EXPECT_LE(run.max_speed_mps, s.robot.max_speed_mps + 1e-12);

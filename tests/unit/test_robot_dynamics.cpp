@@ -6,11 +6,12 @@
 #include <numbers>
 
 #include "formation/robot_dynamics.hpp"
+#include "test_support.hpp"
 
 namespace formation {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using test::kPi;
 
 TEST(RobotDynamics, InertiaMatrixMatchesEquationsOfMotion) {
   const RobotParams p;

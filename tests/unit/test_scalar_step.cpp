@@ -275,7 +275,9 @@ TEST_P(RandomTeams, TeamStepperGivesThePlainStepsBits) {
   const long long per_set = total.compared / static_cast<long long>(AvailableSets().size());
   EXPECT_GT(total.moved, per_set / 2);
   EXPECT_GT(total.in_zone, 0);
-  if (escape_gain > 0.0) EXPECT_GT(total.escaping, per_set / 20);  // not a vacuous pass
+  if (escape_gain > 0.0) {
+    EXPECT_GT(total.escaping, per_set / 20);  // not a vacuous pass
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(ExactFarFieldAndCentreEscape, RandomTeams,

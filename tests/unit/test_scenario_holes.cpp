@@ -38,12 +38,7 @@ std::string Join(const std::vector<std::string>& lines) {
   return out;
 }
 
-std::string ReadFile(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::ReadFile;
 
 // ------------------------------------------------------------ duplicate keys
 

@@ -12,11 +12,12 @@
 
 #include "formation/robot_dynamics.hpp"
 #include "formation/tracking.hpp"
+#include "test_support.hpp"
 
 namespace formation {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using test::kPi;
 
 double Sgn(double x) {
   return static_cast<double>((x > 0.0) - (x < 0.0));

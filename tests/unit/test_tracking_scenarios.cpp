@@ -19,7 +19,7 @@
 namespace formation {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using test::kPi;
 /// The paper's saturation limits on |v| [m/s] and |omega| [rad/s].
 constexpr double kPaperVelocityLimit = 4.5;
 

@@ -11,18 +11,14 @@
 #include <sstream>
 
 #include "formation_io/trajectory_writer.hpp"
+#include "test_support.hpp"
 
 namespace formation::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using test::ReadFile;
 
 TrajectoryRow Row(long long k) {
   TrajectoryRow r;
