@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "floor.h"
+#include "formation_io/command_line.hpp"
 #include "formation_transport/transport.hpp"
 
 namespace formation::transport {
@@ -606,7 +607,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-peers", no_peers, "the same as --exchange star");
   app.add_flag("--listeners,!--waitsets", o.listeners,
                "handle samples in data-available listeners (default: waitsets, as the nodes)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (no_peers) o.exchange = "star";
   o.no_peers = o.exchange != "direct";
   // 1 world + N robots; MaxAutoParticipantIndex = this - 1 (103 for N = 96).

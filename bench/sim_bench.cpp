@@ -20,6 +20,7 @@
 
 #include "formation/navigation.hpp"
 #include "formation/team.hpp"
+#include "formation_io/command_line.hpp"
 #include "formation_io/scenario_file.hpp"
 
 namespace {
@@ -83,7 +84,7 @@ int main(int argc, char** argv) {
                  "instruction set of the lane sums: best, avx512, avx2, sse2, scalar");
   app.add_option("--write-scenario", write_scenario,
                  "write the scenario of the (single) team size to this file and exit");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
   const std::optional<InstructionSet> isa = ParseInstructionSet(isa_name);
   if (!isa) {
     std::fprintf(stderr, "instruction set %s not available\n", isa_name.c_str());

@@ -8,6 +8,7 @@
 
 #include <chrono>
 
+#include "formation_io/command_line.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "formation_nodes/admission.hpp"
 #include "formation_transport/convert.hpp"
@@ -135,7 +136,7 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   tp::AddNodeOptions(app, options.node);
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
   tp::SetUpLogging("planner", options.node.log_level);
   return tp::RunWithExitCodes<io::ScenarioError>([&] {
     const Scenario scenario = io::LoadScenario(options.scenario_path);

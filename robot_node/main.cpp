@@ -5,6 +5,7 @@
 // and the mission from the planner. Per tick it runs the same step function
 // as the single-process simulator and publishes its output. The protocol is
 // in robot.cpp, its logic in nodes/ (RobotExchange, RobotSoftware).
+#include "formation_io/command_line.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "robot.hpp"
 
@@ -23,7 +24,7 @@ int main(int argc, char** argv) {
   app.add_option("--id", options.robot_id, "robot id in the scenario")->required();
   app.add_flag("--realtime", options.realtime, "real-time clock mode: use the latest peer states");
   tp::AddNodeOptions(app, options.node);
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
   tp::SetUpLogging("robot_" + std::to_string(options.robot_id), options.node.log_level);
   return tp::RunWithExitCodes<io::ScenarioError>([&] {
     const Scenario scenario = io::LoadScenario(options.scenario_path);

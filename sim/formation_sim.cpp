@@ -10,6 +10,7 @@
 #include <string>
 
 #include "formation/team.hpp"
+#include "formation_io/command_line.hpp"
 #include "formation_io/run_recorder.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "worker_pool.hpp"
@@ -161,7 +162,7 @@ int main(int argc, char** argv) {
         if (formation::ParseInstructionSet(name)) return "";
         return "not an instruction set this CPU runs (best, avx512, avx2, sse2, scalar): " + name;
       });
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
   try {
     return Run(options);
   } catch (const formation::io::ScenarioError& e) {

@@ -37,6 +37,7 @@
 
 #include "formation/metrics.hpp"
 #include "formation/team.hpp"
+#include "formation_io/command_line.hpp"
 #include "formation_io/printable.hpp"
 #include "formation_io/scenario_file.hpp"
 
@@ -410,11 +411,8 @@ int Merge(int argc, char** argv) {
   app.add_option("out", out_dir, "output directory of the merged sweep")->required();
   app.add_option("shards", dirs, "the shards' output directories")->required();
   app.add_flag("--no-plot", no_plot, "skip the heat map");
-  try {
-    app.parse(argc - 1, argv + 1);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc - 1, argv + 1))
+    return *exit_code;
 
   nlohmann::json sweep;  // the common part of the manifests
   std::string first_dir, header;
@@ -576,7 +574,7 @@ int Sweep(int argc, char** argv) {
       app.add_option("--shard", shard_spec,
                      "K/N: run only the K-th of N parts (runs r with r mod N = K-1); join the\n"
                      "parts with formation_sweep merge");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   try {
     if (grid_specs.empty() == random_specs.empty()) {

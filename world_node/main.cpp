@@ -5,6 +5,7 @@
 // The protocol is in world.cpp, its logic in nodes/ (LockstepCollector).
 #include <cstdio>
 
+#include "formation_io/command_line.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "world.hpp"
 
@@ -40,7 +41,7 @@ int main(int argc, char** argv) {
          "lockstep: fail if a live robot does not answer within this many seconds (0: 20 leases)")
       ->check(CLI::NonNegativeNumber);
   tp::AddNodeOptions(app, options.node);
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
   tp::SetUpLogging("world", options.node.log_level);
   return tp::RunWithExitCodes<io::ScenarioError>([&] {
     const Scenario scenario = io::LoadScenario(options.scenario_path);

@@ -17,6 +17,31 @@ for p in "${programs[@]}"; do
   echo "ok: $(basename "$p") --help"
 done
 
+# A usage error is exit code 2 for every program (not CLI11's own codes).
+usage_error() {  # PROGRAM ARGS...: exit code 2, and stderr names the option
+  local p=$1 rc
+  shift
+  set +e
+  "$p" "$@" --no-such-option >"$tmp/err" 2>&1
+  rc=$?
+  set -e
+  [ $rc -eq 2 ] || { cat "$tmp/err"; fail "$(basename "$p") --no-such-option: exit code $rc, expected 2"; }
+  grep -q "no-such-option" "$tmp/err" || { cat "$tmp/err"; fail "$(basename "$p"): the usage error does not name the option"; }
+}
+scenario=$src/scenarios/fig2_n3_alpha1.yaml
+usage_error "$build/sim/formation_sim" "$scenario"
+usage_error "$build/world_node/world_node" "$scenario"
+usage_error "$build/robot_node/robot_node" "$scenario" --id 1
+usage_error "$build/planner_node/planner_node" "$scenario"
+usage_error "$build/sweep/formation_sweep" "$scenario"
+usage_error "$build/tools/formation_spy/formation_spy" list
+set +e
+"$build/world_node/world_node" "$src/scenarios/fig2_n3_alpha1.yaml" --pace 2 --realtime >"$tmp/err" 2>&1
+rc=$?
+set -e
+[ $rc -eq 2 ] || { cat "$tmp/err"; fail "world_node --pace with --realtime: exit code $rc, expected 2"; }
+echo "ok: usage errors exit 2 (unknown option; world_node --pace with --realtime)"
+
 # A scenario with an unknown key on line 3.
 cat >"$tmp/bad.yaml" <<'YAML'
 name: bad

@@ -125,6 +125,22 @@ TEST(SpyCodec, SequencesAndStrings) {
   EXPECT_EQ(rb.sample.pid, 4711);
 }
 
+TEST(SpyCodec, StringsThatAreNotUtf8AreEscapedNotFatal) {
+  // A stranger's Ready sample: a lone continuation byte, a truncated
+  // two-byte sequence and a control character in its node name.
+  formation_msgs_Ready r{};
+  std::strcpy(r.node, "robot\x80_\xc3");
+  std::strcpy(r.role, "tool\x1b[2J");
+  std::string text;
+  ASSERT_NO_THROW(text = ToJson(r).dump());  // nlohmann throws on invalid UTF-8
+  const Json back = Json::parse(text);
+  EXPECT_EQ(back["node"], "robot\\x80_\\xc3");
+  EXPECT_EQ(back["role"], "tool\\x1b[2J");
+  // Printable names pass unchanged.
+  std::strcpy(r.node, "robot_3");
+  EXPECT_EQ(ToJson(r)["node"], "robot_3");
+}
+
 TEST(SpyCodec, BadInputNamesTheField) {
   Owned<formation_msgs_RobotOutput> o;
   Json j = ToJson(formation_msgs_RobotOutput{});

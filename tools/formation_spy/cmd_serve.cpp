@@ -6,6 +6,8 @@
 // messages) and the server's I/O thread (clients). They meet only in
 // foxglove::Server::Publish, which replaces the latest message of an
 // instance and never waits for a client.
+#include <arpa/inet.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -37,7 +39,16 @@ void AddServeOptions(CLI::App& app, ServeOptions& o) {
       ->check(CLI::Range(0, 65535));
   app.add_option("--bind", o.bind,
                  "address to listen on (default 127.0.0.1: this host only; 0.0.0.0: every "
-                 "interface, for a browser on another machine)");
+                 "interface, for a browser on another machine)")
+      ->check(
+          [](const std::string& address) -> std::string {
+            in6_addr bytes{};  // large enough for either family
+            if (inet_pton(AF_INET, address.c_str(), &bytes) == 1 ||
+                inet_pton(AF_INET6, address.c_str(), &bytes) == 1)
+              return "";
+            return "not an IPv4 or IPv6 address: " + address;
+          },
+          "IP address");
   app.add_option("--scenario", o.scenario,
                  "the run's scenario file (optional): the agent charge q for r* (default 1 C) and "
                  "the robot ids outputs are accepted from")
@@ -231,7 +242,9 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
   } catch (const std::exception& e) {
     throw SpyError(kFailure, e.what());
   }
-  const std::string host = (o.bind == "0.0.0.0" || o.bind == "::") ? "127.0.0.1" : o.bind;
+  // The address a browser on this host opens (IPv6 literals in brackets).
+  std::string host = (o.bind == "0.0.0.0" || o.bind == "::") ? "127.0.0.1" : o.bind;
+  if (host.find(':') != std::string::npos) host = "[" + host + "]";
   if (!o.quiet) {
     std::fprintf(stderr,
                  "formation_spy serve: domain %d; open http://%s:%d/ (Foxglove/Lichtblick: "

@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "codec_fields.hpp"
+#include "formation_io/printable.hpp"
 
 namespace formation::spy {
 namespace {
@@ -21,7 +22,10 @@ Json Value(const V& v) {
   } else if constexpr (std::is_same_v<V, bool>) {
     return v;
   } else if constexpr (std::is_array_v<V>) {  // bounded string: char[N+1]
-    return std::string(v, strnlen(v, sizeof v));
+    // A sample's string is whatever its writer put there: bytes that are not
+    // printable UTF-8 are escaped (io::Printable), so JSON output never
+    // fails on them (and a recording of such a sample replays the escape).
+    return io::Printable(std::string_view(v, strnlen(v, sizeof v)));
   } else if constexpr (std::is_same_v<V, uint8_t> || std::is_same_v<V, uint16_t>) {
     return static_cast<unsigned>(v);
   } else {

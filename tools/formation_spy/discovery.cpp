@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 
+#include "formation_io/printable.hpp"
 #include "formation_transport/error.hpp"
 
 namespace formation::spy {
@@ -74,7 +75,10 @@ void Discovery::Poll() {
           for (uint32_t i = 0; i < n; ++i) {
             char* value = nullptr;
             if (dds_qget_prop(p.qos, names[i], &value)) {
-              pi.properties[names[i]] = value;
+              // Names and values are whatever a participant on the domain
+              // says: kept printable (escaped), so a stranger's bytes can
+              // neither garble the terminal nor break the JSON output.
+              pi.properties[io::Printable(names[i])] = io::Printable(value);
               dds_free(value);
             }
             dds_free(names[i]);
@@ -102,8 +106,8 @@ void Discovery::Poll() {
       ei.key = key;
       ei.participant_key = GuidString(e.participant_key);
       ei.writer = writer;
-      ei.topic = e.topic_name != nullptr ? e.topic_name : "";
-      ei.type = e.type_name != nullptr ? e.type_name : "";
+      ei.topic = io::Printable(e.topic_name != nullptr ? e.topic_name : "");
+      ei.type = io::Printable(e.type_name != nullptr ? e.type_name : "");
       ei.qos = tp::Qos();
       if (e.qos != nullptr) tp::Check(dds_copy_qos(ei.qos.get(), e.qos), "dds_copy_qos");
     };
