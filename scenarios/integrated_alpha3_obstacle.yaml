@@ -20,6 +20,10 @@ description: >
   starts from the robot's actual motion and never stops) on a quintic
   curve (schedule.curve: quintic: the turn rate is continuous at every
   waypoint);
+  the reference is governed (schedule.governor_torque_fraction: 0.8): a
+  virtual copy of the robot with 80 % of its wheel torque follows the curve
+  with the same tracker, restarting from the robot at every reset, and the
+  robot tracks its motion, which it can always follow with 20 % in reserve;
   a 2 s mode dwell and a 0.5 direction hysteresis in the tracker;
   a boundary layer (0.02, 0.012) at least p dt/(1 - q dt) wide, which
   removes the sampled sgn chattering of the torque;
@@ -42,6 +46,6 @@ robots:
   - {id: 2, position_m: [2.0, 4.0], heading_rad: 0.0}
   - {id: 3, position_m: [4.0, 4.0], heading_rad: 0.0}
   - {id: 4, position_m: [5.0, 1.0], heading_rad: 0.0}
-schedule: {hold_s: 20.0, batch_s: 3.0, generation_s: 1.0, waypoint_period_s: 0.1, join: continuous, curve: quintic}
+schedule: {hold_s: 20.0, batch_s: 3.0, generation_s: 1.0, waypoint_period_s: 0.1, join: continuous, curve: quintic, governor_torque_fraction: 0.8}
 tracking: {mode_dwell_s: 2.0, direction_hysteresis: 0.5, boundary_layer: [0.02, 0.012]}
 robot: {actuator: {kind: dc_motor}}

@@ -217,6 +217,13 @@ Reference PathReference(const Vec2& p, const Vec2& dp, const Vec2& ddp, const Ve
 
 Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSchedule& schedule,
                                    double sample_time_s, double tau_s, double max_turn_rate_radps) {
+  return ContinuousBatchReference(state, schedule, sample_time_s, tau_s, max_turn_rate_radps,
+                                  state.reference.theta_rad);
+}
+
+Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSchedule& schedule,
+                                   double sample_time_s, double tau_s, double max_turn_rate_radps,
+                                   double previous_heading_rad) {
   const double d = schedule.waypoint_period_s;
   const RobotState& j = state.join_pose;
   // Piece 1: the robot's motion at the reset, extrapolated with constant
@@ -259,8 +266,7 @@ Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSc
   const Vec2 p1 = state.waypoints[i + 1].p_m;
   const Vec2 m1 = to_real * d * state.waypoints[i + 1].v_mps;
   if (schedule.curve == ReferenceCurve::kCubic) {
-    return HermiteSegment(p0, m0, p1, m1, length, u, state.reference.theta_rad,
-                          max_turn_rate_radps);
+    return HermiteSegment(p0, m0, p1, m1, length, u, previous_heading_rad, max_turn_rate_radps);
   }
   // Quintic: the acceleration at each knot as well. Segment 0 starts with
   // the extrapolated motion's (centripetal v omega); waypoint k's is the
@@ -286,8 +292,30 @@ Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSc
     a0 = knot_acceleration(i);
   }
   const Vec2 a1 = knot_acceleration(i + 1);
-  return QuinticSegment(p0, m0, a0, p1, m1, a1, length, u, state.reference.theta_rad,
+  return QuinticSegment(p0, m0, a0, p1, m1, a1, length, u, previous_heading_rad,
                         max_turn_rate_radps);
+}
+
+RobotParams GovernorRobot(const RobotParams& robot, double fraction) {
+  RobotParams g = robot;
+  g.actuator.max_torque_Nm *= fraction;
+  g.actuator.stall_torque_Nm *= fraction;
+  return g;
+}
+
+Reference GovernedReference(const TrackingParams& tracking, const RobotParams& governor_robot,
+                            const Reference& curve, double sample_time_s, OnboardState& state) {
+  // The virtual robot tracks the curve with the robot's own law and its
+  // smaller torque range; what it does is feasible for the robot by
+  // construction, with the rest of the range in reserve.
+  const TrackingOutput g =
+      ComputeTracking(tracking, governor_robot, state.governor, curve, state.governor_tracker);
+  const Eigen::Vector2d z_dot = Accelerations(governor_robot, g.torques);
+  Reference ref = UnicycleReference(state.governor, z_dot.x(), z_dot.y());
+  ref.stationary = false;
+  ref.travel = g.mode == TrackingMode::kReverse ? -1 : 1;
+  state.governor = StepRobot(governor_robot, state.governor, g.torques, {}, sample_time_s, 1);
+  return ref;
 }
 
 OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& state,
@@ -306,6 +334,7 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
                                   self_id, state.agent.p_m, state.centre.p_m, input.team);
     if (f.norm() > 1e-9) state.heading_hold_rad = std::atan2(f.y(), f.x());
     state.reference = StationaryReference(input.pose.x_m, input.pose.y_m, state.heading_hold_rad);
+    state.curve = state.reference;
   }
 
   // Stage 2: navigation layer.
@@ -323,6 +352,10 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
         // time base: the same motion is ContinuousTimeScale times faster.
         state.agent.v_mps *= ContinuousTimeScale(model.schedule);
         state.join_pose = input.pose;
+        // The virtual robot of the governed reference restarts from the
+        // robot's actual state and tracker memory.
+        state.governor = input.pose;
+        state.governor_tracker = state.tracker;
       }
       state.waypoints[0] = {state.agent.p_m, state.agent.v_mps};
       state.waypoint_count = 1;
@@ -347,9 +380,18 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
   // there (stationary, enabling the heading mode).
   if (model.schedule.join == BatchJoin::kContinuous) {
     if (at.phase != OnboardPhase::kHold && state.waypoint_count > 0) {
-      state.reference =
-          ContinuousBatchReference(state, model.schedule, dt, static_cast<double>(at.j) * dt,
-                                   model.robot.max_turn_rate_radps);
+      const double f = model.schedule.governor_torque_fraction;
+      if (f > 0.0) {
+        state.curve =
+            ContinuousBatchReference(state, model.schedule, dt, static_cast<double>(at.j) * dt,
+                                     model.robot.max_turn_rate_radps, state.curve.theta_rad);
+        state.reference = GovernedReference(model.tracking, GovernorRobot(model.robot, f),
+                                            state.curve, dt, state);
+      } else {
+        state.reference =
+            ContinuousBatchReference(state, model.schedule, dt, static_cast<double>(at.j) * dt,
+                                     model.robot.max_turn_rate_radps);
+      }
     }
   } else if ((at.phase == OnboardPhase::kGenerate || at.phase == OnboardPhase::kCatchUp) &&
              state.waypoint_count > 0) {

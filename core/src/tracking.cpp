@@ -196,8 +196,9 @@ double ReferenceSpeed(const Reference& ref) {
 }
 
 bool ReferenceDrivesBackwards(const TrackingParams& params, const Reference& ref) {
-  return params.direction_from_travel && !ref.stationary &&
-         ReferenceSpeed(ref) < -params.min_travel_speed_mps;
+  if (!params.direction_from_travel || ref.stationary) return false;
+  if (ref.travel != 0) return ref.travel < 0;
+  return ReferenceSpeed(ref) < -params.min_travel_speed_mps;
 }
 
 double TravelHeading(const TrackingParams& params, const Reference& ref) {

@@ -540,6 +540,12 @@ void ParseSchedule(Fields f, Scenario& s) {
   if (c.curve != ReferenceCurve::kCubic && c.join != BatchJoin::kContinuous) {
     f.Fail(f.node()["curve"], f.Key("curve"), "needs join: continuous");
   }
+  c.governor_torque_fraction =
+      f.Double("governor_torque_fraction", c.governor_torque_fraction, 0.0, 1.0);
+  if (c.governor_torque_fraction > 0.0 && c.join != BatchJoin::kContinuous) {
+    f.Fail(f.node()["governor_torque_fraction"], f.Key("governor_torque_fraction"),
+           "needs join: continuous");
+  }
   const ScheduleSteps st = ToSteps(c, dt);
   // Only present keys are range-checked above, so a default can still be
   // shorter than a sample (waypoint_period_s = 0.1 s with sample_time_s =

@@ -358,16 +358,13 @@ TEST(RepairedIntegrated, MeetsItsTargetsInMetricsJson) {
   EXPECT_LE(f["max_gap_error_deg"].get<double>(), 10.0);
 }
 
-// NOT MET (disabled so that it is listed, not hidden): with the quintic
-// curve the wheels of the repaired scenario sit at their torque limit for
-// 5.5-8.9 % of the run, not < 1 %: two thirds of it in the obstacle
-// passage (the agents jitter at the edge of the influence zone for
-// several seconds, their paths double back at a crawl and the reference
-// follows them), most of the rest while the formation forms
-// (docs/tracking.md, sections 15-16).
-TEST(RepairedIntegrated, DISABLED_WheelTorqueAtItsLimitLessThanOnePercent) {
+// The torque target: no wheel at its torque limit for 1 % of the run or
+// more. Met with the governed reference (docs/tracking.md, section 17);
+// without it the wheels sat at their limit for 5.5-8.9 % of the run.
+TEST(RepairedIntegrated, WheelTorqueAtItsLimitLessThanOnePercent) {
   const std::string path = test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml");
   const Scenario s = io::LoadScenario(path);
+  ASSERT_GT(s.schedule.governor_torque_fraction, 0.0);
   const nlohmann::json m = RunAndReadMetrics(
       s, path, "torque", [](long long, const SchedulePosition&, const MemberSample&) {});
   const double duration = m["duration_s"].get<double>();
@@ -375,6 +372,74 @@ TEST(RepairedIntegrated, DISABLED_WheelTorqueAtItsLimitLessThanOnePercent) {
     EXPECT_LT(r["torque_saturated_s"][0].get<double>(), 0.01 * duration);
     EXPECT_LT(r["torque_saturated_s"][1].get<double>(), 0.01 * duration);
   }
+}
+
+// The governed reference is the motion of a robot with f times the wheel
+// torque: at every batch sample the torque that its accelerations need,
+// H (v_d', theta_d''), lies inside f times the robot's range at the
+// reference's own wheel speeds, so the robot keeps (1 - f) for its errors.
+// Without the governor the same check fails (the curve asks for more than
+// the whole range).
+TEST(GovernedReference, NeedsAtMostItsFractionOfTheTorqueRange) {
+  const std::string path = test::SourcePath("scenarios/integrated_alpha3_obstacle.yaml");
+  const Scenario s = io::LoadScenario(path);
+  const double f = s.schedule.governor_torque_fraction;
+  ASSERT_GT(f, 0.0);
+  ASSERT_LT(f, 1.0);
+  auto excess_over = [](const RobotParams& robot, const Reference& ref) {
+    const double c = std::cos(ref.theta_rad), sn = std::sin(ref.theta_rad);
+    const double v = ReferenceSpeed(ref);
+    const double v_dot = ref.xdd_mps2 * c + ref.ydd_mps2 * sn;  // UnicycleReference
+    const WheelTorques tau =
+        TorquesForAccelerations(robot, Eigen::Vector2d(v_dot, ref.thetadd_radps2));
+    const Eigen::Vector2d w = WheelSpeeds(robot, v, ref.thetad_radps);
+    const TorqueBounds l = WheelTorqueBounds(robot.actuator, w.x());
+    const TorqueBounds r = WheelTorqueBounds(robot.actuator, w.y());
+    return std::max({tau.left_Nm - l.hi_Nm, l.lo_Nm - tau.left_Nm, tau.right_Nm - r.hi_Nm,
+                     r.lo_Nm - tau.right_Nm});
+  };
+  const RobotParams governor = GovernorRobot(s.robot, f);
+  EXPECT_NEAR(governor.actuator.max_torque_Nm, f * s.robot.actuator.max_torque_Nm, 1e-15);
+  long long checked = 0;
+  RunAndReadMetrics(s, path, "governed",
+                    [&](long long step, const SchedulePosition& at, const MemberSample& sample) {
+                      if (at.phase == OnboardPhase::kHold) return;
+                      ++checked;
+                      EXPECT_LE(excess_over(governor, sample.out.reference), 1e-9)
+                          << "robot " << sample.robot_id << " step " << step;
+                      EXPECT_NE(sample.out.reference.travel, 0);
+                    });
+  EXPECT_GT(checked, 4 * 15000);
+  // The same scenario without the governor: the curve itself asks for more
+  // than the whole range somewhere, which is what the governor removes.
+  Scenario plain = s;
+  plain.schedule.governor_torque_fraction = 0.0;
+  double worst = -1.0;
+  RunAndReadMetrics(plain, path, "ungoverned",
+                    [&](long long, const SchedulePosition& at, const MemberSample& sample) {
+                      if (at.phase == OnboardPhase::kHold) return;
+                      worst = std::max(worst, excess_over(s.robot, sample.out.reference));
+                    });
+  EXPECT_GT(worst, 0.0);
+}
+
+TEST(GovernedReference, TravelHintDecidesTheDirection) {
+  TrackingParams p;
+  // A reference that creeps backwards slower than min_travel_speed_mps:
+  // by its speed it drives forwards; a generator that says -1 makes it
+  // backwards (the heading to hold is then theta_d in the reverse mode).
+  Reference ref = UnicycleReference({0.0, 1.0, 0.0, -0.01, 0.0}, 0.0, 0.0);
+  EXPECT_FALSE(ReferenceDrivesBackwards(p, ref));
+  ref.travel = -1;
+  EXPECT_TRUE(ReferenceDrivesBackwards(p, ref));
+  EXPECT_NEAR(WrapToPi(TravelHeading(p, ref) - std::numbers::pi), 0.0, 1e-15);
+  ref = UnicycleReference({0.0, 1.0, 0.0, -0.5, 0.0}, 0.0, 0.0);
+  EXPECT_TRUE(ReferenceDrivesBackwards(p, ref));
+  ref.travel = 1;
+  EXPECT_FALSE(ReferenceDrivesBackwards(p, ref));
+  ref.stationary = true;  // a stationary reference never drives backwards
+  ref.travel = -1;
+  EXPECT_FALSE(ReferenceDrivesBackwards(p, ref));
 }
 
 TEST(NewKeys, ParsedDefaultedAndValidated) {
@@ -414,6 +479,17 @@ TEST(NewKeys, ParsedDefaultedAndValidated) {
                io::ScenarioError);
   EXPECT_THROW(io::ParseScenario(base + "schedule: {join: continuous, curve: spline}\n", "t.yaml"),
                io::ScenarioError);
+  EXPECT_EQ(d.schedule.governor_torque_fraction, 0.0);
+  EXPECT_EQ(io::ParseScenario(
+                base + "schedule: {join: continuous, governor_torque_fraction: 0.8}\n", "t.yaml")
+                .schedule.governor_torque_fraction,
+            0.8);
+  EXPECT_THROW(io::ParseScenario(base + "schedule: {governor_torque_fraction: 0.8}\n", "t.yaml"),
+               io::ScenarioError);
+  EXPECT_THROW(
+      io::ParseScenario(base + "schedule: {join: continuous, governor_torque_fraction: 1.5}\n",
+                        "t.yaml"),
+      io::ScenarioError);
 }
 
 // The paper's scheme still runs as printed: no actuator model, the
@@ -424,6 +500,7 @@ TEST(RepairedIntegrated, PaperVariantHasNoActuatorModel) {
   EXPECT_EQ(s.robot.actuator.kind, ActuatorKind::kUnlimited);
   EXPECT_EQ(s.schedule.join, BatchJoin::kPaper);
   EXPECT_EQ(s.tracking.mode_dwell_samples, 0);
+  EXPECT_EQ(s.schedule.governor_torque_fraction, 0.0);
 }
 
 }  // namespace

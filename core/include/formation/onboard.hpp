@@ -49,6 +49,14 @@ struct IntegratedSchedule {
   double waypoint_period_s = 0.1;  ///< one waypoint every period (10 per batch) [s]
   BatchJoin join = BatchJoin::kPaper;  ///< reference through the waypoints (paper: stop and go)
   ReferenceCurve curve = ReferenceCurve::kCubic;  ///< curve of the continuous join
+  /// Governed reference (docs/tracking.md, section 17; needs join:
+  /// continuous): 0 (default) = the curve through the waypoints is the
+  /// reference. f in (0, 1]: a virtual copy of the robot whose wheels have
+  /// f times the robot's torque range follows the curve with the same
+  /// tracker, starting at every reset from the robot's actual state, and its
+  /// motion is the reference; the robot keeps (1 - f) of its torque for
+  /// the errors [1].
+  double governor_torque_fraction = 0.0;
 };
 
 /// Reference trajectory of a tracking-only scenario: a unicycle that starts
@@ -112,6 +120,10 @@ struct OnboardState {
   RobotState join_pose;         ///< the robot's state at the last reset (continuous join)
   double heading_hold_rad = 0;  ///< heading held during the hold and catch-up
   bool initialised = false;
+  // Governed reference only (IntegratedSchedule::governor_torque_fraction > 0).
+  Reference curve;                ///< the curve through the waypoints at the last sample
+  RobotState governor;            ///< the virtual robot's state at this sample
+  TrackerState governor_tracker;  ///< the virtual robot's tracker memory
 };
 
 /// Inputs of one sample: the robot's own pose (from the world) and the
@@ -162,6 +174,26 @@ Reference WaypointReference(const OnboardState& state, double waypoint_period_s,
 /// WaypointReference. Never stationary. Exposed for tests.
 Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSchedule& schedule,
                                    double sample_time_s, double tau_s, double max_turn_rate_radps);
+
+/// The same with the previous heading of the curve given (the overload
+/// above takes state.reference.theta_rad, the curve's when it is the
+/// reference).
+Reference ContinuousBatchReference(const OnboardState& state, const IntegratedSchedule& schedule,
+                                   double sample_time_s, double tau_s, double max_turn_rate_radps,
+                                   double previous_heading_rad);
+
+/// The virtual robot of the governed reference: `robot` with every torque
+/// bound of its actuator scaled by `fraction` (so its range lies inside the
+/// robot's at every wheel speed); unlimited stays unlimited.
+RobotParams GovernorRobot(const RobotParams& robot, double fraction);
+
+/// One sample of the governed reference (docs/tracking.md, section 17):
+/// the virtual robot at state.governor tracks `curve` with `tracking`
+/// (state.governor_tracker), the reference is its motion over the sample
+/// (UnicycleReference of its state and the accelerations its torques give,
+/// travel from its mode), and state.governor advances by one sample.
+Reference GovernedReference(const TrackingParams& tracking, const RobotParams& governor_robot,
+                            const Reference& curve, double sample_time_s, OnboardState& state);
 
 /// Time scale of the continuous join: real seconds per navigation second,
 /// S = batch / generation.

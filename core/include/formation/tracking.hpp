@@ -107,6 +107,12 @@ struct Reference {
   double ydd_mps2 = 0.0;        ///< y_d'' [m/s^2]
   double thetadd_radps2 = 0.0;  ///< theta_d'' [rad/s^2]
   bool stationary = false;      ///< the reference does not move (enables the heading mode)
+  /// Direction of travel stated by the reference's generator: +1 forwards
+  /// along theta_d, -1 backwards, 0 (default, the paper's references): from
+  /// the sign of its speed along theta_d (ReferenceDrivesBackwards). The
+  /// governed reference (docs/tracking.md, section 17) sets it from the mode
+  /// of its virtual robot, whose theta_d is a body heading [1].
+  std::int8_t travel = 0;
 };
 
 /// Reference that holds the pose (x, y, theta); stationary.
@@ -136,7 +142,7 @@ double WrapToPi(double angle_rad);
 double ReferenceSpeed(const Reference& ref);
 
 /// The reference drives backwards: direction_from_travel, not stationary,
-/// and ReferenceSpeed < -min_travel_speed_mps.
+/// and ref.travel < 0, or (travel 0) ReferenceSpeed < -min_travel_speed_mps.
 bool ReferenceDrivesBackwards(const TrackingParams& params, const Reference& ref);
 
 /// Direction of travel of the reference: theta_d + pi if it drives

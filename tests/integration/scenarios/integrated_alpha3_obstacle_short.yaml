@@ -11,7 +11,7 @@ sample_time_s: 0.01
 substeps: 5
 formation: {alpha_m: 3.0, k_sk: 100.0, k_r: 1000.0}
 agent: {max_speed_mps: 1.5}
-avoidance: {k_oa: 1.0, tau_per_m: 0.05, k_p: 3.3, entry_force: damping}
+avoidance: {k_oa: 27.0, tau_per_m: 0.05, k_p: 3.3, entry_force: damping}
 centre:
   position_m: [4.0, 5.0]
   law: {kind: constant, force_N: [6.0, 6.0]}
@@ -22,4 +22,6 @@ robots:
   - {id: 2, position_m: [2.0, 4.0], heading_rad: 0.0}
   - {id: 3, position_m: [4.0, 4.0], heading_rad: 0.0}
   - {id: 4, position_m: [5.0, 1.0], heading_rad: 0.0}
-schedule: {hold_s: 20.0, batch_s: 3.0, generation_s: 1.0, waypoint_period_s: 0.1}
+schedule: {hold_s: 20.0, batch_s: 3.0, generation_s: 1.0, waypoint_period_s: 0.1, join: continuous, curve: quintic, governor_torque_fraction: 0.8}
+tracking: {mode_dwell_s: 2.0, direction_hysteresis: 0.5, boundary_layer: [0.02, 0.012]}
+robot: {actuator: {kind: dc_motor}}
