@@ -112,13 +112,18 @@ int Run(const SimOptions& options) {
                           scenario.robots.size() >= ParallelJobs::kDefaultMinAgents;
   sim::WorkerPool pool(large_team ? sim::ResolveThreads(options.threads) : 1);
   const auto wall_start = std::chrono::steady_clock::now();
-  {
+  try {
     Progress progress(scenario.name, scenario.StepCount(), !options.quiet && isatty(STDERR_FILENO));
     if (scenario.kind == ScenarioKind::kNavigation) {
       RunNavigation(scenario, recorder, progress, pool);
     } else {
       RunRobots(scenario, recorder, progress);
     }
+  } catch (const std::exception& e) {
+    // A diverged state (io::DivergedRunError) or any other failure: the run
+    // is marked failed with the reason, what was recorded before it stays.
+    recorder.Fail(e.what());
+    throw;
   }
   recorder.DrainTrajectory();  // the output is part of the run's time
   const double wall_s =

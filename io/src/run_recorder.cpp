@@ -124,8 +124,51 @@ RunRecorder::RunRecorder(const Scenario& scenario, const std::string& scenario_p
   obstacles.Close();
 }
 
+std::string FindDivergence(long long step, std::span<const TrajectoryRow> rows) {
+  for (const TrajectoryRow& r : rows) {
+    const std::pair<const char*, double> nav[] = {
+        {"nav_x_m", r.nav_p_m.x()},       {"nav_y_m", r.nav_p_m.y()},
+        {"nav_vx_mps", r.nav_v_mps.x()},  {"nav_vy_mps", r.nav_v_mps.y()},
+        {"centre_x_m", r.centre_p_m.x()}, {"centre_y_m", r.centre_p_m.y()}};
+    const std::pair<const char*, double> robot[] = {{"x_m", r.x_m},
+                                                    {"y_m", r.y_m},
+                                                    {"theta_rad", r.theta_rad},
+                                                    {"v_mps", r.v_mps},
+                                                    {"omega_radps", r.omega_radps},
+                                                    {"ref_x_m", r.ref_x_m},
+                                                    {"ref_y_m", r.ref_y_m},
+                                                    {"ref_theta_rad", r.ref_theta_rad},
+                                                    {"rho_e_m", r.rho_e_m},
+                                                    {"phi_e_rad", r.phi_e_rad},
+                                                    {"theta_e_rad", r.theta_e_rad},
+                                                    {"tau_left_Nm", r.tau_left_Nm},
+                                                    {"tau_right_Nm", r.tau_right_Nm}};
+    auto check = [&](std::span<const std::pair<const char*, double>> columns) -> std::string {
+      for (const auto& [name, value] : columns) {
+        if (std::isfinite(value) && std::abs(value) <= kMaxStateMagnitude) continue;
+        char text[256];
+        std::snprintf(text, sizeof text,
+                      "the run diverged: robot %d, step %lld (t = %.10g s): %s = %.6g (%s)",
+                      r.robot_id, step, r.time_s, name, value,
+                      std::isfinite(value) ? "beyond 1e9 in SI units" : "not finite");
+        return text;
+      }
+      return {};
+    };
+    std::string found = check(nav);
+    if (found.empty() && r.has_robot) found = check(robot);
+    if (!found.empty()) return found;
+  }
+  return {};
+}
+
 void RunRecorder::AddSample(long long step, std::span<const TrajectoryRow> rows,
                             std::span<const PeerState> team) {
+  // A diverged state is never written: the files end at the last finite
+  // sample and the program marks the run failed.
+  if (std::string diverged = FindDivergence(step, rows); !diverged.empty()) {
+    throw DivergedRunError(diverged);
+  }
   const double t = static_cast<double>(step) * scenario_.navigation.sample_time_s;
   if (step % scenario_.output.every_n_steps == 0) {
     for (const TrajectoryRow& row : rows) trajectory_.Write(row);

@@ -108,3 +108,22 @@ set -e
 [ $rc -ne 0 ] && grep -q "not a run directory" "$tmp/err" && [ -f "$tmp/precious/notes.txt" ] ||
   fail "overwrote a directory that is not a run directory"
 echo "ok: run directory complete; foreign directories are never replaced"
+
+# A diverged run fails loudly: integrated_alpha3_obstacle without the agent
+# speed limit (the navigation state stops being finite about 65 s in) exits
+# 1 with an error naming the robot, the step and the quantity, and its run
+# directory is marked failed with that reason and holds no non-finite row.
+sed -e 's/^agent: {max_speed_mps: 1.5}/agent: {max_speed_mps: 0.0}/' -e 's/^duration_s: 180.0/duration_s: 90.0/' \
+  "$src/scenarios/integrated_alpha3_obstacle.yaml" >"$tmp/diverges.yaml"
+grep -q "max_speed_mps: 0.0" "$tmp/diverges.yaml" || fail "diverging scenario not made"
+set +e
+"$build/sim/formation_sim" "$tmp/diverges.yaml" --out "$tmp/diverged" --no-plots --quiet 2>"$tmp/err"
+rc=$?
+set -e
+[ $rc -eq 1 ] || { cat "$tmp/err"; fail "diverged run: exit code $rc, expected 1"; }
+grep -Eq "the run diverged: robot [0-9]+, step [0-9]+ \(t = [0-9.]+ s\): [a-z_]+ = " "$tmp/err" ||
+  { cat "$tmp/err"; fail "diverged run: the error does not name robot, step and quantity"; }
+grep -q '"failed"' "$tmp/diverged/status.json" && grep -q "the run diverged" "$tmp/diverged/status.json" ||
+  fail "diverged run not marked failed with its reason"
+! grep -qi "nan\|inf" "$tmp/diverged/trajectory.csv" || fail "diverged run wrote non-finite rows"
+echo "ok: a diverged run exits 1, names robot, step and quantity, and is marked failed"

@@ -9,6 +9,7 @@
 
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,26 @@ std::string EventDetail(const TeamEvent& event);
 /// Name of a tracking mode as written in events ("forward", "reverse", "heading").
 const char* ModeName(int mode);
 
+/// A recorded state is not finite, or beyond kMaxStateMagnitude: the run
+/// has diverged. RunRecorder throws it before writing the sample; the
+/// program marks the run failed with what() (robot, step, quantity).
+class DivergedRunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Largest magnitude of any recorded quantity (SI units: m, m/s, rad, rad/s,
+/// N m) that a run may reach: 1e9 is a speed above that of light
+/// (3.0e8 m/s), a position 2.6 times the Earth-Moon distance, a torque 1e8
+/// times what a 10 kg robot's wheel motor gives. Nothing a scenario models
+/// comes near; a state beyond it has diverged (docs/run_directory.md).
+inline constexpr double kMaxStateMagnitude = 1e9;
+
+/// The first quantity of `rows` (in row order, then column order) that is
+/// not finite or beyond kMaxStateMagnitude, as the DivergedRunError message
+/// for sample `step`; empty when every quantity is fine.
+std::string FindDivergence(long long step, std::span<const TrajectoryRow> rows);
+
 class RunRecorder {
  public:
   /// Opens the run directory and copies the scenario file into it.
@@ -44,7 +65,8 @@ class RunRecorder {
   /// Records sample `step`: one trajectory row per active robot (ascending
   /// id) when the step is due for output, and the metrics of the navigation
   /// team about the first active robot's centre copy. Navigation runs record
-  /// through this directly.
+  /// through this directly. Throws DivergedRunError, recording nothing of
+  /// the sample, when a quantity of `rows` has diverged (FindDivergence).
   void AddSample(long long step, std::span<const TrajectoryRow> rows,
                  std::span<const PeerState> team);
 
