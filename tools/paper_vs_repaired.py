@@ -21,6 +21,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -72,8 +73,12 @@ class Runner:
 
     def run(self, tag, doc):
         out = os.path.join(self.work, tag)
-        subprocess.run([self.sim, self.scenario_file(tag, doc), "--out", out, "--no-plots",
-                        "--quiet"], check=True)
+        # A diverged run exits 1 with its run directory marked failed
+        # (docs/run_directory.md); the tables show it as such.
+        p = subprocess.run([self.sim, self.scenario_file(tag, doc), "--out", out, "--no-plots",
+                            "--quiet"], stderr=subprocess.PIPE, text=True)
+        if p.returncode not in (0, 1):
+            sys.exit(f"paper_vs_repaired: formation_sim failed on {tag}: {p.stderr}")
         return Run(out)
 
     def grid(self, tag, doc, grids, sets=()):
@@ -93,8 +98,15 @@ class Run:
 
     def __init__(self, d):
         self.dir = d
-        with open(os.path.join(d, "metrics.json"), encoding="utf-8") as f:
-            self.m = json.load(f)
+        with open(os.path.join(d, "status.json"), encoding="utf-8") as f:
+            self.status = json.load(f)
+        self.failed = self.status.get("status") != "complete"
+        if self.failed and "diverged" not in self.status.get("reason", ""):
+            sys.exit(f"paper_vs_repaired: {d} failed: {self.status.get('reason')}")
+        self.m = {}
+        if not self.failed:
+            with open(os.path.join(d, "metrics.json"), encoding="utf-8") as f:
+                self.m = json.load(f)
         self.traj = plotlib.read_trajectory(os.path.join(d, "trajectory.csv"))
         self.events = []
         with open(os.path.join(d, "events.csv"), newline="", encoding="utf-8") as f:
@@ -112,9 +124,18 @@ class Run:
         return self.m["formation"].get("converged_since_s")
 
     def diverged_s(self):
-        """First time at which a pose or agent state is not finite, or None."""
-        bad = ~(np.isfinite(self.col("x_m")) & np.isfinite(self.col("nav_x_m")))
-        return float(self.col("time_s")[bad][0]) if bad.any() else None
+        """Time of the sample at which the run diverged (it is then marked
+        failed and its trajectory ends before it), or None."""
+        if not self.failed:
+            return None
+        m = re.search(r"\(t = ([0-9.e+-]+) s\)", self.status.get("reason", ""))
+        return float(m.group(1)) if m else None
+
+    def divergence(self):
+        """The diverged quantity and robot, as the failure reason names them."""
+        m = re.search(r"robot (\d+), step \d+ \(t = [^)]*\): (\w+) = (\S+)",
+                      self.status.get("reason", ""))
+        return f"robot {m.group(1)}: {m.group(2)} = {m.group(3)}" if m else "?"
 
     def reform_s(self):
         """Time from the last time an agent left a zone to the time from which
@@ -166,7 +187,8 @@ INTEGRATED_REPAIRS = [
      {"avoidance.entry_force": "formation"}),
     ("k_OA = alpha^3 = 27", {"avoidance.k_oa": 27.0}, {"avoidance.k_oa": 1.0}),
     ("continuous batch join", {"schedule.join": "continuous"},
-     {"schedule.join": "paper", "schedule.curve": "cubic"}),
+     {"schedule.join": "paper", "schedule.curve": "cubic",
+      "schedule.governor_torque_fraction": 0.0}),
     ("mode dwell 2 s + hysteresis 0.5",
      {"tracking.mode_dwell_s": 2.0, "tracking.direction_hysteresis": 0.5},
      {"tracking.mode_dwell_s": 0.0, "tracking.direction_hysteresis": 0.0}),
@@ -177,6 +199,10 @@ INTEGRATED_REPAIRS = [
     # The quintic curve belongs to the continuous join: alone, both.
     ("quintic reference curve", {"schedule.join": "continuous", "schedule.curve": "quintic"},
      {"schedule.curve": "cubic"}),
+    # The governed reference belongs to the continuous join: alone, both.
+    ("governed reference f = 0.8",
+     {"schedule.join": "continuous", "schedule.governor_torque_fraction": 0.8},
+     {"schedule.governor_torque_fraction": 0.0}),
 ]
 
 FIG4_REPAIRS = [
@@ -187,6 +213,10 @@ FIG4_REPAIRS = [
 
 
 def integrated_row(name, r, hold_s, limited):
+    if r.failed:  # diverged: the run stopped there, no metrics
+        return [name] + ["—"] * 6 + [fmt(r.max_agent_speed(), 1),
+                                     f"diverged at {r.diverged_s():.2f} s ({r.divergence()}): "
+                                     "run failed", "—", "—", "—", "—"]
     t = r.m["tracking"]
     robots = t["robots"]
     rms_p, rms_th = r.tracking_rms(hold_s)
@@ -526,15 +556,18 @@ def nonfinite_section(scenario, alone, loo):
         t = run.col("time_s")
         v = np.hypot(run.col("nav_vx_mps"), run.col("nav_vy_mps"))
         keep = np.isfinite(v) & (t < d) if d is not None else np.isfinite(v)
-        return d, float(np.max(v[keep]))
+        return d if d is not None else float("nan"), float(np.max(v[keep]))
 
     d1, v1 = before(k27)
     d2, v2 = before(nolim)
     out = ["### Why k_OA = 27 without the agent speed limit ends in NaN", ""]
     out.append(
         f"Both runs that become non-finite have k_OA = 27 and no agent speed limit: "
-        f"k_OA = 27 alone (first non-finite sample at {d1:.2f} s, fastest agent before it "
-        f"{v1:.3g} m/s) and all repairs but the speed limit ({d2:.2f} s, {v2:.3g} m/s). "
+        f"k_OA = 27 alone (diverged at {d1:.2f} s, {k27.divergence()}; fastest agent before it "
+        f"{v1:.3g} m/s) and all repairs but the speed limit ({d2:.2f} s, {nolim.divergence()}; "
+        f"{v2:.3g} m/s). formation_sim now stops such a run at the first non-finite (or "
+        f"beyond 1e9) recorded quantity and marks it failed (docs/run_directory.md), so "
+        f"these rows end there. "
         f"The chain, in the navigation agent's RK4 step (h = {dt:g} s / "
         f"{int(scenario.get('substeps', 5))} substeps = {h * 1e3:g} ms):")
     out.append("")
@@ -571,12 +604,11 @@ def nonfinite_section(scenario, alone, loo):
         f"The speed limit breaks the chain at step 1: at {v_max:g} m/s a substep moves "
         f"{v_max * h * 1e3:.0f} mm, less than the clamp distance ({r_min * 1e3:.0f} mm), so "
         f"the stages sample the field where the agent is, and the agent is never thrown "
-        f"beyond {d_star:.0f} m. Without it, a fix belongs in the navigation step "
-        f"(core/src/navigation.cpp, not changed here): a guard that rejects a non-finite "
-        f"agent state (and keeps the previous one, counted), and a substep count chosen per "
-        f"sample so that |v| h stays below a fraction of the distance to the boundary and "
-        f"h sqrt(3 k_sk / M) |d| below 2 sqrt(2), raised only when a bound is violated, so "
-        f"that runs which stay within the bounds keep their bits.")
+        f"beyond {d_star:.0f} m. Without it the run now fails loudly at the diverged "
+        f"sample. Not done: a substep count chosen per sample so that |v| h stays below a "
+        f"fraction of the distance to the boundary and h sqrt(3 k_sk / M) |d| below "
+        f"2 sqrt(2), raised only when a bound is violated, so that runs which stay within "
+        f"the bounds keep their bits.")
     return "\n".join(out) + "\n"
 
 
@@ -626,12 +658,16 @@ def reading(alone, loo):
         f"quintic curve with the continuous join it needs (robot clearance "
         f"{clear(a[names[7]]):.2f} m): it smooths the reference through the agents' "
         f"waypoints, not the agents' paths.")
+    g = names[8]
     out.append(
         f"- **All repairs**: clearance {clear(allr):.2f} m, at most {sw(allr)} switches, "
-        f"torque bounded at {peak(allr):.2f} N m, but a wheel at its limit for up to "
-        f"{tsat(allr):.1f} s of 180 s ({100 * tsat(allr) / 180:.1f} %): the < 1 % torque "
-        f"target is not met (tracking.md, sections 15-16: what is left falls mostly in the "
-        f"obstacle passage, where the agents' paths double back at a crawl).")
+        f"torque bounded at {peak(allr):.2f} N m, a wheel at its limit for at most "
+        f"{tsat(allr):.2f} s of 180 s ({100 * tsat(allr) / 180:.2f} %; target < 1 %). Without "
+        f"the governed reference the same wheels sit at their limit for "
+        f"{tsat(b[g]):.1f} s ({100 * tsat(b[g]) / 180:.1f} %): the curve through the agents' "
+        f"waypoints asks for more than the wheels have where the paths double back at a "
+        f"crawl; the governor's virtual robot follows it with 80 % of the torque and the "
+        f"robot follows the governor (tracking.md, section 17).")
     out.append(
         f"- **All but one**: without the agent speed limit {div(b[names[0]])}; without the "
         f"continuous join the robots enter the obstacle ({clear(b[j]):.2f} m) and switch "
