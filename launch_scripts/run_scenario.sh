@@ -8,6 +8,10 @@
 #   --realtime          pace by the wall clock (default: lockstep, deterministic)
 #   --pace X            lockstep (deterministic, the same output), but sim time
 #                       never runs ahead of X times the wall clock (1: real time)
+#   --exchange M        how robots get their peers' states, over the scenario's
+#                       network.exchange: direct (each reads every peer's
+#                       robot_output) or relay (the world relays the states of
+#                       step k-1 in tick k; lockstep only, not with --realtime)
 #   --domain N          DDS domain id (default: the first free one from 1 up)
 #   --lease S           liveliness lease [s] (default 1)
 #   --startup-timeout S how long processes wait for each other (default 30)
@@ -42,13 +46,14 @@ build_dir=${BUILD_DIR:-$root/build}
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 die() { echo "run_scenario: $*" >&2; exit 2; }
 
-scenario="" out="" domain="" realtime=0 pace="" lease=1 startup=30 timeout="" plots=1 log_level=info only="" secure="" view_port=""
+scenario="" out="" domain="" realtime=0 pace="" exchange=""" lease=1 startup=30 timeout="" plots=1 log_level=info only="" secure="" view_port=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
     --out) out=${2:?--out needs a directory}; shift 2 ;;
     --realtime) realtime=1; shift ;;
     --pace) pace=${2:?--pace needs a factor, e.g. 1 for real time}; shift 2 ;;
+    --exchange) exchange=${2:?--exchange needs direct or relay}; shift 2 ;;
     --domain) domain=${2:?--domain needs a number}; shift 2 ;;
     --lease) lease=${2:?--lease needs seconds}; shift 2 ;;
     --startup-timeout) startup=${2:?--startup-timeout needs seconds}; shift 2 ;;
@@ -70,6 +75,12 @@ if [ -n "$pace" ]; then
     die "--pace needs a positive number (got '$pace')"
 fi
 [ -f "$scenario" ] || die "no such scenario file: $scenario"
+case "$exchange" in
+  ""|direct|relay) ;;
+  *) die "--exchange needs direct or relay (got '$exchange')" ;;
+esac
+[ "$exchange" != relay ] || [ $realtime -eq 0 ] ||
+  die "--exchange relay and --realtime exclude each other: the world relays the states of step k-1 in tick k, a lockstep exchange (--pace X paces it by the wall clock)"
 if [ -n "$view_port" ]; then
   [ "$view_port" -ge 1 ] && [ "$view_port" -le 65535 ] || die "--view: port must be 1-65535 (got $view_port)"
   [ -z "$secure" ] || die "--view and --secure exclude each other (the bridge has no identity of its own)"
@@ -100,8 +111,10 @@ out=${out:-$root/runs/$name}
 # A bad scenario is rejected before anything is created or started
 # (world_node prints FILE:LINE:COLUMN: KEY: problem); a valid one gives the
 # robot ids, one per line.
-ids_text=$("$build_dir/world_node/world_node" "$scenario" --list-robots --log-level "$log_level") ||
-  die "bad scenario: $scenario (nothing started)"
+rt=(); [ $realtime -eq 1 ] && rt=(--realtime)
+ex=(); [ -n "$exchange" ] && ex=(--exchange "$exchange")
+ids_text=$("$build_dir/world_node/world_node" "$scenario" --list-robots --log-level "$log_level" "${rt[@]}" "${ex[@]}") ||
+  die "bad scenario or options: $scenario (nothing started)"
 mapfile -t ids <<<"$ids_text"
 [ -n "${ids[0]:-}" ] || ids=()
 [ ${#ids[@]} -gt 0 ] || die "no robots in $scenario"
@@ -154,7 +167,6 @@ move_logs() {
   fi
 }
 common=(--domain "$domain" --lease "$lease" --startup-timeout "$startup" --log-level "$log_level")
-rt=(); [ $realtime -eq 1 ] && rt=(--realtime)
 
 declare -A pids=()
 alive() { local n; for n in "${!pids[@]}"; do kill -0 "${pids[$n]}" 2>/dev/null && return 0; done; return 1; }
@@ -202,13 +214,13 @@ if [ -n "$view_port" ]; then
   echo "run_scenario: live view: open http://127.0.0.1:$view_port/ (Foxglove/Lichtblick: ws://127.0.0.1:$view_port)"
 fi
 
-world_args=("$scenario" --out "$out" "${common[@]}" "${rt[@]}")
+world_args=("$scenario" --out "$out" "${common[@]}" "${rt[@]}" "${ex[@]}")
 [ $plots -eq 0 ] && world_args+=(--no-plots)
 [ -n "$pace" ] && world_args+=(--pace "$pace")
 start world "$build_dir/world_node/world_node" "${world_args[@]}"
 start planner "$build_dir/planner_node/planner_node" "$scenario" "${common[@]}"
 for id in "${ids[@]}"; do
-  start "robot_$id" "$build_dir/robot_node/robot_node" "$scenario" --id "$id" "${common[@]}" "${rt[@]}"
+  start "robot_$id" "$build_dir/robot_node/robot_node" "$scenario" --id "$id" "${common[@]}" "${rt[@]}" "${ex[@]}"
 done
 security=""; [ -n "$secure" ] && security=" with DDS Security ($secure)"
 if [ -z "$only" ]; then

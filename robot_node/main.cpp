@@ -22,11 +22,16 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--id", options.robot_id, "robot id in the scenario")->required();
   app.add_flag("--realtime", options.realtime, "real-time clock mode: use the latest peer states");
+  app.add_option("--exchange", options.exchange,
+                 "how peer states arrive, over the scenario's network.exchange: direct (read every "
+                 "peer's robot_output) or relay (from the world's tick; lockstep only)")
+      ->check(CLI::IsMember({"direct", "relay"}));
   tp::AddNodeOptions(app, options.node);
   CLI11_PARSE(app, argc, argv);
   tp::SetUpLogging("robot_" + std::to_string(options.robot_id), options.node.log_level);
   return tp::RunWithExitCodes<io::ScenarioError>([&] {
-    const Scenario scenario = io::LoadScenario(options.scenario_path);
+    Scenario scenario = io::LoadScenario(options.scenario_path);
+    io::ApplyExchange(scenario, options.exchange, options.realtime);
     tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
     return robot::RunRobot(scenario, options, signals);
   });

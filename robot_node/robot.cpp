@@ -2,7 +2,9 @@
 // obstacles, mission), what it writes (its robot_output), who may write
 // what it reads (nodes::Admission), and the start-up handshake. The
 // exchange of each step is nodes::RobotExchange's, the on-board step
-// nodes::RobotSoftware's.
+// nodes::RobotSoftware's. Exchange relay: no robot_output reader at all
+// (the peers' states come in the world's tick), and the start-up matches
+// the world only.
 #include "robot.hpp"
 
 #include <spdlog/spdlog.h>
@@ -69,7 +71,8 @@ class RobotNode {
         spec_(SpecOf(scenario, options)),
         exchange_(scenario, options.robot_id, options.realtime),
         participant_(options.node.domain),
-        tick_filter_(kTick, rejections_, tp::CheckWorldTick),
+        tick_check_(tp::WorldTickCheck(scenario)),
+        tick_filter_(kTick, rejections_, tick_check_),
         output_filter_(kOutput, rejections_, tp::RobotOutputCheck(scenario)),
         obstacle_filter_(kObstacles, rejections_, tp::CheckObstacleSet),
         mission_filter_(kMission, rejections_, tp::CheckMission),
@@ -91,13 +94,10 @@ class RobotNode {
         mission_topic_(
             tp::Filtered(tp::MakeTopic<formation_msgs_Mission>(participant_), mission_filter_)),
         tick_reader_(participant_, tick_topic_, tp::qos::WorldTickReader(options.node.lease()), 16),
-        output_reader_(participant_, output_read_topic_,
-                       tp::qos::RobotOutputReader(options.node.lease()), 64),
         output_writer_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease())),
         obstacle_reader_(participant_, obstacle_topic_, tp::qos::ObstacleSetReader(), 8),
         mission_reader_(participant_, mission_topic_, tp::qos::MissionReader(), 8),
         tick_condition_(tick_reader_),
-        output_condition_(output_reader_),
         setup_condition_(mission_reader_),
         obstacle_condition_(obstacle_reader_),
         shutdown_guard_(participant_),
@@ -109,7 +109,12 @@ class RobotNode {
                  options.robot_id),
         loop_(wake_) {
     waitset_.Attach(tick_condition_, 1);
-    waitset_.Attach(output_condition_, 2);
+    if (!exchange_.relay()) {  // relay: the peers' states come in the tick
+      output_reader_.emplace(participant_, output_read_topic_,
+                             tp::qos::RobotOutputReader(options.node.lease()), 64);
+      output_condition_.emplace(*output_reader_);
+      waitset_.Attach(*output_condition_, 2);
+    }
     waitset_.Attach(setup_condition_, 3);
     waitset_.Attach(obstacle_condition_, 4);
     waitset_.Attach(shutdown_guard_, 5);
@@ -235,9 +240,11 @@ class RobotNode {
 
   /// The output reader ignores this participant's own writer
   /// (qos::RobotOutputReader): the writer needs the world and every peer,
-  /// the reader every peer. Waits in short slices, to answer a signal.
+  /// the reader every peer. Relay: the writer needs the world only, and
+  /// there is no reader. Waits in short slices, to answer a signal.
   void StartUp() {
     const auto n_peers = static_cast<uint32_t>(exchange_.PeerIds().size());
+    const uint32_t n_readers = exchange_.relay() ? 1 : n_peers + 1;
     const Clock::time_point give_up = Clock::now() + options_.node.startup_timeout();
     const auto matched = [&](const auto& endpoint, uint32_t count) {
       while (!endpoint.WaitForMatched(count, timing::kStartupSlice)) {
@@ -253,9 +260,14 @@ class RobotNode {
       if (Clock::now() > give_up) throw std::runtime_error("start-up: no world_node on the domain");
       std::this_thread::sleep_for(timing::kStartupPoll);
     }
-    if (!matched(output_writer_, n_peers + 1) || !matched(output_reader_, n_peers)) {
+    if (!matched(output_writer_, n_readers) ||
+        (output_reader_ && !matched(*output_reader_, n_peers))) {
+      if (!output_reader_) {
+        throw std::runtime_error("start-up: the world's output reader not matched within " +
+                                 std::to_string(options_.node.startup_timeout_s) + " s");
+      }
       // Counted at once: peers that time out too leave and unmatch.
-      const uint32_t peers_matched = output_reader_.MatchedCount();
+      const uint32_t peers_matched = output_reader_->MatchedCount();
       throw std::runtime_error("start-up: matched " + std::to_string(peers_matched) + " of " +
                                std::to_string(n_peers) + " peer robots within " +
                                std::to_string(options_.node.startup_timeout_s) + " s");
@@ -272,8 +284,9 @@ class RobotNode {
       std::this_thread::sleep_for(timing::kStartupPoll);
     }
     barrier_.Announce();
-    spdlog::info("ready: {} peers, {} obstacles, {} samples", n_peers,
-                 software_->model().navigation.obstacles.size(), scenario_.StepCount());
+    spdlog::info("ready: {} peers, {} obstacles, {} samples, exchange {}", n_peers,
+                 software_->model().navigation.obstacles.size(), scenario_.StepCount(),
+                 io::ExchangeName(scenario_.network.exchange));
   }
 
   /// Who wrote a sample of `reader` for the instance of `node`.
@@ -289,15 +302,16 @@ class RobotNode {
   }
 
   void DrainOutputs() {
+    if (!output_reader_) return;  // relay
     const long long k = exchange_.last_tick();
-    output_reader_.Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
+    output_reader_->Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
       heard_at_ = Clock::now();
       if (!exchange_.IsPeer(out.robot_id)) {
         if (out.robot_id != options_.robot_id) output_admission_.Reject(tp::kUnknownRobot);
         return;
       }
       const Source from =
-          SourceOf(output_reader_.Handle(), info, tp::Barrier::RobotNodeName(out.robot_id));
+          SourceOf(output_reader_->Handle(), info, tp::Barrier::RobotNodeName(out.robot_id));
       if (!info.valid_data) {  // a peer left; the world's tick says so too, from the next tick
         const Verdict v = output_admission_.Disposal(from, tp::IsAlive(info));
         if (v == Verdict::kRejectDeny) output_filter_.Deny(info.publication_handle);
@@ -336,13 +350,15 @@ class RobotNode {
   /// The world and the peers whose participant is not matched with this
   /// robot's output writer (world, peers) and reader (peers) yet. Peers are
   /// known by their "robot_<id>/present" announcement, made before setup.
+  /// Relay: the world only.
   std::vector<std::string> UnmatchedPeers() {
     presence_.Poll();
     const auto readers = tp::WriterDirectory::MatchedSubscribers(output_writer_.Handle());
-    const auto writers = tp::WriterDirectory::MatchedParticipants(output_reader_.Handle());
     std::vector<std::string> missing;
     const auto world = barrier_.Owner("world");
     if (!world || !readers.count(*world)) missing.push_back("world");
+    if (!output_reader_) return missing;
+    const auto writers = tp::WriterDirectory::MatchedParticipants(output_reader_->Handle());
     for (int id : exchange_.PeerIds()) {
       const std::string name = tp::Barrier::RobotNodeName(id);
       const auto key = presence_.Owner(name + "/present");
@@ -374,19 +390,22 @@ class RobotNode {
 
   void Loop() {
     waitset_.Detach(tick_condition_);  // samples wake the listeners, not this thread
-    waitset_.Detach(output_condition_);
+    if (output_condition_) waitset_.Detach(*output_condition_);
     waitset_.Attach(wake_, 6);
     progress_at_ = last_repeat_ = Clock::now();
     // A tick (once per step) takes everything; a peer's output (N - 1 per
     // step) only the outputs: fewer takes per step at large N.
     const tp::DataListener on_tick(tick_reader_.Handle(),
                                    [this] { loop_.FromListener([this] { Pump(); }); });
-    const tp::DataListener on_output(output_reader_.Handle(), [this] {
-      loop_.FromListener([this] {
-        DrainOutputs();
-        TryStep();
+    std::optional<tp::DataListener> on_output;
+    if (output_reader_) {
+      on_output.emplace(output_reader_->Handle(), [this] {
+        loop_.FromListener([this] {
+          DrainOutputs();
+          TryStep();
+        });
       });
-    });
+    }
     loop_.Run(waitset_, [this] {
       Pump();  // what arrived before the listeners, and the setup topics
       if (loop_.ended()) return;
@@ -415,7 +434,7 @@ class RobotNode {
         if (v == Verdict::kOwnerGone) world_gone_ = true;
         return;
       }
-      if (const std::string why = tp::CheckWorldTick(t); !why.empty()) {
+      if (const std::string why = tick_check_(t); !why.empty()) {
         tick_admission_.Reject(why);
         return;
       }
@@ -499,6 +518,8 @@ class RobotNode {
   std::optional<nodes::RobotSoftware> software_;  ///< once the mission and obstacles are in
   tp::Participant participant_;
   tp::RejectionLog rejections_;  // before the filters and the barrier that count into it
+  /// Content check of a tick, relayed states included (filter and take).
+  std::function<std::string(const formation_msgs_WorldTick&)> tick_check_;
   tp::SampleFilter<formation_msgs_WorldTick>
       tick_filter_;  // before the topics they are installed on
   tp::SampleFilter<formation_msgs_RobotOutput> output_filter_;
@@ -512,12 +533,12 @@ class RobotNode {
   tp::Topic<formation_msgs_ObstacleSet> obstacle_topic_;
   tp::Topic<formation_msgs_Mission> mission_topic_;
   tp::Reader<formation_msgs_WorldTick> tick_reader_;
-  tp::Reader<formation_msgs_RobotOutput> output_reader_;
+  std::optional<tp::Reader<formation_msgs_RobotOutput>> output_reader_;  ///< direct only
   tp::Writer<formation_msgs_RobotOutput> output_writer_;
   tp::Reader<formation_msgs_ObstacleSet> obstacle_reader_;
   tp::Reader<formation_msgs_Mission> mission_reader_;
   tp::ReadCondition tick_condition_;
-  tp::ReadCondition output_condition_;
+  std::optional<tp::ReadCondition> output_condition_;  ///< direct only
   tp::ReadCondition setup_condition_;
   tp::ReadCondition obstacle_condition_;
   tp::GuardCondition shutdown_guard_;

@@ -13,6 +13,7 @@ namespace formation::robot {
 struct RobotOptions {
   std::string scenario_path;  ///< scenario YAML: this robot's own configuration
   int robot_id = -1;          ///< which robot of the scenario this process is
+  std::string exchange;       ///< --exchange: direct or relay ("": the scenario's)
   bool realtime = false;      ///< use the latest peer data instead of waiting for the step's
   transport::NodeOptions node;
 };

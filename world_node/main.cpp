@@ -30,6 +30,11 @@ int main(int argc, char** argv) {
                  "time, still deterministic; default: as fast as the robots answer)")
       ->check(CLI::PositiveNumber)
       ->excludes(realtime);
+  app.add_option("--exchange", options.exchange,
+                 "how robots get their peers' states, over the scenario's network.exchange: "
+                 "direct (each reads the others' robot_output) or relay (the world relays the "
+                 "states of step k-1 in tick k; lockstep only)")
+      ->check(CLI::IsMember({"direct", "relay"}));
   app.add_flag("--no-plots", options.no_plots, "do not make the PNG plots");
   app.add_flag("--check", options.check,
                "only validate the scenario (exit 0, or 2 with FILE:LINE:COLUMN: KEY: problem)");
@@ -43,7 +48,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   tp::SetUpLogging("world", options.node.log_level);
   return tp::RunWithExitCodes<io::ScenarioError>([&] {
-    const Scenario scenario = io::LoadScenario(options.scenario_path);
+    Scenario scenario = io::LoadScenario(options.scenario_path);
+    io::ApplyExchange(scenario, options.exchange, options.realtime);
     if (options.check || options.list_robots) {
       spdlog::debug("{}: valid scenario", options.scenario_path);
       for (const RobotSpec& r : scenario.robots) {

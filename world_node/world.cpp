@@ -1,5 +1,6 @@
 // The world's DDS wiring. Lockstep protocol, per sample k (README.md, "Clocks"):
-//   world  -> WorldTick{k, poses at t_k, active flags}
+//   world  -> WorldTick{k, poses at t_k, active flags; exchange relay: every
+//             active robot's navigation state of step k-1}
 //   robots -> RobotOutput{k} (navigation state after the step, torques)
 //   world waits for every active robot's output k (or its loss), records
 //   sample k, integrates the dynamics to t_{k+1} and publishes tick k+1 —
@@ -19,6 +20,7 @@
 #include <thread>
 
 #include "formation_io/run_recorder.hpp"
+#include "formation_io/scenario_file.hpp"
 #include "formation_nodes/admission.hpp"
 #include "formation_nodes/lockstep_collector.hpp"
 #include "formation_transport/convert.hpp"
@@ -118,6 +120,7 @@ class World {
   static constexpr dds_attach_t kWakeTag = 3;
 
   bool robots_kind() const { return scenario_.kind != ScenarioKind::kNavigation; }
+  bool relay() const { return scenario_.network.exchange == ExchangeMode::kRelay; }
 
   /// Waits in short slices, to answer a signal and to remember every
   /// process that announced itself (robots announce "robot_<id>/present"
@@ -185,8 +188,9 @@ class World {
       }
       std::this_thread::sleep_for(timing::kStartupPoll);
     }
-    spdlog::info("all {} robots and the planner are ready; running {} samples ({})", n,
-                 scenario_.StepCount(), options_.realtime ? "real time" : "lockstep");
+    spdlog::info("all {} robots and the planner are ready; running {} samples ({}, exchange {})", n,
+                 scenario_.StepCount(), options_.realtime ? "real time" : "lockstep",
+                 io::ExchangeName(scenario_.network.exchange));
   }
 
   void RunSamples() {
@@ -241,8 +245,12 @@ class World {
     for (const nodes::LostRobot& lost : record_.lost) RecordLost(lost);
   }
 
+  /// Tick k; relay: with the states of step k-1 the world accepted from
+  /// each active robot's own writer (collector_.TickRelay).
   void PublishTick(long long k) {
     collector_.TickPoses(poses_);
+    relayed_.clear();
+    if (relay()) collector_.TickRelay(relayed_);
     formation_msgs_WorldTick tick{};
     tick.step = k;
     tick.time_s = k * scenario_.navigation.sample_time_s;
@@ -250,8 +258,12 @@ class World {
     tick.robots._length = static_cast<uint32_t>(poses_.size());
     tick.robots._buffer = poses_.data();
     tick.robots._release = false;
+    tick.relayed._maximum = static_cast<uint32_t>(relayed_.size());
+    tick.relayed._length = static_cast<uint32_t>(relayed_.size());
+    tick.relayed._buffer = relayed_.data();
+    tick.relayed._release = false;
     tick_writer_.Write(tick);
-    last_tick_ = tick;  // points into poses_, which stays as it is until the next tick
+    last_tick_ = tick;  // points into poses_ and relayed_, as they are until the next tick
   }
 
   // --- Lockstep. The outputs are handled where they arrive: a
@@ -424,6 +436,7 @@ class World {
           {{"robot_id", l.robot_id}, {"sample", l.step}, {"detection_latency_s", l.latency_s}});
     }
     return {{"clock", options_.realtime ? "realtime" : "lockstep"},
+            {"exchange", io::ExchangeName(scenario_.network.exchange)},
             {"robots", robots},
             {"lost", lost},
             {"unknown_robot_samples", admission_.Count(tp::kUnknownRobot)},
@@ -453,6 +466,7 @@ class World {
   tp::Barrier barrier_;
   tp::ListenerLoop loop_;  ///< lockstep: guards everything below
   std::vector<formation_msgs_RobotPose> poses_;
+  std::vector<formation_msgs_RelayedState> relayed_;  ///< relay: tick k's states of step k-1
   formation_msgs_WorldTick last_tick_{};
   io::RunRecorder* recorder_ = nullptr;
   nodes::StepRecord record_;

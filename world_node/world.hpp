@@ -13,6 +13,7 @@ namespace formation::world {
 struct WorldOptions {
   std::string scenario_path;  ///< scenario YAML file
   std::string out_dir;        ///< run directory (default runs/<name>)
+  std::string exchange;       ///< --exchange: direct or relay ("": the scenario's)
   bool realtime = false;      ///< pace by the wall clock instead of lockstep
   double pace = 0;            ///< lockstep: sim time never ahead of pace x wall time; 0 = unpaced
   bool no_plots = false;      ///< skip the plots

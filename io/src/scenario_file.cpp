@@ -575,7 +575,42 @@ void ParseReference(Fields f, UnicycleReferenceSpec& r) {
   f.Finish();
 }
 
+/// The `network` section: how the robots exchange their states.
+void ParseNetwork(Fields f, NetworkSpec& n) {
+  n.exchange = f.Choice<ExchangeMode>("exchange", n.exchange,
+                                      {{ExchangeName(ExchangeMode::kDirect), ExchangeMode::kDirect},
+                                       {ExchangeName(ExchangeMode::kRelay), ExchangeMode::kRelay}});
+  f.Finish();
+}
+
 }  // namespace
+
+const char* ExchangeName(ExchangeMode mode) {
+  switch (mode) {
+    case ExchangeMode::kDirect:
+      return "direct";
+    case ExchangeMode::kRelay:
+      return "relay";
+  }
+  return "?";
+}
+
+ExchangeMode ExchangeFromName(const std::string& name) {
+  for (ExchangeMode m : {ExchangeMode::kDirect, ExchangeMode::kRelay}) {
+    if (name == ExchangeName(m)) return m;
+  }
+  throw ScenarioError("exchange: expected direct or relay, got " + name);
+}
+
+void ApplyExchange(Scenario& scenario, const std::string& exchange, bool realtime) {
+  if (!exchange.empty()) scenario.network.exchange = ExchangeFromName(exchange);
+  if (realtime && scenario.network.exchange == ExchangeMode::kRelay) {
+    throw ScenarioError(
+        "--realtime with exchange relay: the world relays the states of step k-1 in tick k, a "
+        "lockstep exchange; run relay in lockstep (with --pace for wall-clock pacing) or "
+        "--realtime with --exchange direct");
+  }
+}
 
 const char* KindName(ScenarioKind kind) {
   switch (kind) {
@@ -654,6 +689,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
     s.output.plots = out.Bool("plots", s.output.plots);
     out.Finish();
   }
+  ParseNetwork(top.Sub("network"), s.network);
   top.Finish();
   return s;
 }

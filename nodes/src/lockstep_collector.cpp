@@ -55,6 +55,13 @@ void LockstepCollector::TickPoses(std::vector<formation_msgs_RobotPose>& poses) 
   }
 }
 
+void LockstepCollector::TickRelay(std::vector<formation_msgs_RelayedState>& relayed) const {
+  relayed.clear();
+  for (const RobotSlot& s : slots_) {
+    if (s.active) relayed.push_back(tp::RelayedFromOutput(s.prev));
+  }
+}
+
 void LockstepCollector::SetPose(int robot_id, const RobotState& pose) {
   Slot(robot_id).pose = pose;
 }

@@ -29,7 +29,12 @@ void PeerHistory::Store(const formation_msgs_RobotOutput& out) {
 }
 
 RobotExchange::RobotExchange(const Scenario& scenario, int self_id, bool realtime)
-    : self_id_(self_id), realtime_(realtime) {
+    : self_id_(self_id),
+      realtime_(realtime),
+      relay_(scenario.network.exchange == ExchangeMode::kRelay) {
+  if (relay_ && realtime_) {
+    throw std::invalid_argument("exchange relay is a lockstep exchange: not with --realtime");
+  }
   for (const RobotSpec& r : scenario.robots) {
     if (r.id != self_id) peers_[r.id] = PeerHistory{};
   }
@@ -50,10 +55,26 @@ void RobotExchange::PeerGone(int robot_id) {
 }
 
 void RobotExchange::OfferTick(const formation_msgs_WorldTick& t) {
+  // In relay a tick always relays at least the robots it shows active
+  // (transport::CheckRelayedStates), this one among them unless it leaves.
+  const bool relayed = t.relayed._length > 0;
+  bool self_active = false;
+  for (std::uint32_t i = 0; i < t.robots._length; ++i) {
+    self_active =
+        self_active || (t.robots._buffer[i].robot_id == self_id_ && t.robots._buffer[i].active);
+  }
+  if (self_active && relayed != relay_) {
+    throw std::runtime_error(std::string("tick ") + std::to_string(t.step) +
+                             (relayed ? " relays peer states (the world runs exchange relay)"
+                                      : " relays no peer states (the world runs exchange direct)") +
+                             " but this robot runs exchange " + (relay_ ? "relay" : "direct") +
+                             ": start every node with the same exchange");
+  }
   if (t.step <= last_tick_) return;  // a repeat (the world repeats a tick it waits on)
   if (has_pending_ && t.step < pending_step_) return;
   pending_step_ = t.step;
   pending_poses_.assign(t.robots._buffer, t.robots._buffer + t.robots._length);
+  pending_relayed_.assign(t.relayed._buffer, t.relayed._buffer + t.relayed._length);
   has_pending_ = true;
 }
 
@@ -74,6 +95,7 @@ RobotExchange::Start RobotExchange::TakePending(std::chrono::steady_clock::time_
   }
   last_tick_ = k;
   poses_.swap(pending_poses_);
+  relayed_.swap(pending_relayed_);
   has_pending_ = false;
   accepted_ = true;
   accepted_at_ = now;
@@ -82,6 +104,10 @@ RobotExchange::Start RobotExchange::TakePending(std::chrono::steady_clock::time_
 }
 
 bool RobotExchange::Exchange(const PeerState& self, std::vector<PeerState>& team) {
+  if (relay_) {
+    RelayTeam(self, team);
+    return true;
+  }
   const long long k = last_tick_;
   if (k > 0 && !realtime_) {
     for (; scan_from_ < poses_.size(); ++scan_from_) {
@@ -117,6 +143,18 @@ bool RobotExchange::Exchange(const PeerState& self, std::vector<PeerState>& team
   std::sort(team.begin(), team.end(),
             [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
   return true;
+}
+
+void RobotExchange::RelayTeam(const PeerState& self, std::vector<PeerState>& team) const {
+  // The relayed states are exactly the active robots' of step k-1 (checked
+  // on receipt), as the world accepted them from their own writers: the
+  // entries direct mode takes from the peers' outputs, bit for bit.
+  team.clear();
+  for (const formation_msgs_RelayedState& r : relayed_) {
+    team.push_back(r.robot_id == self_id_ ? self : tp::PeerFromRelayed(r));
+  }
+  std::sort(team.begin(), team.end(),
+            [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
 }
 
 RobotState RobotExchange::SelfPose() const {

@@ -134,6 +134,11 @@ int RunEcho(const EchoOptions& o, tp::ShutdownSignals& signals) {
         }
         if (kept.empty()) return;
         line["robots"] = kept;
+        Json relayed = Json::array();  // exchange relay: its state of step k-1
+        for (const Json& r : sample["relayed"]) {
+          if (r["robot_id"] == o.robot) relayed.push_back(r);
+        }
+        line["relayed"] = relayed;
       } else if (sample.contains("robot_id")) {
         if (sample["robot_id"] != o.robot) return;
       } else if (sample.contains("node")) {  // a ready state change: key only

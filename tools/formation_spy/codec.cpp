@@ -105,6 +105,9 @@ const Json& ArrayField(const Json& j, const char* name, std::size_t bound) {
 void PoseFromJson(const Json& j, formation_msgs_RobotPose& s) {
   FS_ROBOT_POSE(FS_GET)
 }
+void RelayedFromJson(const Json& j, formation_msgs_RelayedState& s) {
+  FS_RELAYED_STATE(FS_GET)
+}
 void ObstacleFromJson(const Json& j, formation_msgs_Obstacle& s) {
   FS_OBSTACLE(FS_GET)
 }
@@ -128,10 +131,17 @@ Json ToJson(const formation_msgs_RobotPose& s) {
   return j;
 }
 
+Json ToJson(const formation_msgs_RelayedState& s) {
+  Json j;
+  FS_RELAYED_STATE(FS_PUT)
+  return j;
+}
+
 Json ToJson(const formation_msgs_WorldTick& s) {
   Json j;
   FS_WORLD_TICK_SCALARS(FS_PUT)
   j["robots"] = Array<formation_msgs_RobotPose>(s.robots);
+  j["relayed"] = Array<formation_msgs_RelayedState>(s.relayed);
   return j;
 }
 
@@ -198,6 +208,10 @@ void FromJson(const Json& j, Owned<formation_msgs_WorldTick>& out, bool key_only
   out.robots.resize(a.size());
   for (std::size_t i = 0; i < a.size(); ++i) PoseFromJson(a[i], out.robots[i]);
   PointSequence(s.robots, out.robots);
+  const Json& r = ArrayField(j, "relayed", fields::kWorldTickRelayed);
+  out.relayed.resize(r.size());
+  for (std::size_t i = 0; i < r.size(); ++i) RelayedFromJson(r[i], out.relayed[i]);
+  PointSequence(s.relayed, out.relayed);
 }
 
 void FromJson(const Json& j, Owned<formation_msgs_RobotOutput>& out, bool key_only) {

@@ -13,6 +13,7 @@
 namespace formation::spy {
 
 Json ToJson(const formation_msgs_RobotPose& p);
+Json ToJson(const formation_msgs_RelayedState& r);
 Json ToJson(const formation_msgs_WorldTick& t);
 Json ToJson(const formation_msgs_RobotOutput& o);
 Json ToJson(const formation_msgs_Obstacle& o);
@@ -39,6 +40,7 @@ template <>
 struct Owned<formation_msgs_WorldTick> {
   formation_msgs_WorldTick sample{};
   std::vector<formation_msgs_RobotPose> robots;
+  std::vector<formation_msgs_RelayedState> relayed;
 };
 template <>
 struct Owned<formation_msgs_ObstacleSet> {

@@ -16,6 +16,14 @@
   X(theta_rad) \
   X(v_mps) \
   X(omega_radps)
+#define FS_RELAYED_STATE(X) \
+  X(robot_id) \
+  X(step) \
+  X(nav_x_m) \
+  X(nav_y_m) \
+  X(nav_vx_mps) \
+  X(nav_vy_mps)
+// WorldTick: the scalars, then the "robots" and "relayed" sequences.
 #define FS_WORLD_TICK_SCALARS(X) \
   X(step) \
   X(time_s)
@@ -83,8 +91,9 @@
 namespace formation::spy::fields {
 
 // The sequence bounds of the IDL (sequence<T, N>).
-inline constexpr std::size_t kWorldTickRobots = 1024;  ///< WorldTick.robots
-inline constexpr std::size_t kObstacles = 16;          ///< ObstacleSet.obstacles
-inline constexpr std::size_t kWaypoints = 256;         ///< Mission.waypoints
+inline constexpr std::size_t kWorldTickRobots = 1024;   ///< WorldTick.robots
+inline constexpr std::size_t kWorldTickRelayed = 1024;  ///< WorldTick.relayed
+inline constexpr std::size_t kObstacles = 16;           ///< ObstacleSet.obstacles
+inline constexpr std::size_t kWaypoints = 256;          ///< Mission.waypoints
 
 }  // namespace formation::spy::fields

@@ -65,6 +65,13 @@ Json PoseSchema() {
   return o.Done("formation_msgs::RobotPose");
 }
 
+Json RelayedStateSchema() {
+  using S = formation_msgs_RelayedState;
+  ObjectSchema o;
+  FS_RELAYED_STATE(FS_SCHEMA)
+  return o.Done("formation_msgs::RelayedState");
+}
+
 Json ObstacleSchema() {
   using S = formation_msgs_Obstacle;
   ObjectSchema o;
@@ -84,6 +91,7 @@ Json WorldTickSchema() {
   ObjectSchema o;
   FS_WORLD_TICK_SCALARS(FS_SCHEMA)
   o.Add("robots", ArrayOf(PoseSchema(), fields::kWorldTickRobots));
+  o.Add("relayed", ArrayOf(RelayedStateSchema(), fields::kWorldTickRelayed));
   return o.Done("formation_msgs::WorldTick");
 }
 

@@ -36,6 +36,19 @@ struct FaultSpec {
   FaultKind kind = FaultKind::kLeave;
 };
 
+/// How the robots of a multi-process lockstep run learn their peers'
+/// navigation states (formation_sim steps every robot on the same exchange
+/// either way).
+enum class ExchangeMode : std::uint8_t {
+  kDirect = 0,  ///< each robot reads every peer's robot_output
+  kRelay = 1,   ///< the world relays every robot's state of step k-1 in tick k
+};
+
+/// The communication between the robots (scenario section `network`).
+struct NetworkSpec {
+  ExchangeMode exchange = ExchangeMode::kDirect;  ///< multi-process runs: direct or relay
+};
+
 struct OutputSpec {
   int every_n_steps = 1;  ///< write one trajectory row per robot every n samples
   bool plots = true;      ///< make PNG plots after the run
@@ -51,6 +64,7 @@ struct Scenario {
   std::vector<RobotSpec> robots;  ///< sorted by ascending id after loading
   std::vector<FaultSpec> faults;
   OutputSpec output;
+  NetworkSpec network;
 
   // Execution layer (tracking and integrated scenarios).
   RobotParams robot;                ///< differential-drive robot of every team member

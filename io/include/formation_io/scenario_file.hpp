@@ -39,4 +39,16 @@ void CheckYamlStructure(const std::string& yaml_text, const std::string& source)
 /// Name of a scenario kind as written in files ("navigation", ...).
 const char* KindName(ScenarioKind kind);
 
+/// Name of an exchange mode as written in files and on command lines
+/// ("direct", "relay").
+const char* ExchangeName(ExchangeMode mode);
+/// The exchange mode of a name; throws ScenarioError for any other text.
+ExchangeMode ExchangeFromName(const std::string& name);
+
+/// A node's command line over the scenario: `exchange` ("direct", "relay";
+/// "": keep network.exchange) replaces the scenario's exchange mode, and
+/// relay is refused with the real-time clock (`realtime`): it relays step
+/// k-1 in tick k, a lockstep exchange. Throws ScenarioError.
+void ApplyExchange(Scenario& scenario, const std::string& exchange, bool realtime);
+
 }  // namespace formation::io

@@ -8,6 +8,7 @@
 // Per sample k (README.md, "Clocks"):
 //   BeginStep(k)        scheduled faults (robot_left events)
 //   TickPoses()         tick k: every robot's true pose and active flag
+//   TickRelay()         exchange relay: tick k's states of step k-1
 //   Accept(output)...   until AllAnswered() (or real time: HoldMissing())
 //   FinishStep(record)  events and sample k (navigation: sample k+1), then
 //                       the dynamics to t_{k+1}; outputs k become the
@@ -81,6 +82,10 @@ class LockstepCollector {
 
   /// Tick k's content: every robot's pose and active flag, scenario order.
   void TickPoses(std::vector<formation_msgs_RobotPose>& poses) const;
+  /// Tick k's relayed states (exchange relay): the navigation state of step
+  /// k-1 of every active robot, scenario order — its output of step k-1 as
+  /// accepted from its own writer (at k = 0 its initial state, step -1).
+  void TickRelay(std::vector<formation_msgs_RelayedState>& relayed) const;
   /// Sets a robot's true pose (a rebuild takes the poses from the ticks).
   void SetPose(int robot_id, const RobotState& pose);
 

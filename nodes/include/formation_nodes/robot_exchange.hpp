@@ -7,6 +7,9 @@
 // Per tick k: OfferTick(tick) (newest wins) -> TakePending() -> once every
 // active peer's output of step k-1 is in (or its writer gone), Exchange()
 // gives the team -> RobotSoftware::Step -> Answered().
+// Exchange relay (scenario network.exchange): the tick carries every active
+// robot's state of step k-1 (relayed by the world), Exchange() builds the
+// team from it at once and no peer output is read.
 #pragma once
 
 #include <array>
@@ -38,10 +41,14 @@ struct PeerHistory {
 class RobotExchange {
  public:
   /// `realtime`: steps on the latest peer states instead of waiting for
-  /// step k-1's, and takes ticks that skip steps.
+  /// step k-1's, and takes ticks that skip steps. The exchange mode is the
+  /// scenario's (network.exchange); relay with `realtime` is refused
+  /// (std::invalid_argument): the relay is a lockstep exchange.
   RobotExchange(const Scenario& scenario, int self_id, bool realtime);
 
   int self_id() const { return self_id_; }
+  /// Exchange relay: the team comes from the ticks, not from peer outputs.
+  bool relay() const { return relay_; }
   bool IsPeer(int robot_id) const { return peers_.count(robot_id) > 0; }
   std::vector<int> PeerIds() const;
 
@@ -50,8 +57,11 @@ class RobotExchange {
   /// A peer's writer is gone: its exchange entry is its latest output.
   void PeerGone(int robot_id);
 
-  /// A tick from the world's own writer, its content checked: kept if it is
-  /// newer than the last accepted and any pending one (repeats ignored).
+  /// A tick from the world's own writer, its content checked (relayed
+  /// states: transport::CheckRelayedStates): kept if it is newer than the
+  /// last accepted and any pending one (repeats ignored). Throws
+  /// std::runtime_error if its relayed states do not match this robot's
+  /// exchange mode (a world started with the other --exchange).
   void OfferTick(const formation_msgs_WorldTick& tick);
 
   enum class Start {
@@ -72,9 +82,9 @@ class RobotExchange {
 
   /// Stage 2: the exchange of the accepted tick k, ascending id, with `self`
   /// as this robot's entry — or false while an active peer's output of step
-  /// k-1 is missing (lockstep). Resumes its scan where the last call
+  /// k-1 is missing (lockstep, direct). Resumes its scan where the last call
   /// stopped (outputs, once in, stay). At k = 0 every peer is at rest at the
-  /// tick's pose.
+  /// tick's pose. Relay: the tick's relayed states (RelayTeam), never false.
   bool Exchange(const PeerState& self, std::vector<PeerState>& team);
   /// This robot's true pose in the accepted tick.
   RobotState SelfPose() const;
@@ -87,17 +97,24 @@ class RobotExchange {
   std::string SilentPeer() const;
 
  private:
+  /// Exchange relay: the team of the accepted tick from its relayed states
+  /// — the one place where the relayed states become this robot's team.
+  void RelayTeam(const PeerState& self, std::vector<PeerState>& team) const;
+
   int self_id_;
   bool realtime_;
+  bool relay_;
   std::map<int, PeerHistory> peers_;
   long long last_tick_ = -1;
   bool has_pending_ = false;
   long long pending_step_ = -1;  ///< newest tick beyond last_tick_
   std::vector<formation_msgs_RobotPose> pending_poses_;
+  std::vector<formation_msgs_RelayedState> pending_relayed_;
   bool accepted_ = false;
   std::chrono::steady_clock::time_point accepted_at_{};
-  std::vector<formation_msgs_RobotPose> poses_;  ///< of the accepted tick
-  std::size_t scan_from_ = 0;                    ///< poses_ before it have their exchange in
+  std::vector<formation_msgs_RobotPose> poses_;       ///< of the accepted tick
+  std::vector<formation_msgs_RelayedState> relayed_;  ///< of the accepted tick (relay)
+  std::size_t scan_from_ = 0;                         ///< poses_ before it have their exchange in
   long long stale_peers_ = 0;
 };
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <initializer_list>
+#include <set>
 
 namespace formation::transport {
 namespace {
@@ -153,6 +154,30 @@ std::string CheckWorldTick(const formation_msgs_WorldTick& t) {
     const formation_msgs_RobotPose& p = t.robots._buffer[i];
     if (!AllFinite({p.x_m, p.y_m, p.theta_rad, p.v_mps, p.omega_radps})) return "non-finite pose";
   }
+  if (t.relayed._length > static_cast<std::uint32_t>(kMaxRobots)) return "too many relayed states";
+  for (std::uint32_t i = 0; i < t.relayed._length; ++i) {
+    const formation_msgs_RelayedState& r = t.relayed._buffer[i];
+    if (!AllFinite({r.nav_x_m, r.nav_y_m, r.nav_vx_mps, r.nav_vy_mps})) {
+      return "non-finite relayed state";
+    }
+  }
+  return "";
+}
+
+std::string CheckRelayedStates(const formation_msgs_WorldTick& t, const std::set<int>& ids) {
+  if (t.relayed._length == 0) return "";
+  std::set<int> relayed;
+  for (std::uint32_t i = 0; i < t.relayed._length; ++i) {
+    const formation_msgs_RelayedState& r = t.relayed._buffer[i];
+    if (!ids.count(r.robot_id)) return "relayed state of an unknown robot";
+    if (!relayed.insert(r.robot_id).second) return "relayed state twice";
+    if (r.step != t.step - 1) return "relayed state of another step";
+  }
+  std::set<int> active;
+  for (std::uint32_t i = 0; i < t.robots._length; ++i) {
+    if (t.robots._buffer[i].active) active.insert(t.robots._buffer[i].robot_id);
+  }
+  if (active != relayed) return "relayed states not those of the active robots";
   return "";
 }
 

@@ -115,4 +115,15 @@ std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
   };
 }
 
+std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(
+    const Scenario& scenario) {
+  std::set<int> ids;
+  for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
+  return [ids = std::move(ids)](const formation_msgs_WorldTick& t) {
+    std::string why = CheckWorldTick(t);
+    if (why.empty()) why = CheckRelayedStates(t, ids);
+    return why;
+  };
+}
+
 }  // namespace formation::transport

@@ -4,6 +4,7 @@
 // message and back is the same bits.
 #pragma once
 
+#include <set>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,17 @@ inline PeerState PeerFromOutput(const formation_msgs_RobotOutput& out) {
   return {out.robot_id, Vec2(out.nav_x_m, out.nav_y_m), Vec2(out.nav_vx_mps, out.nav_vy_mps)};
 }
 
+/// The navigation state of a robot's output, as the world relays it.
+inline formation_msgs_RelayedState RelayedFromOutput(const formation_msgs_RobotOutput& out) {
+  return {out.robot_id, out.step, out.nav_x_m, out.nav_y_m, out.nav_vx_mps, out.nav_vy_mps};
+}
+
+/// A relayed state as the core's exchange entry (the same bits as
+/// PeerFromOutput of the output it was taken from).
+inline PeerState PeerFromRelayed(const formation_msgs_RelayedState& r) {
+  return {r.robot_id, Vec2(r.nav_x_m, r.nav_y_m), Vec2(r.nav_vx_mps, r.nav_vy_mps)};
+}
+
 /// A robot's sample as formation_sim records it, rebuilt from what the world
 /// knows: the true pose at t_k, the robot's previous output (its navigation
 /// state and centre copy at t_k) and this step's output (reference, tracking).
@@ -68,6 +80,11 @@ std::uint16_t InsideMask(const NavigationModel& model, const AgentState& agent);
 /// Why a received sample was rejected (empty: accepted).
 std::string CheckRobotOutput(const formation_msgs_RobotOutput& out);
 std::string CheckWorldTick(const formation_msgs_WorldTick& tick);
+/// Why a tick's relayed states (exchange relay) are not the relay of its
+/// step (empty: they are, or there are none): each of a robot in `ids`
+/// (the scenario's), at most once, of step tick.step - 1, and together
+/// exactly the robots the tick shows active. Values: CheckWorldTick.
+std::string CheckRelayedStates(const formation_msgs_WorldTick& tick, const std::set<int>& ids);
 std::string CheckMission(const formation_msgs_Mission& mission);
 std::string CheckObstacleSet(const formation_msgs_ObstacleSet& set);
 

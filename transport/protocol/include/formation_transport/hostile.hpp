@@ -123,4 +123,9 @@ Topic<T> Filtered(Topic<T> topic, SampleFilterBase& filter) {
 std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
     const Scenario& scenario);
 
+/// The receive-path check of world ticks in a run of `scenario`:
+/// CheckWorldTick, then CheckRelayedStates against the scenario's robot ids.
+std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(
+    const Scenario& scenario);
+
 }  // namespace formation::transport
