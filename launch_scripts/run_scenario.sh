@@ -46,7 +46,7 @@ build_dir=${BUILD_DIR:-$root/build}
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 die() { echo "run_scenario: $*" >&2; exit 2; }
 
-scenario="" out="" domain="" realtime=0 pace="" exchange=""" lease=1 startup=30 timeout="" plots=1 log_level=info only="" secure="" view_port=""
+scenario="" out="" domain="" realtime=0 pace="" exchange="" lease=1 startup=30 timeout="" plots=1 log_level=info only="" secure="" view_port=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
