@@ -22,18 +22,35 @@ function(formation_integration_test name timeout script)
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 
-# 1. Lockstep multi-process runs == the single-process simulator, byte for byte.
+# 1. Lockstep multi-process runs == the single-process simulator, byte for byte,
+#    in exchange direct and (equivalence.relay.*: fig3 has a scheduled
+#    malfunction) in exchange relay.
 foreach(s fig2_n4_alpha1 fig4_obstacle_alpha1 fig3_swarm_alpha1 fig5_reverse_tracking)
   formation_integration_test(equivalence.${s} 90 test_equivalence.sh ${PROJECT_SOURCE_DIR}/scenarios/${s}.yaml)
+  formation_integration_test(equivalence.relay.${s} 90 test_equivalence.sh
+                             ${PROJECT_SOURCE_DIR}/scenarios/${s}.yaml relay)
 endforeach()
-formation_integration_test(equivalence.integrated_alpha3_obstacle_short 120 test_equivalence.sh
-                           ${FORMATION_IT_DIR}/scenarios/integrated_alpha3_obstacle_short.yaml)
+foreach(exchange direct relay)
+  set(name equivalence.integrated_alpha3_obstacle_short)
+  if(exchange STREQUAL "relay")
+    set(name equivalence.relay.integrated_alpha3_obstacle_short)
+  endif()
+  formation_integration_test(${name} 120 test_equivalence.sh
+                             ${FORMATION_IT_DIR}/scenarios/integrated_alpha3_obstacle_short.yaml ${exchange})
+endforeach()
+# A scheduled malfunction of the integrated system (robot 2 leaves at 10 s)
+# in relay, cut to 14 s.
+formation_integration_test(equivalence.relay.integrated_alpha3_malfunction_short 120
+                           test_equivalence.sh ${FORMATION_IT_DIR}/scenarios/integrated_alpha3_malfunction_short.yaml relay)
 # 2. A scheduled malfunction (Fig. 3).
 formation_integration_test(scheduled_malfunction 90 test_scheduled_malfunction.sh)
 # 3. kill -9 of a robot, at three times of the run (simulated seconds).
 foreach(t 2 8 15)
   formation_integration_test(kill_robot.at_${t}s 120 test_kill_robot.sh ${t})
 endforeach()
+#    The same in exchange relay (the world relays the others' states; the
+#    killed robot's last one until it is lost).
+formation_integration_test(kill_robot.relay_at_8s 120 test_kill_robot.sh 8 relay)
 # 4. kill -9 of the planner.
 formation_integration_test(kill_planner 120 test_kill_planner.sh)
 # 5. A robot never started.

@@ -247,8 +247,10 @@ print(1 + n * (k + 1 if s.get('kind', 'navigation') == 'navigation' else k))"
 # implies, faults included: K = duration / sample time samples; a navigation
 # run has samples 0..K, the others 0..K-1; a robot that leaves at time_s
 # leaves at the first sample k with k dt >= time_s (docs/model.md, "Faults"):
-# the step from sample k to k+1 is the first without it, so its last row is
-# that of sample k (recorded before that step); every_n_steps keeps every
+# the step from sample k to k+1 is the first without it, so in a navigation
+# run its last row is that of sample k (the state step k-1 ended in); in a
+# tracking or integrated run sample k is recorded by step k, which it does
+# not take, so its last row is that of sample k-1; every_n_steps keeps every
 # n-th sample.
 # Prints "LINES ACTIVE_AT_END SAMPLES" (SAMPLES: metrics.json's count).
 rows_implied() {
@@ -266,7 +268,8 @@ for f in s.get('faults') or []:
         leave[f['robot_id']] = min(step, leave.get(f['robot_id'], step))
 lines, active = 1, 0
 for i, r in enumerate(s['robots']):
-    end = min(last + 1, leave.get(r.get('id', i + 1), last) + 1)  # samples 0..end-1
+    nav = s.get('kind', 'navigation') == 'navigation'
+    end = min(last + 1, leave.get(r.get('id', i + 1), last + (not nav)) + nav)  # samples 0..end-1
     lines += sum(1 for j in range(end) if j % every == 0)
     active += r.get('id', i + 1) not in leave or leave[r.get('id', i + 1)] > last
 print(lines, active, last + 1)"

@@ -28,3 +28,31 @@ for bad in bad_value bad_syntax; do
   no_match "$out.out" "on DDS domain" "processes were started"
   ok "none"
 done
+
+# The exchange mode (scenario network.exchange, run_scenario.sh --exchange):
+# an unknown one, and relay with the real-time clock, are refused before
+# anything starts.
+cp "$SCENARIOS/fig2_n4_alpha1.yaml" "$WORK/bad_exchange.yaml"
+printf 'network: {exchange: star}\n' >>"$WORK/bad_exchange.yaml"
+line_exchange=$(grep -n "^network:" "$WORK/bad_exchange.yaml" | cut -d: -f1)
+sed 's/^network: .*/network: {exchange: relay}/' "$WORK/bad_exchange.yaml" >"$WORK/relay.yaml"
+expect_refused() {  # expect_refused OUT PATTERN WHAT
+  local out=$1 pattern=$2 what=$3
+  check "$what: refused (exit 2) with '$pattern', nothing started"
+  [ "$RC" -eq 2 ] || { cat "$out.out" >&2; fail "exit $RC"; }
+  grep -qE -- "$pattern" "$out.out" || { cat "$out.out" >&2; fail "no '$pattern'"; }
+  for d in "$out" "$out.partial" "$out.logs"; do [ ! -e "$d" ] || fail "$d exists"; done
+  no_match "$out.out" "on DDS domain" "processes were started"
+  ok "exit 2: $(grep -E -- "$pattern" "$out.out" | head -1 | sed 's/^.*\] //')"
+}
+run_mp "$WORK/bad_exchange.yaml" "$WORK/run_bad_exchange"
+expect_refused "$WORK/run_bad_exchange" \
+  "\[world\] error: .*bad_exchange.yaml:$line_exchange:[0-9]+: network.exchange: expected one of direct, relay, got star" \
+  "network.exchange: star"
+run_mp "$SCENARIOS/fig2_n4_alpha1.yaml" "$WORK/run_bad_option" --exchange star
+expect_refused "$WORK/run_bad_option" "--exchange needs direct or relay" "--exchange star"
+run_mp "$SCENARIOS/fig2_n4_alpha1.yaml" "$WORK/run_relay_rt" --exchange relay --realtime
+expect_refused "$WORK/run_relay_rt" "--exchange relay and --realtime exclude each other" "--exchange relay --realtime"
+run_mp "$WORK/relay.yaml" "$WORK/run_relay_scenario_rt" --realtime
+expect_refused "$WORK/run_relay_scenario_rt" "\[world\] error: --realtime with exchange relay" \
+  "a scenario with network.exchange relay, run with --realtime"

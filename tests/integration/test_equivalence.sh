@@ -2,16 +2,27 @@
 # Equivalence: a lockstep multi-process run (run_scenario.sh: world_node,
 # planner_node, one robot_node per robot over DDS) writes the same
 # trajectory.csv, events.csv and obstacles.csv, byte for byte, as the
-# single-process simulator (formation_sim).
-# Usage: test_equivalence.sh SCENARIO.yaml
+# single-process simulator (formation_sim), in either exchange: direct (each
+# robot reads its peers' outputs) or relay (the world relays them in its
+# ticks; run_scenario.sh --exchange relay).
+# Usage: test_equivalence.sh SCENARIO.yaml [direct|relay]   (default: direct)
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
-scenario=${1:?usage: test_equivalence.sh SCENARIO.yaml}
-TEST_ARGS=$(basename "$scenario")
+scenario=${1:?usage: test_equivalence.sh SCENARIO.yaml [direct|relay]}
+exchange=${2:-direct}
+case "$exchange" in direct|relay) ;; *) fail "exchange must be direct or relay, got '$exchange'" ;; esac
+TEST_ARGS="$(basename "$scenario") ($exchange)"
 
 log "simulator: $scenario"
 run_sim "$scenario" "$WORK/sim"
-run_mp "$scenario" "$WORK/mp"
+run_mp "$scenario" "$WORK/mp" --exchange "$exchange"
 expect_complete "$WORK/mp"
+check "the run used exchange $exchange (metrics.json dds.exchange, every robot's ready line)"
+[ "$(json_get "$WORK/mp/metrics.json" "d['dds']['exchange']")" = "$exchange" ] ||
+  fail "dds.exchange is $(json_get "$WORK/mp/metrics.json" "d['dds'].get('exchange')")"
+for log in "$WORK"/mp/logs/robot_*.log; do
+  grep -q "ready: .*exchange $exchange" "$log" || fail "$(basename "$log"): no 'ready: ... exchange $exchange'"
+done
+ok "exchange $exchange"
 
 check "multi-process output == single-process output (byte for byte)"
 for f in trajectory.csv events.csv obstacles.csv; do

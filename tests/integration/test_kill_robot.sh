@@ -4,10 +4,12 @@
 # liveliness lease. The world notices the lost writer within a few leases,
 # records the departure, and the run completes with the other robots, which
 # re-form the regular polygon of the radius predicted for one robot fewer.
-# Usage: test_kill_robot.sh KILL_TIME_S
+# EXCHANGE (direct, the default, or relay) is run_scenario.sh --exchange.
+# Usage: test_kill_robot.sh KILL_TIME_S [EXCHANGE]
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
-kill_time=${1:?usage: test_kill_robot.sh KILL_TIME_S}
-TEST_ARGS="at ${kill_time} s"
+kill_time=${1:?usage: test_kill_robot.sh KILL_TIME_S [direct|relay]}
+exchange=${2:-direct}
+TEST_ARGS="at ${kill_time} s ($exchange)"
 scenario=$IT_SCENARIOS/kill_robot_n5.yaml
 out=$WORK/run
 lease=0.5
@@ -17,13 +19,15 @@ dt=$(scenario_get "$scenario" "s['sample_time_s']")
 duration=$(scenario_get "$scenario" "s['duration_s']")
 py "import sys; sys.exit(0 if $kill_time < $duration / 2 else 1)" || fail "kill time $kill_time s: leave the second half of the $duration s run to re-form"
 
-start_run "$scenario" "$out" --lease "$lease"
+start_run "$scenario" "$out" --lease "$lease" --exchange "$exchange"
 wait_for_rows "$out" "$(py "print(1 + $n * (round($kill_time / $dt) + 1))")" 120
 pid=$(pid_of "$out" "robot_$victim")
 kill -9 "$pid"
 log "killed robot_$victim (pid $pid) with SIGKILL"
 wait_run
 expect_complete "$out"
+[ "$(json_get "$out/metrics.json" "d['dds']['exchange']")" = "$exchange" ] ||
+  fail "metrics.json dds.exchange is not $exchange"
 
 check "robot_$victim was killed mid-run (SIGKILL: exit 137), every other process exited 0"
 [ "$(exit_of "$out" "robot_$victim")" = 137 ] || fail "robot_$victim: exit $(exit_of "$out" "robot_$victim") (killed after it had finished?)"

@@ -2,6 +2,7 @@
 add_executable(formation_nodes_tests
   admission_test.cpp
   lockstep_collector_test.cpp
+  relay_test.cpp
   robot_exchange_test.cpp)
 target_link_libraries(formation_nodes_tests PRIVATE formation_nodes GTest::gtest_main)
 target_compile_definitions(formation_nodes_tests PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

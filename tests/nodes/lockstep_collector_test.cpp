@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <map>
 
 #include "formation_io/scenario_file.hpp"
 #include "formation_nodes/lockstep_collector.hpp"
 #include "formation_nodes/robot_exchange.hpp"
 #include "formation_transport/convert.hpp"
+#include "formation_transport/hostile.hpp"
 
 namespace formation::nodes {
 namespace {
@@ -221,11 +223,13 @@ void ExpectSameSample(const MemberSample& a, const MemberSample& b) {
 }
 
 /// One world collector and one exchange + on-board software per robot,
-/// passing ticks and outputs as DDS would (every output to the world and
-/// every peer, in reverse id order, each twice).
+/// passing ticks and outputs as DDS would (every output to the world and —
+/// exchange direct — every peer, in reverse id order, each twice; exchange
+/// relay: the tick carries the world's relay, checked as a robot checks it).
 class InProcessRun {
  public:
-  explicit InProcessRun(const Scenario& s) : s_(s), world_(s, {}) {
+  explicit InProcessRun(const Scenario& s)
+      : s_(s), world_(s, {}), tick_check_(tp::WorldTickCheck(s)) {
     for (const RobotSpec& r : s.robots) {
       robots_.emplace(std::piecewise_construct, std::forward_as_tuple(r.id),
                       std::forward_as_tuple(s, r));
@@ -242,6 +246,13 @@ class InProcessRun {
     tick.time_s = static_cast<double>(k) * s_.navigation.sample_time_s;
     tick.robots._length = tick.robots._maximum = static_cast<uint32_t>(poses_.size());
     tick.robots._buffer = poses_.data();
+    const bool relay = s_.network.exchange == ExchangeMode::kRelay;
+    if (relay) {
+      world_.TickRelay(relayed_);
+      tick.relayed._length = tick.relayed._maximum = static_cast<uint32_t>(relayed_.size());
+      tick.relayed._buffer = relayed_.data();
+    }
+    ASSERT_EQ(tick_check_(tick), "") << k;
     std::vector<formation_msgs_RobotOutput> outputs;
     for (auto& [id, robot] : robots_) {
       if (robot.left) continue;
@@ -262,6 +273,7 @@ class InProcessRun {
       for (auto it = outputs.rbegin(); it != outputs.rend(); ++it) {
         const Taken taken = world_.Accept(*it, t1);
         EXPECT_EQ(taken, repeat == 0 ? Taken::kAnswer : Taken::kRepeat);
+        if (relay) continue;  // the robots read no peer output
         for (auto& [id, robot] : robots_) {
           if (id != it->robot_id) robot.exchange.StorePeerOutput(*it);
         }
@@ -284,12 +296,15 @@ class InProcessRun {
   const Scenario& s_;
   LockstepCollector world_;
   std::map<int, Robot> robots_;
+  std::function<std::string(const formation_msgs_WorldTick&)> tick_check_;
   std::vector<formation_msgs_RobotPose> poses_;
+  std::vector<formation_msgs_RelayedState> relayed_;
   std::vector<PeerState> team_;
 };
 
-TEST(InProcessLockstep, IntegratedRunIsTheSimulatorsBitForBit) {
+void ExpectIntegratedRunIsTheSimulators(ExchangeMode exchange) {
   Scenario s = Load("integrated_alpha3_obstacle.yaml", 3.0);
+  s.network.exchange = exchange;
   s.faults = {{s.robots[1].id, 1.5, FaultKind::kLeave}};
   const OnboardModel onboard = s.Onboard();
   RobotTeamState sim = MakeRobotTeamState(s);
@@ -302,7 +317,7 @@ TEST(InProcessLockstep, IntegratedRunIsTheSimulatorsBitForBit) {
   for (long long k = 0; k < s.StepCount(); ++k) {
     StepRobotTeam(s, onboard, sim, sim_events, sim_samples);
     run.Step(k, world_events, record);
-    if (HasFatalFailure()) return;
+    if (::testing::Test::HasFatalFailure()) return;
     world_events.insert(world_events.end(), record.events.begin(), record.events.end());
     ExpectSameEvents(world_events, sim_events);
     saw_fault =
@@ -320,7 +335,7 @@ TEST(InProcessLockstep, IntegratedRunIsTheSimulatorsBitForBit) {
       EXPECT_EQ(slot->active, m.active);
       if (m.active) ExpectSamePose(slot->pose, m.pose);
     }
-    if (HasFailure()) FAIL() << "differs at sample " << k;
+    if (::testing::Test::HasFailure()) FAIL() << "differs at sample " << k;
   }
   EXPECT_TRUE(saw_fault);
   // Every robot until the fault, one fewer after it.
@@ -328,8 +343,9 @@ TEST(InProcessLockstep, IntegratedRunIsTheSimulatorsBitForBit) {
   EXPECT_EQ(compared, 150 * n + 150 * (n - 1));
 }
 
-TEST(InProcessLockstep, NavigationRunIsTheSimulatorsBitForBit) {
+void ExpectNavigationRunIsTheSimulators(ExchangeMode exchange) {
   Scenario s = Load("fig3_swarm_alpha1.yaml", 2.0);
+  s.network.exchange = exchange;
   s.faults = {{s.robots.back().id, 1.0, FaultKind::kLeave}};
   TeamState sim = MakeTeamState(s);
   std::vector<TeamEvent> sim_events, world_events;
@@ -361,13 +377,29 @@ TEST(InProcessLockstep, NavigationRunIsTheSimulatorsBitForBit) {
   for (long long k = 0; k < s.StepCount(); ++k) {
     StepTeam(s, sim, sim_events);
     run.Step(k, world_events, record);
-    if (HasFatalFailure()) return;
+    if (::testing::Test::HasFatalFailure()) return;
     world_events.insert(world_events.end(), record.events.begin(), record.events.end());
     ExpectSameEvents(world_events, sim_events);
     EXPECT_EQ(record.navigation_step, k + 1);
     expect_sample(record);
-    if (HasFailure()) FAIL() << "differs at sample " << k;
+    if (::testing::Test::HasFailure()) FAIL() << "differs at sample " << k;
   }
+}
+
+TEST(InProcessLockstep, IntegratedRunIsTheSimulatorsBitForBit) {
+  ExpectIntegratedRunIsTheSimulators(ExchangeMode::kDirect);
+}
+
+TEST(InProcessLockstep, IntegratedRelayRunIsTheSimulatorsBitForBit) {
+  ExpectIntegratedRunIsTheSimulators(ExchangeMode::kRelay);
+}
+
+TEST(InProcessLockstep, NavigationRunIsTheSimulatorsBitForBit) {
+  ExpectNavigationRunIsTheSimulators(ExchangeMode::kDirect);
+}
+
+TEST(InProcessLockstep, NavigationRelayRunIsTheSimulatorsBitForBit) {
+  ExpectNavigationRunIsTheSimulators(ExchangeMode::kRelay);
 }
 
 }  // namespace
