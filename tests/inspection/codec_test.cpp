@@ -86,7 +86,20 @@ TEST(SpyCodec, SequencesAndStrings) {
   t.time_s = 0.42;
   t.robots._length = t.robots._maximum = 3;
   t.robots._buffer = poses;
+  formation_msgs_RelayedState relayed[2] = {{1, 41, 0.5, -0.25, 1e-300, -0.0},
+                                            {3, 41, -1e9, 7.0, 0.1, 0.2}};
+  t.relayed._length = t.relayed._maximum = 2;
+  t.relayed._buffer = relayed;
   const auto back = RoundTrip(t);
+  ASSERT_EQ(back.sample.relayed._length, 2u);
+  for (int i = 0; i < 2; ++i) {
+    const formation_msgs_RelayedState& a = back.sample.relayed._buffer[i];
+    const formation_msgs_RelayedState& b = relayed[i];
+    EXPECT_EQ(a.robot_id, b.robot_id);
+    EXPECT_EQ(a.step, b.step);
+    EXPECT_TRUE(SameBits(a.nav_x_m, b.nav_x_m) && SameBits(a.nav_y_m, b.nav_y_m) &&
+                SameBits(a.nav_vx_mps, b.nav_vx_mps) && SameBits(a.nav_vy_mps, b.nav_vy_mps));
+  }
   ASSERT_EQ(back.sample.robots._length, 3u);
   for (int i = 0; i < 3; ++i) {  // field by field: the padding of `poses` is not initialised
     const formation_msgs_RobotPose& a = back.sample.robots._buffer[i];

@@ -96,6 +96,8 @@ struct Samples {
   formation_msgs_Obstacle obstacles[2] = {{0, 0, 1, 2, 0.5, 0.5, 0, 0.3},
                                           {-7, 255, 1, 2, 0, 0, 0.7, 0.2}};
   formation_msgs_Waypoint waypoints[3] = {{1, 2}, {3.5, -4.25}, {0, 0}};
+  formation_msgs_RelayedState relayed[1] = {{2, std::numeric_limits<int64_t>::max() - 1, 1, -2,
+                                             std::numeric_limits<double>::quiet_NaN(), 0}};
   formation_msgs_WorldTick tick{};
   formation_msgs_RobotOutput output{};
   formation_msgs_ObstacleSet set{};
@@ -107,6 +109,8 @@ struct Samples {
     tick.time_s = 0.1 + 0.2;
     tick.robots._length = tick.robots._maximum = 2;
     tick.robots._buffer = poses;
+    tick.relayed._length = tick.relayed._maximum = 1;
+    tick.relayed._buffer = relayed;
     output.robot_id = 3;
     output.step = std::numeric_limits<int64_t>::min();
     output.nav_x_m = -std::numeric_limits<double>::infinity();
@@ -167,6 +171,7 @@ TEST(SpySchema, ToJsonOutputValidatesAndHasExactlyTheSchemaKeys) {
   // Nested element objects have exactly the keys of their item schemas too.
   const Json tick = TopicJsonSchema("formation/world_tick");
   EXPECT_EQ(Keys(ToJson(s.poses[0])), Keys(tick["properties"]["robots"]["items"]["properties"]));
+  EXPECT_EQ(Keys(ToJson(s.relayed[0])), Keys(tick["properties"]["relayed"]["items"]["properties"]));
   const Json set = TopicJsonSchema("formation/obstacles");
   EXPECT_EQ(Keys(ToJson(s.obstacles[0])),
             Keys(set["properties"]["obstacles"]["items"]["properties"]));
@@ -201,6 +206,12 @@ TEST(SpySchema, ValidatorRejectsSamplesThatBreakTheSchema) {
   const Json tick_schema = TopicJsonSchema("formation/world_tick");
   Json t = ToJson(s.tick);
   t["robots"][1]["x_m"] = "1.0";
+  EXPECT_NE(Validate(tick_schema, t), "");
+  t = ToJson(s.tick);
+  t["relayed"][0]["step"] = 0.5;  // int64
+  EXPECT_NE(Validate(tick_schema, t), "");
+  t = ToJson(s.tick);
+  t.erase("relayed");
   EXPECT_NE(Validate(tick_schema, t), "");
 
   const Json set_schema = TopicJsonSchema("formation/obstacles");

@@ -38,7 +38,7 @@ with open(f"{out}/formation_world_tick.jsonl", "w") as ft, \
             poses.append({"robot_id": i, "active": True, "x_m": cx + radius * math.cos(a),
                           "y_m": radius * math.sin(a), "theta_rad": a + math.pi / 2, "v_mps": 1.0,
                           "omega_radps": 0.05})
-        ft.write(line(t, {"step": k, "time_s": sim, "robots": poses}) + "\n")
+        ft.write(line(t, {"step": k, "time_s": sim, "robots": poses, "relayed": []}) + "\n")
         for p in poses:
             fo.write(line(t + 0.001, {
                 "robot_id": p["robot_id"], "step": k, "time_s": sim, "nav_x_m": p["x_m"] + 0.1,

@@ -21,9 +21,15 @@ target_link_libraries(rogue_msgs PUBLIC CycloneDDS::ddsc)
 add_executable(rogue_publisher rogue_publisher.cpp)
 target_link_libraries(rogue_publisher PRIVATE formation_transport rogue_msgs)
 
-foreach(mode rogue flood)
+# hostile.rogue_relay: hostile.rogue in exchange relay (robots read no
+#   robot_output; the world relays only its robots' own outputs).
+foreach(mode rogue flood rogue_relay)
+  set(args ${mode})
+  if(mode STREQUAL "rogue_relay")
+    set(args rogue relay)
+  endif()
   add_test(NAME hostile.${mode}
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh ${mode}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh ${args}
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(hostile.${mode} PROPERTIES
     LABELS hostile

@@ -11,6 +11,10 @@
 //   future        tick, output                         the current step + 1000
 //   impostor      tick, output, obstacles, mission     well formed, current step,
 //                                                      existing robot id
+//   relay         tick                                 malformed relayed states, in
+//                                                      turn: an unknown robot id, a
+//                                                      robot twice, a NaN, step k
+//                                                      instead of k-1
 //   ready         ready                                Ready "world", "planner",
 //                                                      "robot_<id>" from this process
 //   oversized     tick, obstacles, mission, ready      sequences / strings longer
@@ -112,9 +116,15 @@ class Rogue {
     obstacle_topic_ = Topic(formation_msgs_ObstacleSet_desc, tp::kObstaclesTopic, obstacle_qos_);
     mission_topic_ = Topic(formation_msgs_Mission_desc, tp::kMissionTopic, mission_qos_);
     ready_topic_ = Topic(formation_msgs_Ready_desc, tp::kReadyTopic, ready_qos_);
-    tick_reader_ = Checked(dds_create_reader(participant_, tick_topic_, tick_qos_.get(), nullptr),
+    // Its own ticks (steps k+1, NaN poses, ...) are not the world's: without
+    // ignoring them the step it aims at drifts away from the run's.
+    dds_qos_t* reader_qos = dds_create_qos();
+    Checked(dds_copy_qos(reader_qos, tick_qos_.get()), "tick reader qos");
+    dds_qset_ignorelocal(reader_qos, DDS_IGNORELOCAL_PARTICIPANT);
+    tick_reader_ = Checked(dds_create_reader(participant_, tick_topic_, reader_qos, nullptr),
                            "tick reader");
-    for (const char* c : {"nan", "inf", "past", "future", "impostor"})
+    dds_delete_qos(reader_qos);
+    for (const char* c : {"nan", "inf", "past", "future", "impostor", "relay"})
       Add(tick_topic_, tp::kWorldTickTopic, c, tick_qos_);
     for (const char* c : {"nan", "inf", "bad_id", "past", "future", "impostor"})
       Add(output_topic_, tp::kRobotOutputTopic, c, output_qos_);
@@ -247,6 +257,30 @@ class Rogue {
       if (c == "inf") t.time_s = inf;
       t.robots._length = t.robots._maximum = static_cast<uint32_t>(poses.size());
       t.robots._buffer = poses.data();
+      // A well-formed relay of every active robot, then one thing wrong.
+      std::vector<formation_msgs_RelayedState> relayed;
+      if (c == "relay") {
+        for (const auto& p : poses) {
+          if (p.active) relayed.push_back({p.robot_id, t.step - 1, 1.0, 2.0, 0.0, 0.0});
+        }
+        if (relayed.empty()) relayed.push_back({robots_[0], t.step - 1, 1.0, 2.0, 0.0, 0.0});
+        switch (round_ % 4) {
+          case 0:
+            relayed[0].robot_id = 999999;  // not in the scenario
+            break;
+          case 1:
+            relayed.push_back(relayed[0]);  // twice
+            break;
+          case 2:
+            relayed[0].nav_vy_mps = nan;
+            break;
+          default:
+            relayed[0].step = t.step;  // not k-1
+            break;
+        }
+        t.relayed._length = t.relayed._maximum = static_cast<uint32_t>(relayed.size());
+        t.relayed._buffer = relayed.data();
+      }
       return dds_write(w.handle, &t);
     }
     if (w.topic == tp::kRobotOutputTopic) {

@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # Hostile input on a run's DDS domain (README.md, "Hostile input"; docs/security.md), with rogue_publisher.
 #
-#   test_hostile.sh rogue: during a lockstep run the rogue publishes every
-#     kind of bad sample at a steady rate (rogue_publisher.cpp lists them).
-#     The run completes; trajectory.csv and events.csv are formation_sim's
-#     byte for byte; the world's metrics.json (dds.rejections) and each
-#     robot's exit summary count every category the rogue sent on the topics
-#     that node reads (> 0 each); the oversized writers matched the nodes'
+#   test_hostile.sh rogue [direct|relay]: during a lockstep run (in that
+#     exchange; default direct) the rogue publishes every kind of bad sample
+#     at a steady rate (rogue_publisher.cpp lists them), malformed relayed
+#     states in ticks among them. The run completes; trajectory.csv and
+#     events.csv are formation_sim's byte for byte (in relay: the world
+#     relayed none of the rogue's robot outputs); the world's metrics.json
+#     (dds.rejections) and each robot's exit summary count every category
+#     the rogue sent on the topics that node reads (> 0 each; a relay robot
+#     reads no robot_output); the oversized writers matched the nodes'
 #     readers (Cyclone drops those samples before the application).
 #   test_hostile.sh flood: the rogue writes as fast as its writers accept on
 #     every topic for ~20 s during a real-time run; VmRSS of world_node,
@@ -17,8 +20,9 @@
 # input"), so a rogue that announces "world" before the world does wins.
 # Environment: BUILD_DIR (the build tree), ROGUE (rogue_publisher).
 source "$(dirname "${BASH_SOURCE[0]}")/../../integration/lib.sh"
-mode=${1:?usage: test_hostile.sh rogue|flood}
-TEST_ARGS=$mode
+mode=${1:?usage: test_hostile.sh rogue|flood [direct|relay]}
+exchange=${2:-direct}
+TEST_ARGS="$mode ($exchange)"
 ROGUE=${ROGUE:-$BUILD_DIR/tests/reliability/hostile/rogue_publisher}
 [ -x "$ROGUE" ] || fail "missing $ROGUE"
 scenario=$IT_SCENARIOS/integrated_alpha3_obstacle_short.yaml
@@ -59,7 +63,10 @@ case "$mode" in
 rogue)
   run_sim "$scenario" "$WORK/sim"
   t_start=$(date +%s.%N)
-  start_run "$scenario" "$WORK/mp"
+  # Paced at 10x (3 s at least, the same trajectory): the rogue must run
+  # for a while during the run, which unpaced (a relay run especially) can
+  # take less than a second.
+  start_run "$scenario" "$WORK/mp" --exchange "$exchange" --pace 10
   domain=$(run_domain "$WORK/mp")
   wait_for_rows "$WORK/mp" 2 60
   start_rogue "$domain" --rate-hz 200 --seconds 60
@@ -75,7 +82,7 @@ rogue)
   # sends (rogue_publisher.cpp); each count must be > 0.
   py "
 import glob, json, re, sys
-work, out = '$WORK', '$WORK/mp'
+work, out, relay = '$WORK', '$WORK/mp', '$exchange' == 'relay'
 rogue = json.load(open(work + '/rogue.json'))
 print(f'  rogue: {rogue[\"rounds\"]} rounds, last step seen {rogue[\"last_step_seen\"]}')
 # The rogue really ran during the run: rounds at 200 Hz for at least a
@@ -96,10 +103,20 @@ for log in sorted(glob.glob(out + '/logs/robot_*.log')):
         per[topic] = {m.group(1): int(m.group(2)) for m in re.finditer(r'([^,]+?) (\d+)(?:, |$)', rest)}
     counts[name] = per
 T, O, B, M, R = 'formation/world_tick', 'formation/robot_output', 'formation/obstacles', 'formation/mission', 'formation/ready'
-robot_expect = {T: ['non-finite pose', 'non-finite time', 'step from the past', 'step from the future', 'impostor'],
+robot_expect = {T: ['non-finite pose', 'non-finite time', 'step from the past', 'step from the future', 'impostor',
+                    'relayed state of an unknown robot', 'relayed state twice', 'non-finite relayed state',
+                    'relayed state of another step'],
                 O: ['non-finite value', 'robot id out of range', 'step from the past', 'step from the future', 'impostor'],
                 B: ['non-finite obstacle', 'impostor'], M: ['non-finite value', 'impostor'], R: ['impostor']}
 world_expect = {O: robot_expect[O], R: ['impostor']}
+if relay:
+    if json.load(open(out + '/metrics.json'))['dds']['exchange'] != 'relay':
+        print('FAIL: the run did not use exchange relay', file=sys.stderr); sys.exit(1)
+    # A relay robot has no robot_output reader: nothing of the rogue's arrives to count.
+    for per in [v for k, v in counts.items() if k != 'world']:
+        if per.get(O):
+            print(f'FAIL: a relay robot counted robot_output samples: {per[O]}', file=sys.stderr); sys.exit(1)
+    del robot_expect[O]
 bad = []
 for node, per in sorted(counts.items()):
     expect = world_expect if node == 'world' else robot_expect
