@@ -1,14 +1,17 @@
 // Fuzz target "world_tick": bytes on the wire of formation/world_tick, as a
 // robot receives them: Cyclone's deserializer (fuzz_support.hpp), then
-// CheckWorldTick, then what robot_node does with an accepted tick (its own
-// pose and the team's membership from the poses, one on-board step of the
-// integrated pipeline and of the navigation layer, its output). Robot 1 of
-// the reference scenario; a robot accepts any step on its first tick.
+// CheckWorldTick and the check of relayed states (WorldTickCheck), then what
+// robot_node does with an accepted tick (its own pose and the team's
+// membership from the poses, the peers' states from the relayed ones when
+// the tick has them, one on-board step of the integrated pipeline and of the
+// navigation layer, its output). Robot 1 of the reference scenario; a robot
+// accepts any step on its first tick.
 #include <algorithm>
 #include <vector>
 
 #include "formation/team.hpp"
 #include "formation_transport/convert.hpp"
+#include "formation_transport/hostile.hpp"
 #include "fuzz_support.hpp"
 
 namespace {
@@ -32,12 +35,20 @@ void UseTick(const formation_msgs_WorldTick& t) {
                          s.robots[0].heading_rad, 0, 0};
   OnboardState onboard = MakeOnboardState(start, s.centre_initial);
   std::vector<PeerState> team;
-  for (const auto& p : poses) {
-    if (!p.active) continue;
-    if (p.robot_id == kSelf) {
-      team.push_back({p.robot_id, onboard.agent.p_m, onboard.agent.v_mps});
-    } else {
-      team.push_back({p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
+  if (t.relayed._length > 0) {  // exchange relay: exactly the active robots (checked)
+    for (std::uint32_t i = 0; i < t.relayed._length; ++i) {
+      const formation_msgs_RelayedState& r = t.relayed._buffer[i];
+      team.push_back(r.robot_id == kSelf ? PeerState{kSelf, onboard.agent.p_m, onboard.agent.v_mps}
+                                         : tp::PeerFromRelayed(r));
+    }
+  } else {
+    for (const auto& p : poses) {
+      if (!p.active) continue;
+      if (p.robot_id == kSelf) {
+        team.push_back({p.robot_id, onboard.agent.p_m, onboard.agent.v_mps});
+      } else {
+        team.push_back({p.robot_id, Vec2(p.x_m, p.y_m), Vec2::Zero()});
+      }
     }
   }
   std::sort(team.begin(), team.end(),
@@ -69,7 +80,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       (tick->robots._length > 0 && tick->robots._buffer == nullptr)) {
     fuzz::Finding("Cyclone delivered a WorldTick whose robots sequence breaks its bound");
   }
-  if (!tp::CheckWorldTick(*tick).empty()) return 0;
+  if (tick->relayed._length > 1024 ||
+      (tick->relayed._length > 0 && tick->relayed._buffer == nullptr)) {
+    fuzz::Finding("Cyclone delivered a WorldTick whose relayed sequence breaks its bound");
+  }
+  static const auto check = tp::WorldTickCheck(fuzz::ReferenceScenario());
+  if (!check(*tick).empty()) return 0;
   UseTick(*tick);
   return 0;
 }

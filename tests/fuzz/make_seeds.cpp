@@ -133,6 +133,17 @@ void SeedsOf(const fs::path& corpus, const std::string& path) {
   tick.robots._maximum = tick.robots._length = static_cast<std::uint32_t>(poses.size());
   tick.robots._buffer = poses.data();
   Write(corpus / "world_tick", stem, tick_codec, tick);
+  // The same tick in exchange relay, one step later: every active robot's
+  // output of step k relayed in tick k + 1.
+  std::vector<formation_msgs_RelayedState> relayed;
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    if (poses[i].active) relayed.push_back(tp::RelayedFromOutput(outputs[i]));
+  }
+  tick.step = k + 1;
+  tick.time_s = (k + 1) * s.navigation.sample_time_s;
+  tick.relayed._maximum = tick.relayed._length = static_cast<std::uint32_t>(relayed.size());
+  tick.relayed._buffer = relayed.data();
+  Write(corpus / "world_tick", stem + "_relay", tick_codec, tick);
   Write(corpus / "robot_output", stem + "_robot" + std::to_string(outputs.front().robot_id),
         output_codec, outputs.front());
 }
