@@ -138,6 +138,26 @@ TEST(SpyCodec, SequencesAndStrings) {
   EXPECT_EQ(rb.sample.pid, 4711);
 }
 
+TEST(SpyCodec, TickWithoutRelayedFieldIsADirectModeTick) {
+  // What recordings made before the relay exchange hold.
+  formation_msgs_RobotPose pose{1, true, 0.5, -0.25, 3.0, 0.1, -0.1};
+  formation_msgs_WorldTick t{};
+  t.step = 7;
+  t.robots._length = t.robots._maximum = 1;
+  t.robots._buffer = &pose;
+  Json j = ToJson(t);
+  ASSERT_TRUE(j.contains("relayed"));
+  j.erase("relayed");
+  Owned<formation_msgs_WorldTick> back;
+  ASSERT_NO_THROW(FromJson(j, back));
+  EXPECT_EQ(back.sample.step, 7);
+  EXPECT_EQ(back.sample.robots._length, 1u);
+  EXPECT_EQ(back.sample.relayed._length, 0u);
+  // A present but malformed one is still an error.
+  j["relayed"] = 3;
+  EXPECT_THROW(FromJson(j, back), std::exception);
+}
+
 TEST(SpyCodec, StringsThatAreNotUtf8AreEscapedNotFatal) {
   // A stranger's Ready sample: a lone continuation byte, a truncated
   // two-byte sequence and a control character in its node name.

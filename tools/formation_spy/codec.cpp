@@ -212,9 +212,15 @@ void FromJson(const Json& j, Owned<formation_msgs_WorldTick>& out, bool key_only
   out.robots.resize(a.size());
   for (std::size_t i = 0; i < a.size(); ++i) PoseFromJson(a[i], out.robots[i]);
   PointSequence(s.robots, out.robots);
-  const Json& r = ArrayField(j, "relayed", fields::kWorldTickRelayed);
-  out.relayed.resize(r.size());
-  for (std::size_t i = 0; i < r.size(); ++i) RelayedFromJson(r[i], out.relayed[i]);
+  // Recordings made before the relay exchange existed have no "relayed":
+  // their ticks are direct-mode ticks, which relay nothing.
+  if (j.contains("relayed")) {
+    const Json& r = ArrayField(j, "relayed", fields::kWorldTickRelayed);
+    out.relayed.resize(r.size());
+    for (std::size_t i = 0; i < r.size(); ++i) RelayedFromJson(r[i], out.relayed[i]);
+  } else {
+    out.relayed.clear();
+  }
   PointSequence(s.relayed, out.relayed);
 }
 
