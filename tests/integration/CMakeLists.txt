@@ -4,10 +4,13 @@
 # check the run directories they leave. They need formation_sim and the
 # three nodes built in this build tree (ctest does not build them).
 #
-# RESOURCE_LOCK: the tests run one at a time, so the liveliness and timing
-# checks see the machine as loaded by one run only (2-core CI); the whole set
-# takes about a minute and a half. Every test has its own TIMEOUT, with room
-# for a loaded machine.
+# RESOURCE_LOCK: the tests with liveliness and timing checks (and those of
+# tests/reliability, inspection, view, mcap) run one at a time
+# (formation_integration), so they see the machine loaded by at most one
+# other job (2-core CI). The byte-identity runs (equivalence.*) check no
+# timing: they take a lock of their own (formation_lockstep), one at a time
+# beside the timed chain, as the unit tests and the fuzz build do. Every test
+# has its own TIMEOUT, with room for a loaded machine.
 set(FORMATION_IT_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 # formation_integration_test(NAME TIMEOUT_S SCRIPT [ARGS...])
@@ -15,10 +18,14 @@ function(formation_integration_test name timeout script)
   add_test(NAME integration.${name}
            COMMAND bash ${FORMATION_IT_DIR}/${script} ${ARGN}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set(lock formation_integration)
+  if(name MATCHES "^equivalence\\.")
+    set(lock formation_lockstep)
+  endif()
   set_tests_properties(integration.${name} PROPERTIES
     TIMEOUT ${timeout}
     LABELS integration
-    RESOURCE_LOCK formation_integration
+    RESOURCE_LOCK ${lock}
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 
