@@ -18,7 +18,12 @@
 //                    the poses plus N PeerState records), the tick a world
 //                    relaying the peers' states would send.
 //
-//   formation_dds_floor --robots 8 --steps 2000 [--exchange relay] [--domain D] [--runs 3]
+// --discovery hub (star and relay only): robots discover only the world, not
+// each other (FloorConfigXml below; the configuration run_scenario.sh gives
+// relay runs); mesh (default): every process discovers every other one.
+//
+//   formation_dds_floor --robots 8 --steps 2000 [--exchange relay] [--discovery hub]
+//                       [--domain D] [--runs 3]
 //
 // The world forks and execs one process per robot (this same binary with
 // --role robot) on its own DDS domain with the loopback configuration, and
@@ -37,6 +42,7 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -71,7 +77,55 @@ struct Options {
   std::string exchange = "direct";  ///< direct, star or relay (see the top of the file)
   bool no_peers = false;            ///< robots do not read each other's outputs (star and relay)
   bool listeners = false;  ///< handle samples in data-available listeners instead of waitsets
+  std::string discovery = "mesh";  ///< mesh (every process finds every other) or hub (see below)
+  bool own_config = false;         ///< CYCLONEDDS_URI was unset: the world configures every process
 };
+
+/// The loopback configuration of one process of the run. mesh: the nodes'
+/// own (tp::LoopbackConfigXml: automatic participant index, unicast
+/// discovery probing the discovery port of every index up to
+/// MaxAutoParticipantIndex on 127.0.0.1), so every participant discovers
+/// every other one: (N + 1)^2 participant and endpoint exchanges. hub (star
+/// and relay need no peer), as launch_scripts/run_scenario.sh --discovery hub
+/// configures the nodes (transport/config/loopback.xml):
+///   - the world takes the fixed participant index kHubIndex, above every
+///     automatic one, and probes every index;
+///   - a robot takes an automatic index (the first free one: no race with
+///     the world, and a port another socket holds is skipped) and sends its
+///     participant announcement only to the world's discovery port, so
+///     robots never discover each other: N + 1 exchanges instead of
+///     (N + 1)^2;
+///   - robots announce no topics (EnableTopicDiscoveryEndpoints false: the
+///     world announces the same ones, which is all a tool needs);
+///   - receive buffers of up to 8 MiB (the kernel caps them at
+///     net.core.rmem_max): the world's discovery socket, which every robot
+///     talks to at once, overflowed at 96 robots with Cyclone's 1 MiB request.
+/// Cyclone's port plan: discovery unicast port 7400 + 250 domain + 10 + 2 index.
+constexpr int kHubIndex = tp::kMaxLoopbackParticipants - 1;
+void Replace(std::string& xml, const std::string& what, const std::string& with) {
+  const std::size_t at = xml.find(what);
+  if (at == std::string::npos) throw std::logic_error("FloorConfigXml: no " + what);
+  xml.replace(at, what.size(), with);
+}
+std::string FloorConfigXml(const Options& o, bool world) {
+  const int max_participants = std::min(o.robots + 8, kHubIndex);
+  std::string xml = tp::LoopbackConfigXml(max_participants);
+  if (o.discovery == "mesh") return xml;
+  Replace(xml, "</Discovery>",
+          "</Discovery><Internal><SocketReceiveBufferSize min=\"default\" "
+          "max=\"8MiB\"/></Internal>");
+  if (world) {
+    Replace(xml, "<ParticipantIndex>auto</ParticipantIndex>",
+            "<ParticipantIndex>" + std::to_string(kHubIndex) + "</ParticipantIndex>");
+  } else {
+    const int world_port = 7400 + 250 * o.domain + 10 + 2 * kHubIndex;
+    Replace(xml, "<Peers><Peer Address=\"127.0.0.1\"/></Peers>",
+            "<Peers><Peer Address=\"127.0.0.1:" + std::to_string(world_port) + "\"/></Peers>");
+    Replace(xml, "<EnableTopicDiscoveryEndpoints>true</EnableTopicDiscoveryEndpoints>",
+            "<EnableTopicDiscoveryEndpoints>false</EnableTopicDiscoveryEndpoints>");
+  }
+  return xml;
+}
 
 tp::Duration Seconds(double s) {
   return std::chrono::duration_cast<tp::Duration>(std::chrono::duration<double>(s));
@@ -419,11 +473,14 @@ int RunWorld(const Options& o) {
                         steps = std::to_string(o.steps), warmup = std::to_string(o.warmup),
                         domain = std::to_string(o.domain), lease = std::to_string(o.lease_s),
                         timeout = std::to_string(o.timeout_s);
+      Options child = o;
+      child.id = i;
+      if (o.own_config) setenv("CYCLONEDDS_URI", FloorConfigXml(child, false).c_str(), 1);
       execl("/proc/self/exe", "formation_dds_floor", "--role", "robot", "--robots", n.c_str(),
             "--id", id.c_str(), "--steps", steps.c_str(), "--warmup", warmup.c_str(), "--domain",
             domain.c_str(), "--lease", lease.c_str(), "--exchange", o.exchange.c_str(), "--timeout",
-            timeout.c_str(), o.listeners ? "--listeners" : "--waitsets",
-            static_cast<char*>(nullptr));
+            timeout.c_str(), o.listeners ? "--listeners" : "--waitsets", "--discovery",
+            o.discovery.c_str(), static_cast<char*>(nullptr));
       std::perror("execl");
       _exit(127);
     }
@@ -571,10 +628,11 @@ int RunWorld(const Options& o) {
   const double cpu = ChildrenCpuSeconds() - children_cpu0 + SelfCpuSeconds() - self_cpu0;
   std::printf(
       "{\"robots\": %d, \"steps\": %lld, \"steps_per_s\": %.1f, \"startup_s\": %.3f, "
-      "\"cpu_s_total\": %.3f, \"exchange\": \"%s\", \"peers\": %s, \"listeners\": %s, "
+      "\"cpu_s_total\": %.3f, \"exchange\": \"%s\", \"discovery\": \"%s\", \"peers\": %s, "
+      "\"listeners\": %s, "
       "\"ok\": %s}\n",
-      o.robots, o.steps, rate, startup_s, cpu, o.exchange.c_str(), o.no_peers ? "false" : "true",
-      o.listeners ? "true" : "false", rc == 0 ? "true" : "false");
+      o.robots, o.steps, rate, startup_s, cpu, o.exchange.c_str(), o.discovery.c_str(),
+      o.no_peers ? "false" : "true", o.listeners ? "true" : "false", rc == 0 ? "true" : "false");
   std::fflush(stdout);
   return rc;
 }
@@ -606,11 +664,23 @@ int main(int argc, char** argv) {
   app.add_flag("--no-peers", no_peers, "the same as --exchange star");
   app.add_flag("--listeners,!--waitsets", o.listeners,
                "handle samples in data-available listeners (default: waitsets, as the nodes)");
+  app.add_option("--discovery", o.discovery,
+                 "mesh (default: every process discovers every other) or hub (robots discover "
+                 "only the world; star and relay only; ignored when CYCLONEDDS_URI is set)")
+      ->check(CLI::IsMember({"mesh", "hub"}));
   CLI11_PARSE(app, argc, argv);
   if (no_peers) o.exchange = "star";
   o.no_peers = o.exchange != "direct";
-  // 1 world + N robots; MaxAutoParticipantIndex = this - 1 (103 for N = 96).
-  tp::ConfigureLoopbackIfUnset(std::min(o.robots + 8, tp::kMaxLoopbackParticipants));
+  if (o.discovery == "hub" && !o.no_peers) {
+    std::fprintf(stderr, "--discovery hub needs --exchange star or relay (robots read peers)\n");
+    return 2;
+  }
+  // 1 world + N robots; MaxAutoParticipantIndex = N + 7 (103 for N = 96). A
+  // robot's configuration is set by the world before exec (FloorConfigXml).
+  if (std::getenv("CYCLONEDDS_URI") == nullptr) {
+    o.own_config = true;
+    setenv("CYCLONEDDS_URI", FloorConfigXml(o, o.role == "world").c_str(), 1);
+  }
   const bool relay = o.exchange == "relay";
   if (o.role == "robot") {
     if (relay) {
