@@ -21,6 +21,18 @@
 #                       (docs/viewer.md)
 #   --no-plots          skip the plots
 #   --log-level L       trace, debug, info, warn, error (default info)
+#   --discovery D       how the processes find each other on the DDS domain:
+#                       mesh (every process finds every other one), hub (robots
+#                       announce themselves only to the world and the planner:
+#                       all a relay run needs; its discovery grows with N, not
+#                       N^2), auto (default: hub for a relay run, else mesh);
+#                       docs/dds.md, "Start-up of large teams"
+#   --netns LIST        spread the run over these network namespaces, one
+#                       "host" each (comma-separated names; each namespace has
+#                       one global IPv4 address, on an interface that reaches
+#                       the others): world and planner in the first, the
+#                       robots in equal blocks over all of them, each host
+#                       with its own participant indices (needs root)
 #   --only LIST         start only these processes on this host, e.g.
 #                       world,planner,robot_1 (the others run elsewhere or
 #                       not at all; default: all)
@@ -29,8 +41,11 @@
 #                       DIR --scenario SCENARIO); nothing starts if one is missing
 #   -h, --help          this text
 # Environment: BUILD_DIR (default build/), CYCLONEDDS_URI (default: a
-# loopback-only configuration made by the nodes themselves; with --secure,
-# transport/config/loopback.xml; the security element goes on top of either).
+# loopback-only configuration made by the nodes themselves; with discovery hub
+# or --netns, transport/config/launch.xml with each process's own index, peers
+# and interface; with --secure, transport/config/loopback.xml or launch.xml;
+# the security element goes on top of either). A CYCLONEDDS_URI set by the
+# caller is used as it is (then discovery auto is mesh; hub and --netns refuse it).
 #
 # The run directory gets logs/ with one log per process and pids (name pid),
 # written as the processes start, in DIR.logs/ while the run is going on.
@@ -42,7 +57,7 @@ build_dir=${BUILD_DIR:-$root/build}
 usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; }
 die() { echo "run_scenario: $*" >&2; exit 2; }
 
-scenario="" out="" domain="" realtime=0 pace="" lease=1 startup=30 timeout="" plots=1 log_level=info only="" secure="" view_port=""
+scenario="" out="" domain="" realtime=0 pace="" lease=1 startup=30 timeout="" plots=1 log_level=info only="" secure="" view_port="" discovery=auto netns=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -56,6 +71,8 @@ while [ $# -gt 0 ]; do
     --no-plots) plots=0; shift ;;
     --log-level) log_level=${2:?--log-level needs a level}; shift 2 ;;
     --only) only=${2:?--only needs a list}; shift 2 ;;
+    --discovery) discovery=${2:?--discovery needs mesh, hub or auto}; shift 2 ;;
+    --netns) netns=${2:?--netns needs a comma-separated list of network namespaces}; shift 2 ;;
     --secure) secure=${2:?--secure needs the directory made by make_security.sh}; shift 2 ;;
     --view)
       if [[ "${2:-}" =~ ^[0-9]+$ ]]; then view_port=$2; shift 2; else view_port=8765; shift; fi ;;
@@ -108,6 +125,79 @@ mapfile -t ids <<<"$ids_text"
 
 wanted() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
 
+# --- Discovery plan: which host (network namespace) each process runs on,
+# its participant index there and where it announces itself
+# (transport/config/launch.xml; docs/dds.md, "Start-up of large teams").
+case "$discovery" in mesh|hub|auto) ;; *) die "--discovery needs mesh, hub or auto (got '$discovery')" ;; esac
+# A relay run: --exchange relay, or network.exchange: relay in the scenario
+# (validated by the loader above; read here only to choose the discovery).
+relay_run=0
+if [ "${exchange:-}" = relay ]; then
+  relay_run=1
+elif [ -z "${exchange:-}" ] && awk '/^network:/ { n = 1; next } /^[^ #]/ { n = 0 }
+    n && /^[ ]+exchange:[ ]*["'"'"']?relay/ { f = 1 } END { exit !f }' "$scenario"; then
+  relay_run=1
+fi
+user_uri=${CYCLONEDDS_URI:-}
+if [ "$discovery" = auto ]; then
+  discovery=mesh
+  [ $relay_run -eq 1 ] && [ -z "$user_uri" ] && discovery=hub
+fi
+[ "$discovery" = mesh ] || [ $relay_run -eq 1 ] ||
+  die "--discovery hub needs a relay run (--exchange relay): direct robots read every peer's output, so they must discover each other"
+hosts=() host_addr=() host_dev=()
+if [ -n "$netns" ]; then
+  [ -z "$only" ] || die "--netns and --only exclude each other (--netns places every process itself)"
+  [ -z "$view_port" ] || die "--netns and --view exclude each other (the bridge would listen inside the first namespace)"
+  IFS=, read -r -a hosts <<<"$netns"
+  for h in "${hosts[@]}"; do
+    # The namespace's one global IPv4 address and its interface.
+    line=$(ip -n "$h" -o -4 addr show scope global 2>/dev/null | head -n 1) ||
+      die "--netns: cannot read the addresses of network namespace '$h' (does it exist? root?)"
+    read -r _ dev _ cidr _ <<<"$line"
+    [ -n "${cidr:-}" ] || die "--netns: network namespace '$h' has no global IPv4 address"
+    host_addr+=("${cidr%/*}") host_dev+=("$dev")
+  done
+fi
+n_hosts=${#hosts[@]}; [ "$n_hosts" -gt 0 ] || n_hosts=1
+plan=0
+if [ "$discovery" = hub ] || [ -n "$netns" ]; then
+  [ -z "$user_uri" ] || die "--discovery hub and --netns make every process's configuration: unset CYCLONEDDS_URI"
+  plan=1
+fi
+declare -A host_of=() index_of=()
+host_of[world]=0 index_of[world]=0 host_of[planner]=0 index_of[planner]=1
+per_host=$(( (${#ids[@]} + n_hosts - 1) / n_hosts ))
+for p in "${!ids[@]}"; do
+  host_of[robot_${ids[$p]}]=$((p / per_host))
+  index_of[robot_${ids[$p]}]=$((2 + p % per_host))
+done
+host_of[view]=0 index_of[view]=$((2 + per_host))
+# Indices above 119 would take the next domain's ports (7400 + 250 * domain + 10 + 2 * index).
+[ $plan -eq 0 ] || [ $((per_host + 2)) -le 119 ] ||
+  die "${#ids[@]} robots need $((per_host + 3)) participant indices on one host (at most 120: spread them with --netns)"
+max_index=$((per_host + 2 + 8)); [ $max_index -le 119 ] || max_index=119
+# dds_env NAME: DDS_ENV=(VAR=value ...), the configuration of process NAME.
+dds_env() {
+  local name=$1 h=${host_of[$1]} addr=127.0.0.1 dev=lo peers="" i port
+  if [ -n "$netns" ]; then
+    addr=${host_addr[$h]} dev=${host_dev[$h]}
+    peers=$(IFS=,; echo "${host_addr[*]}")
+  else
+    peers=127.0.0.1
+  fi
+  DDS_ENV=("CYCLONEDDS_URI=file://$root/transport/config/launch.xml" "FORMATION_DDS_INTERFACE=$dev"
+    "FORMATION_DDS_INDEX=${index_of[$name]}" "FORMATION_DDS_MAX_INDEX=$max_index" "FORMATION_DDS_TOPICS=true")
+  if [ "$discovery" = hub ] && [[ "$name" == robot_* ]]; then
+    # Only the world's and the planner's discovery ports (indices 0 and 1 on the first host).
+    local hub=${host_addr[0]:-127.0.0.1}
+    port=$((7400 + 250 * domain + 10))
+    peers="$hub:$port,$hub:$((port + 2))"
+    DDS_ENV[4]="FORMATION_DDS_TOPICS=false"
+  fi
+  DDS_ENV+=("FORMATION_DDS_PEERS=$peers")
+}
+
 # --secure: every process's CYCLONEDDS_URI (the base configuration plus its
 # own Domain/Security element), all made before anything starts, so that a
 # missing identity stops the run here with the name of the missing file.
@@ -116,6 +206,7 @@ if [ -n "$secure" ]; then
   # shellcheck source=secure_env.sh
   . "$root/launch_scripts/secure_env.sh"
   secure_base=${CYCLONEDDS_URI:-}
+  [ $plan -eq 0 ] || secure_base="file://$root/transport/config/launch.xml"
   # Looked up once (dpkg -L is slow), not once per process.
   FORMATION_SECURITY_PLUGIN_DIR=$(formation_secure_plugin_dir) || die "--secure: no DDS Security plugins"
   export FORMATION_SECURITY_PLUGIN_DIR
@@ -177,11 +268,14 @@ trap 'echo "run_scenario: interrupted" >&2; exit 130' INT TERM
 start() {  # start NAME COMMAND...
   local name=$1; shift
   wanted "$name" || return 0
-  if [ -n "$secure" ]; then
-    CYCLONEDDS_URI=${secure_uri[$name]} "$@" >"$logs/$name.log" 2>&1 &
-  else
-    "$@" >"$logs/$name.log" 2>&1 &
-  fi
+  local prefix=()
+  # ip netns exec execs the command in the namespace: the pid is the node's.
+  [ -z "$netns" ] || prefix=(ip netns exec "${hosts[${host_of[$name]}]}")
+  DDS_ENV=()
+  [ $plan -eq 0 ] || dds_env "$name"
+  [ -z "$secure" ] || DDS_ENV+=("CYCLONEDDS_URI=${secure_uri[$name]}")
+  [ ${#DDS_ENV[@]} -eq 0 ] || prefix+=(env "${DDS_ENV[@]}")
+  "${prefix[@]}" "$@" >"$logs/$name.log" 2>&1 &
   pids[$name]=$!
   echo "$name ${pids[$name]}" >>"$logs/pids"
 }
@@ -211,8 +305,11 @@ for id in "${ids[@]}"; do
   start "robot_$id" "$build_dir/robot_node/robot_node" "$scenario" --id "$id" "${common[@]}" "${rt[@]}"
 done
 security=""; [ -n "$secure" ] && security=" with DDS Security ($secure)"
+where=""
+[ "$discovery" = mesh ] || where+=", discovery $discovery"
+[ -z "$netns" ] || where+=", over network namespaces $netns (${per_host} robots each at most)"
 if [ -z "$only" ]; then
-  echo "run_scenario: $name on DDS domain $domain$security: world, planner and ${#ids[@]} robots (logs: $logs)"
+  echo "run_scenario: $name on DDS domain $domain$security$where: world, planner and ${#ids[@]} robots (logs: $logs)"
 else
   echo "run_scenario: $name on DDS domain $domain$security: $(cut -d' ' -f1 "$logs/pids" 2>/dev/null | tr '\n' ' ')only (logs: $logs)"
 fi

@@ -13,7 +13,7 @@ endif()
 if(FORMATION_BUILD_DDS)
   add_subdirectory(nodes)  # the node logic (nodes/), without DDS entities
 endif()
-foreach(dir integration inspection reliability)
+foreach(dir integration inspection reliability scale)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt AND FORMATION_BUILD_DDS)
     add_subdirectory(${dir})
   endif()

@@ -10,8 +10,11 @@ SPY=$BUILD_DIR/tools/formation_spy/formation_spy
 SIM=$BUILD_DIR/sim/formation_sim
 SCENARIOS=$SRC/scenarios
 LOOPBACK_XML=$SRC/transport/config/loopback.xml
-for b in "$SPY" "$SIM" "$BUILD_DIR/world_node/world_node" "$BUILD_DIR/robot_node/robot_node" \
-         "$BUILD_DIR/planner_node/planner_node"; do
+# A test that does not use formation_spy sets LIB_WITHOUT_SPY=1 before sourcing this.
+needed=("$SIM" "$BUILD_DIR/world_node/world_node" "$BUILD_DIR/robot_node/robot_node" \
+        "$BUILD_DIR/planner_node/planner_node")
+[ "${LIB_WITHOUT_SPY:-0}" = 1 ] || needed+=("$SPY")
+for b in "${needed[@]}"; do
   [ -x "$b" ] || { echo "FAIL: missing $b (build with -DFORMATION_BUILD_DDS=ON)" >&2; exit 1; }
 done
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/formation_spy_test.$(basename "$0" .sh).XXXXXX")

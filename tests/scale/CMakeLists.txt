@@ -1,0 +1,23 @@
+# Large teams over DDS (LABELS scale; docs/dds.md, "Start-up of large
+# teams"). test_netns_scale.sh: run_scenario.sh --netns spreads a relay run
+# of 192 robot processes over 3 network namespaces (past the participant
+# indices of one domain on one address) and checks the bytes against
+# formation_sim. Needs root for the namespaces: skipped with exit 77
+# elsewhere, a failure with FORMATION_REQUIRE_ALL=1 (tests/prerequisites.sh).
+# RESOURCE_LOCK formation_integration: one multi-process run at a time.
+if(NOT TARGET formation_sim_bench)
+  return()
+endif()
+function(formation_scale_test name timeout)
+  add_test(NAME scale.${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_netns_scale.sh ${ARGN}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(scale.${name} PROPERTIES
+    TIMEOUT ${timeout}
+    LABELS scale
+    SKIP_RETURN_CODE 77
+    RESOURCE_LOCK formation_integration
+    ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+endfunction()
+# The mechanics with the direct exchange: 6 robots, 2 per namespace.
+formation_scale_test(netns_direct 90 6 direct 3)

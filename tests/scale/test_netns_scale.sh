@@ -1,0 +1,119 @@
+#!/usr/bin/env bash
+# A large team spread over several "hosts" by run_scenario.sh --netns: network
+# namespaces joined by veth pairs to a bridge in a switch namespace,
+# addresses 10.78.0.1..M/24 inside the namespaces only (nothing is added to
+# the host's own network namespace). Each namespace has its own participant
+# indices, so the run is not bounded by the indices of one domain on one
+# address (at most 120: 7400 + 250 * domain + 10 + 2 * index stays below the
+# next domain's ports).
+#   test_netns_scale.sh [ROBOTS (default 192)] [EXCHANGE (default relay)] [HOSTS (default 3)]
+# N robots on a circle (the benchmark family, formation_sim_bench
+# --write-scenario), lockstep (paced to about 3 s of stepping), STEPS samples
+# (env, default 30): the run must
+# complete with trajectory.csv and events.csv byte-identical to
+# formation_sim's, the robots in equal blocks in the namespaces (counted in
+# each namespace while the run steps) and the world and the planner in the
+# first. Everything is removed on exit.
+# Skipped (exit 77) without root / CAP_NET_ADMIN / iproute2; fails instead
+# with FORMATION_REQUIRE_ALL=1 (tests/prerequisites.sh).
+LIB_WITHOUT_SPY=1
+source "$(dirname "${BASH_SOURCE[0]}")/../inspection/lib.sh"
+# shellcheck source=../prerequisites.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../prerequisites.sh"
+skip() { missing_prerequisite "$@"; }
+robots=${1:-192} exchange=${2:-relay} n_hosts=${3:-3}
+steps=${STEPS:-30}
+# Paced (the same output: lockstep) so that the run steps long enough, about
+# 3 s, for the processes to be counted in their namespaces.
+pace=$(awk -v s="$steps" 'BEGIN { printf "%g", s / 100 / 3 }')
+BENCH=$BUILD_DIR/bench/formation_sim_bench
+[ -x "$BENCH" ] || fail "missing $BENCH (build with -DFORMATION_BUILD_BENCH=ON or tests on)"
+[ "$(id -u)" -eq 0 ] || skip "needs root (CAP_NET_ADMIN) to create network namespaces"
+command -v ip >/dev/null || skip "no 'ip' command (iproute2)"
+
+# Namespaces of an earlier run of this test that was killed (e.g. by a ctest
+# timeout, which cannot be trapped): fsc<PID>[x0-9] whose PID is gone.
+for ns in $(ip netns list 2>/dev/null | awk '{print $1}' | grep -E '^fsc[0-9]+h?[x0-9]$' || true); do
+  pid=${ns#fsc}
+  pid=${pid%%h*}
+  pid=${pid%x}
+  kill -0 "$pid" 2>/dev/null || { ip netns del "$ns" 2>/dev/null && log "removed stale namespace $ns"; }
+done
+tag=fsc$$
+sw=${tag}x
+NETNS=()
+extra_cleanup() {
+  local ns pid
+  for ns in "${NETNS[@]}"; do
+    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null || true; done
+  done
+  for ns in "${NETNS[@]}"; do ip netns del "$ns" 2>/dev/null || true; done
+  log "removed network namespaces ${NETNS[*]}"
+}
+
+ip netns add "$sw" 2>"$WORK/ip.err" || skip "cannot create a network namespace: $(cat "$WORK/ip.err")"
+NETNS+=("$sw")
+ip -n "$sw" link add br0 type bridge 2>"$WORK/ip.err" || skip "cannot create a bridge: $(cat "$WORK/ip.err")"
+ip -n "$sw" link set br0 up
+hosts=()
+for i in $(seq 1 "$n_hosts"); do
+  ns=${tag}h$i
+  ip netns add "$ns"
+  NETNS+=("$ns")
+  hosts+=("$ns")
+  ip -n "$ns" link set lo up
+  ip -n "$ns" link add fc0 type veth peer name "p$i" netns "$sw"
+  ip -n "$ns" addr add "10.78.0.$i/24" dev fc0
+  ip -n "$ns" link set fc0 up
+  ip -n "$sw" link set "p$i" master br0
+  ip -n "$sw" link set "p$i" up
+done
+log "namespaces ${hosts[*]} on 10.78.0.1-$n_hosts (bridge br0 in $sw)"
+
+scenario=$WORK/circle_n$robots.yaml
+duration=$(awk -v s="$steps" 'BEGIN { printf "%.2f", s / 100 }')
+"$BENCH" --robots "$robots" --seconds "$duration" --write-scenario "$scenario" || fail "write-scenario"
+"$SIM" "$scenario" --out "$WORK/sim" --no-plots -q >"$WORK/sim.out" 2>&1 || fail "formation_sim failed"
+
+check "$robots robots ($exchange) over $n_hosts namespaces: every process where the plan puts it"
+netns_list=$(IFS=,; echo "${hosts[*]}")
+ex=(); [ "$exchange" = direct ] || ex=(--exchange "$exchange")
+bg "$WORK/run.out" "$RUN_SCENARIO" "$scenario" --netns "$netns_list" "${ex[@]}" --out "$WORK/run" \
+  --no-plots --startup-timeout 60 --timeout 100 --pace "$pace"
+run=$BG
+# Once every robot is ready the world steps: count the processes in each namespace then.
+for _ in $(seq 1 600); do
+  grep -q "robots and the planner are ready" "$WORK/run.logs/world.log" 2>/dev/null && break
+  kill -0 "$run" 2>/dev/null || break
+  sleep 0.1
+done
+per_host=$(( (robots + n_hosts - 1) / n_hosts ))
+counts=""
+for i in "${!hosts[@]}"; do
+  c=0
+  for pid in $(ip netns pids "${hosts[$i]}"); do
+    { tr '\0' ' ' <"/proc/$pid/cmdline"; } 2>/dev/null | grep -qE 'robot_node' && c=$((c + 1))
+  done
+  counts+="$c "
+  w=$(for pid in $(ip netns pids "${hosts[$i]}"); do { tr '\0' ' ' <"/proc/$pid/cmdline"; } 2>/dev/null; echo; done |
+    grep -cE '^[^ ]*(world|planner)_node ' || true)
+  want=$(( robots - i * per_host )); [ "$want" -le "$per_host" ] || want=$per_host
+  [ "$want" -ge 0 ] || want=0
+  want_w=0; [ "$i" -eq 0 ] && want_w=2
+  [ "$c" -eq "$want" ] && [ "$w" -eq "$want_w" ] || {
+    tail -5 "$WORK/run.out" >&2
+    fail "namespace ${hosts[$i]}: $c robot_node and $w world/planner processes (want $want and $want_w)"
+  }
+done
+ok "robot_node processes per namespace: $counts(world and planner in ${hosts[0]})"
+
+check "the run completes; trajectory.csv and events.csv byte-identical to formation_sim"
+wait_pid "$run" 110
+expect_rc 0 "$RC" "run_scenario.sh --netns"
+log "$(grep -E '^run_scenario: .* on DDS domain' "$WORK/run.out")"
+run_complete "$WORK/run"
+same_file "$WORK/run/trajectory.csv" "$WORK/sim/trajectory.csv" "trajectory.csv vs formation_sim"
+same_file "$WORK/run/events.csv" "$WORK/sim/events.csv" "events.csv vs formation_sim"
+rows=$(($(wc -l <"$WORK/run/trajectory.csv") - 1))
+[ "$rows" -eq $((robots * (steps + 1))) ] || fail "trajectory.csv has $rows rows, want $robots x $((steps + 1)) (samples 0 to $steps)"
+ok "$rows rows ($robots robots x $((steps + 1)) samples), the same bytes as formation_sim"
