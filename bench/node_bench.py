@@ -3,6 +3,7 @@
 
 usage: node_bench.py --build-dir DIR --robots 1,2,4 --seconds 20,20,10 --out results.jsonl
        node_bench.py --build-dir DIR --scenario FILE [--duration S] --label NAME --out results.jsonl
+       [--exchange direct|relay] [--startup-timeout S]
 
 For each team size: writes the benchmark scenario (formation_sim_bench
 --write-scenario: N robots on a circle, navigation kind, every robot active),
@@ -51,7 +52,7 @@ def seconds_of_day(line, day_start):
     return day_start + h * 3600 + mi * 60 + s + ms / 1000.0
 
 
-def run_one(build_dir, scenario, steps, label, workdir):
+def run_one(build_dir, scenario, steps, label, workdir, extra=()):
     out = os.path.join(workdir, label)
     env = dict(os.environ, BUILD_DIR=build_dir)
     env.pop("CYCLONEDDS_URI", None)
@@ -59,7 +60,7 @@ def run_one(build_dir, scenario, steps, label, workdir):
     day_start = time.time() - (now.hour * 3600 + now.minute * 60 + now.second + now.microsecond / 1e6)
     t_launch = time.time()
     proc = subprocess.Popen([os.path.join(ROOT, "launch_scripts", "run_scenario.sh"), scenario, "--out", out,
-                             "--no-plots", "--startup-timeout", "90"], env=env, stdout=subprocess.PIPE,
+                             "--no-plots", "--startup-timeout", "90", *extra], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     last = {}  # name -> (cpu, hwm)
     pids = {}
@@ -104,6 +105,7 @@ def run_one(build_dir, scenario, steps, label, workdir):
         "cpu_us_per_robot_step": 1e6 * sum(v[0] for v in robots.values()) / max(len(robots), 1) / steps,
         "cpu_us_world_per_step": 1e6 * last.get("world", (0, 0))[0] / steps,
         "vmhwm_kb_robot_max": max((v[1] for v in robots.values()), default=0),
+        "vmhwm_kb_robot_median": sorted(v[1] for v in robots.values())[len(robots) // 2] if robots else 0,
         "vmhwm_kb_world": last.get("world", (0, 0))[1],
         "vmhwm_kb_planner": last.get("planner", (0, 0))[1],
     })
@@ -125,6 +127,8 @@ def main():
     ap.add_argument("--label", default="scenario")
     ap.add_argument("--duration", type=float, help="with --scenario: run it for this many simulated seconds")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--exchange", help="run_scenario.sh --exchange (direct or relay; default the scenario's)")
+    ap.add_argument("--startup-timeout", type=float, help="run_scenario.sh --startup-timeout [s] (default 90)")
     ap.add_argument("--out", required=True, help="JSON lines file to append to")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="formation_node_bench_") as tmp, open(a.out, "a") as sink:
@@ -150,7 +154,13 @@ def main():
                 jobs.append((path, int(round(s / 0.01)), f"circle_n{n}"))
         for path, steps, label in jobs:
             for r in range(a.repeat):
-                res = run_one(a.build_dir, path, steps, f"{label}_r{r}", tmp)
+                extra = []
+                if a.exchange:
+                    extra += ["--exchange", a.exchange]
+                if a.startup_timeout:
+                    extra += ["--startup-timeout", str(a.startup_timeout)]
+                res = run_one(a.build_dir, path, steps, f"{label}_r{r}", tmp, extra)
+                res["exchange"] = a.exchange or "scenario"
                 res["label"] = label
                 sink.write(json.dumps(res) + "\n")
                 sink.flush()
