@@ -177,25 +177,22 @@ host_of[view]=0 index_of[view]=$((2 + per_host))
 [ $plan -eq 0 ] || [ $((per_host + 2)) -le 119 ] ||
   die "${#ids[@]} robots need $((per_host + 3)) participant indices on one host (at most 120: spread them with --netns)"
 max_index=$((per_host + 2 + 8)); [ $max_index -le 119 ] || max_index=119
-# dds_env NAME: DDS_ENV=(VAR=value ...), the configuration of process NAME.
+all_peers=127.0.0.1
+[ -z "$netns" ] || all_peers=$(IFS=,; echo "${host_addr[*]}")
+# dds_env NAME: DDS_ENV=(VAR=value ...), the configuration of process NAME
+# (no subshell: it runs once per process while the others start).
 dds_env() {
-  local name=$1 h=${host_of[$1]} addr=127.0.0.1 dev=lo peers="" i port
-  if [ -n "$netns" ]; then
-    addr=${host_addr[$h]} dev=${host_dev[$h]}
-    peers=$(IFS=,; echo "${host_addr[*]}")
-  else
-    peers=127.0.0.1
-  fi
-  DDS_ENV=("CYCLONEDDS_URI=file://$root/transport/config/launch.xml" "FORMATION_DDS_INTERFACE=$dev"
-    "FORMATION_DDS_INDEX=${index_of[$name]}" "FORMATION_DDS_MAX_INDEX=$max_index" "FORMATION_DDS_TOPICS=true")
+  local name=$1 h=${host_of[$1]} dev=lo peers=$all_peers topics=true port hub
+  [ -z "$netns" ] || dev=${host_dev[$h]}
   if [ "$discovery" = hub ] && [[ "$name" == robot_* ]]; then
     # Only the world's and the planner's discovery ports (indices 0 and 1 on the first host).
-    local hub=${host_addr[0]:-127.0.0.1}
+    hub=${host_addr[0]:-127.0.0.1}
     port=$((7400 + 250 * domain + 10))
-    peers="$hub:$port,$hub:$((port + 2))"
-    DDS_ENV[4]="FORMATION_DDS_TOPICS=false"
+    peers="$hub:$port,$hub:$((port + 2))" topics=false
   fi
-  DDS_ENV+=("FORMATION_DDS_PEERS=$peers")
+  DDS_ENV=("CYCLONEDDS_URI=file://$root/transport/config/launch.xml" "FORMATION_DDS_INTERFACE=$dev"
+    "FORMATION_DDS_INDEX=${index_of[$name]}" "FORMATION_DDS_MAX_INDEX=$max_index"
+    "FORMATION_DDS_TOPICS=$topics" "FORMATION_DDS_PEERS=$peers")
 }
 
 # --secure: every process's CYCLONEDDS_URI (the base configuration plus its
