@@ -8,7 +8,7 @@
 # next domain's ports).
 #   test_netns_scale.sh [ROBOTS (default 192)] [EXCHANGE (default relay)] [HOSTS (default 3)]
 # N robots on a circle (the benchmark family, formation_sim_bench
-# --write-scenario), lockstep (paced to about 3 s of stepping), STEPS samples
+# --write-scenario), lockstep (paced to about 5 s of stepping), STEPS samples
 # (env, default 30): the run must
 # complete with trajectory.csv and events.csv byte-identical to
 # formation_sim's, the robots in equal blocks in the namespaces (counted in
@@ -24,8 +24,15 @@ skip() { missing_prerequisite "$@"; }
 robots=${1:-192} exchange=${2:-relay} n_hosts=${3:-3}
 steps=${STEPS:-30}
 # Paced (the same output: lockstep) so that the run steps long enough, about
-# 3 s, for the processes to be counted in their namespaces.
-pace=$(awk -v s="$steps" 'BEGIN { printf "%g", s / 100 / 3 }')
+# 5 s, for the processes to be counted in their namespaces.
+pace=$(awk -v s="$steps" 'BEGIN { printf "%g", s / 100 / 5 }')
+# The per-step topics' liveliness lease: 10 s, not the default 1 s. With 194
+# processes starting on two busy cores, liveliness was seen to lapse before
+# the first step: a robot's writer, silent while the world waited for the
+# others (the world then dropped that robot at step 1: the run complete but
+# one robot short), and with 3 s the world's obstacle writer, as seen by the
+# planner, which then left before 54 robots had its mission.
+lease=${LEASE:-10}
 BENCH=$BUILD_DIR/bench/formation_sim_bench
 [ -x "$BENCH" ] || fail "missing $BENCH (build with -DFORMATION_BUILD_BENCH=ON or tests on)"
 [ "$(id -u)" -eq 0 ] || skip "needs root (CAP_NET_ADMIN) to create network namespaces"
@@ -79,7 +86,7 @@ check "$robots robots ($exchange) over $n_hosts namespaces: every process where 
 netns_list=$(IFS=,; echo "${hosts[*]}")
 ex=(); [ "$exchange" = direct ] || ex=(--exchange "$exchange")
 bg "$WORK/run.out" "$RUN_SCENARIO" "$scenario" --netns "$netns_list" "${ex[@]}" --out "$WORK/run" \
-  --no-plots --startup-timeout 60 --timeout 100 --pace "$pace"
+  --no-plots --startup-timeout 60 --timeout 100 --pace "$pace" --lease "$lease"
 run=$BG
 # Once every robot is ready the world steps: count the processes in each namespace then.
 for _ in $(seq 1 600); do
@@ -88,15 +95,20 @@ for _ in $(seq 1 600); do
   sleep 0.1
 done
 per_host=$(( (robots + n_hosts - 1) / n_hosts ))
+# prog_of PID: PROG = the program a process runs (its first argument; bash
+# builtins only: 194 forks would outlast the run).
+prog_of() { PROG=""; { IFS= read -r -d '' PROG <"/proc/$1/cmdline"; } 2>/dev/null || true; }
 counts=""
 for i in "${!hosts[@]}"; do
-  c=0
+  c=0 w=0
   for pid in $(ip netns pids "${hosts[$i]}"); do
-    { tr '\0' ' ' <"/proc/$pid/cmdline"; } 2>/dev/null | grep -qE 'robot_node' && c=$((c + 1))
+    prog_of "$pid"
+    case "${PROG##*/}" in
+      robot_node) c=$((c + 1)) ;;
+      world_node|planner_node) w=$((w + 1)) ;;
+    esac
   done
   counts+="$c "
-  w=$(for pid in $(ip netns pids "${hosts[$i]}"); do { tr '\0' ' ' <"/proc/$pid/cmdline"; } 2>/dev/null; echo; done |
-    grep -cE '^[^ ]*(world|planner)_node ' || true)
   want=$(( robots - i * per_host )); [ "$want" -le "$per_host" ] || want=$per_host
   [ "$want" -ge 0 ] || want=0
   want_w=0; [ "$i" -eq 0 ] && want_w=2
