@@ -7,6 +7,7 @@ The measured tables are regenerated on every run; the text around them (what
 was optimised, the numbers before the optimisation) is in NOTES below and
 changes only when the code does.
 """
+import datetime
 import json
 import math
 import os
@@ -211,6 +212,10 @@ def main(argv):
     ex_meta_path = os.path.join(res, "dds_floor_exchanges.json")
     ex_meta = json.load(open(ex_meta_path)) if os.path.exists(ex_meta_path) else None
     for line in exchanges_section(lines(os.path.join(res, "dds_floor_exchanges.jsonl")), ex_meta):
+        w(line)
+
+    # ---- Large teams: discovery plans, relay nodes against the star floor --------
+    for line in large_teams_section(res):
         w(line)
 
     # ---- Integrated lockstep -----------------------------------------------------
@@ -446,6 +451,42 @@ def exchanges_section(rows, meta):
     return out
 
 
+def large_teams_section(res):
+    """Start-up by discovery plan (bench/startup_bench.sh, startup.jsonl) and the
+    relay nodes against the star floor (bench/scale_bench.sh, scale.md); [] if neither."""
+    startup = lines(os.path.join(res, "startup.jsonl")) if os.path.exists(os.path.join(res, "startup.jsonl")) else []
+    scale_md = os.path.join(res, "scale.md")
+    if not startup and not os.path.exists(scale_md):
+        return []
+    notes = NOTES_LARGE_TEAMS.split("{tables}")
+    out = [notes[0].rstrip("\n"), ""]
+    if startup:
+        when = datetime.datetime.fromtimestamp(os.path.getmtime(os.path.join(res, "startup.jsonl")),
+                                               datetime.timezone.utc).strftime("%Y-%m-%dT%H:%MZ")
+        out.append(f"`bench/startup_bench.sh` (floor, star exchange, each run in a network namespace of its own: "
+                   f"the datagram counters are the run's alone), finished {when}:")
+        out.append("")
+        out.append("| N | discovery | start-up [s] | datagrams received | receive-buffer drops | CPU of the run [s] "
+                   "| load (1 min) |")
+        out.append("|---|---|---|---|---|---|---|")
+        for r in startup:
+            ok = r.get("ok")
+            out.append(f"| {r['robots']} | {r.get('discovery', '?')} | "
+                       f"{fmt(r['startup_s'], 2) if ok else 'failed'} | {r.get('udp_in', 'n/a'):,} | "
+                       f"{r.get('udp_rcvbuf_errors', 'n/a'):,} | {fmt(r.get('cpu_s_total', float('nan')), 2)} | "
+                       f"{r['load'].split()[0]} |")
+        out.append("")
+    if os.path.exists(scale_md):
+        out.append("`bench/scale_bench.sh`:")
+        out.append("")
+        out += open(scale_md).read().rstrip("\n").split("\n")
+        out.append("")
+    if len(notes) > 1:
+        out += [notes[1].strip("\n"), ""]
+    return out
+
+
+NOTES_LARGE_TEAMS = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "notes", "large_teams.md")).read()
 NOTES_TARGETS = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "notes", "targets.md")).read()
 NOTES_INTEGRATED_NODES = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "notes", "integrated_nodes.md")).read()
 NOTES_SIM = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "notes", "sim.md")).read()

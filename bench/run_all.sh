@@ -2,7 +2,8 @@
 # Runs every benchmark of docs/benchmarks.md and rewrites it (tables, plots in
 # docs/img/). Takes about 7 - 9.5 minutes on the 2-core reference machine (most
 # of it the 33- and 65-process runs), plus bench/floor_exchanges.sh (4 minutes up to
-# N = 32, minutes per run for the start-up of 65 and 97 processes); needs a
+# N = 32, minutes per run for the start-up of 65 and 97 processes) and the large-team
+# benchmarks (bench/startup_bench.sh, bench/scale_bench.sh: about 5 minutes); needs a
 # Release build with DDS and the benchmarks:
 #
 #   cmake -S . -B /tmp/build-perf -DFORMATION_BUILD_DDS=ON -DFORMATION_BUILD_BENCH=ON
@@ -163,7 +164,23 @@ else
   RESULTS=$results BUILD_DIR=$build "$root/bench/floor_exchanges.sh" >/dev/null || log "floor exchanges failed"
 fi
 
-# 4b. Pacing: --pace 1, 10, 100 against an unpaced run (Fig. 4 cut to 20 s;
+# 4b. Large teams: start-up with discovery mesh and hub side by side (the
+#     floor; mesh is left out at 64 and above, where it did not start within
+#     minutes), then the relay nodes against the star floor, N = 2 ... 96
+#     (direct up to 32). About 5 minutes; QUICK: N <= 16.
+log "large teams: start-up by discovery plan, relay nodes against the star floor"
+if [ "$quick" = 1 ]; then
+  BUILD_DIR=$build "$root/bench/startup_bench.sh" "8 16" "mesh hub" >"$results/startup.jsonl" || log "startup bench failed"
+  RESULTS=$results BUILD_DIR=$build "$root/bench/scale_bench.sh" "2:400 8:200 16:100" >"$results/scale.md" ||
+    log "scale bench failed"
+else
+  { BUILD_DIR=$build "$root/bench/startup_bench.sh" "16 32" "mesh hub"
+    BUILD_DIR=$build "$root/bench/startup_bench.sh" "64 96" "hub"; } >"$results/startup.jsonl" ||
+    log "startup bench failed"
+  RESULTS=$results BUILD_DIR=$build "$root/bench/scale_bench.sh" >"$results/scale.md" || log "scale bench failed"
+fi
+
+# 4c. Pacing: --pace 1, 10, 100 against an unpaced run (Fig. 4 cut to 20 s;
 #     QUICK: 5 s). About 25 s of wall time.
 log "pacing"
 if [ "$quick" = 1 ]; then

@@ -58,7 +58,7 @@ run_nodes() {  # run_nodes N STEPS EXCHANGE
   l=$(load)
   rm -f "$tmp/nodes.jsonl"
   # run_scenario.sh takes its own domain (the first free one).
-  python3 "$root/bench/node_bench.py" --build-dir "$build" --robots "$1" \
+  /usr/bin/python3 "$root/bench/node_bench.py" --build-dir "$build" --robots "$1" \
     --seconds "$(awk -v s="$2" 'BEGIN { print s / 100 }')" --exchange "$3" --startup-timeout 60 \
     --out "$tmp/nodes.jsonl" >/dev/null 2>&1 || true
   line=$(tail -n 1 "$tmp/nodes.jsonl" 2>/dev/null || true)
@@ -78,7 +78,7 @@ for spec in $sizes; do
 done >&2
 commit=$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)
 git -C "$root" diff --quiet 2>/dev/null || commit+="+changes"
-python3 - "$out" "$date_start" "$load_start" "$(load)" "$commit" <<'PY'
+/usr/bin/python3 - "$out" "$date_start" "$load_start" "$(load)" "$commit" <<'PY'
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 by = {}
