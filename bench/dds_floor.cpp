@@ -47,6 +47,7 @@
 #include <vector>
 
 #include "floor.h"
+#include "formation_io/command_line.hpp"
 #include "formation_transport/transport.hpp"
 
 namespace formation::transport {
@@ -668,7 +669,7 @@ int main(int argc, char** argv) {
                  "mesh (default: every process discovers every other) or hub (robots discover "
                  "only the world; star and relay only; ignored when CYCLONEDDS_URI is set)")
       ->check(CLI::IsMember({"mesh", "hub"}));
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (no_peers) o.exchange = "star";
   o.no_peers = o.exchange != "direct";
   if (o.discovery == "hub" && !o.no_peers) {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "formation/team.hpp"
+#include "formation_io/command_line.hpp"
 #include "formation_io/run_recorder.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "worker_pool.hpp"
@@ -112,13 +113,18 @@ int Run(const SimOptions& options) {
                           scenario.robots.size() >= ParallelJobs::kDefaultMinAgents;
   sim::WorkerPool pool(large_team ? sim::ResolveThreads(options.threads) : 1);
   const auto wall_start = std::chrono::steady_clock::now();
-  {
+  try {
     Progress progress(scenario.name, scenario.StepCount(), !options.quiet && isatty(STDERR_FILENO));
     if (scenario.kind == ScenarioKind::kNavigation) {
       RunNavigation(scenario, recorder, progress, pool);
     } else {
       RunRobots(scenario, recorder, progress);
     }
+  } catch (const std::exception& e) {
+    // A diverged state (io::DivergedRunError) or any other failure: the run
+    // is marked failed with the reason, what was recorded before it stays.
+    recorder.Fail(e.what());
+    throw;
   }
   recorder.DrainTrajectory();  // the output is part of the run's time
   const double wall_s =
@@ -161,7 +167,7 @@ int main(int argc, char** argv) {
         if (formation::ParseInstructionSet(name)) return "";
         return "not an instruction set this CPU runs (best, avx512, avx2, sse2, scalar): " + name;
       });
-  CLI11_PARSE(app, argc, argv);
+  if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
   try {
     return Run(options);
   } catch (const formation::io::ScenarioError& e) {

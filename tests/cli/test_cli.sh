@@ -17,6 +17,31 @@ for p in "${programs[@]}"; do
   echo "ok: $(basename "$p") --help"
 done
 
+# A usage error is exit code 2 for every program (not CLI11's own codes).
+usage_error() {  # PROGRAM ARGS...: exit code 2, and stderr names the option
+  local p=$1 rc
+  shift
+  set +e
+  "$p" "$@" --no-such-option >"$tmp/err" 2>&1
+  rc=$?
+  set -e
+  [ $rc -eq 2 ] || { cat "$tmp/err"; fail "$(basename "$p") --no-such-option: exit code $rc, expected 2"; }
+  grep -q "no-such-option" "$tmp/err" || { cat "$tmp/err"; fail "$(basename "$p"): the usage error does not name the option"; }
+}
+scenario=$src/scenarios/fig2_n3_alpha1.yaml
+usage_error "$build/sim/formation_sim" "$scenario"
+usage_error "$build/world_node/world_node" "$scenario"
+usage_error "$build/robot_node/robot_node" "$scenario" --id 1
+usage_error "$build/planner_node/planner_node" "$scenario"
+usage_error "$build/sweep/formation_sweep" "$scenario"
+usage_error "$build/tools/formation_spy/formation_spy" list
+set +e
+"$build/world_node/world_node" "$src/scenarios/fig2_n3_alpha1.yaml" --pace 2 --realtime >"$tmp/err" 2>&1
+rc=$?
+set -e
+[ $rc -eq 2 ] || { cat "$tmp/err"; fail "world_node --pace with --realtime: exit code $rc, expected 2"; }
+echo "ok: usage errors exit 2 (unknown option; world_node --pace with --realtime)"
+
 # A scenario with an unknown key on line 3.
 cat >"$tmp/bad.yaml" <<'YAML'
 name: bad
@@ -108,3 +133,22 @@ set -e
 [ $rc -ne 0 ] && grep -q "not a run directory" "$tmp/err" && [ -f "$tmp/precious/notes.txt" ] ||
   fail "overwrote a directory that is not a run directory"
 echo "ok: run directory complete; foreign directories are never replaced"
+
+# A diverged run fails loudly: integrated_alpha3_obstacle without the agent
+# speed limit (the navigation state stops being finite about 65 s in) exits
+# 1 with an error naming the robot, the step and the quantity, and its run
+# directory is marked failed with that reason and holds no non-finite row.
+sed -e 's/^agent: {max_speed_mps: 1.5}/agent: {max_speed_mps: 0.0}/' -e 's/^duration_s: 180.0/duration_s: 90.0/' \
+  "$src/scenarios/integrated_alpha3_obstacle.yaml" >"$tmp/diverges.yaml"
+grep -q "max_speed_mps: 0.0" "$tmp/diverges.yaml" || fail "diverging scenario not made"
+set +e
+"$build/sim/formation_sim" "$tmp/diverges.yaml" --out "$tmp/diverged" --no-plots --quiet 2>"$tmp/err"
+rc=$?
+set -e
+[ $rc -eq 1 ] || { cat "$tmp/err"; fail "diverged run: exit code $rc, expected 1"; }
+grep -Eq "the run diverged: robot [0-9]+, step [0-9]+ \(t = [0-9.]+ s\): [a-z_]+ = " "$tmp/err" ||
+  { cat "$tmp/err"; fail "diverged run: the error does not name robot, step and quantity"; }
+grep -q '"failed"' "$tmp/diverged/status.json" && grep -q "the run diverged" "$tmp/diverged/status.json" ||
+  fail "diverged run not marked failed with its reason"
+! grep -qi "nan\|inf" "$tmp/diverged/trajectory.csv" || fail "diverged run wrote non-finite rows"
+echo "ok: a diverged run exits 1, names robot, step and quantity, and is marked failed"
