@@ -22,6 +22,7 @@ endfunction()
 # The mechanics with the direct exchange: 6 robots, 2 per namespace.
 formation_scale_test(netns_direct 90 6 direct 3)
 # 192 robot processes (relay, discovery hub) over 3 namespaces, 64 each: past
-# the 120 participant indices of one domain on one address. About 40-75 s
-# on the shared 2-core machine (start-up of 194 processes is most of it).
-formation_scale_test(netns_relay_192 240 192 relay 3)
+# the 120 participant indices of one domain on one address. 73 s at load 22;
+# a start-up of more than 60 s was seen on the loaded shared machine (the
+# test allows 150 s: the start-up of 194 processes is most of its time).
+formation_scale_test(netns_relay_192 300 192 relay 3)

@@ -86,10 +86,10 @@ check "$robots robots ($exchange) over $n_hosts namespaces: every process where 
 netns_list=$(IFS=,; echo "${hosts[*]}")
 ex=(); [ "$exchange" = direct ] || ex=(--exchange "$exchange")
 bg "$WORK/run.out" "$RUN_SCENARIO" "$scenario" --netns "$netns_list" "${ex[@]}" --out "$WORK/run" \
-  --no-plots --startup-timeout 60 --timeout 100 --pace "$pace" --lease "$lease"
+  --no-plots --startup-timeout 150 --timeout 200 --pace "$pace" --lease "$lease"
 run=$BG
 # Once every robot is ready the world steps: count the processes in each namespace then.
-for _ in $(seq 1 600); do
+for _ in $(seq 1 1600); do
   grep -q "robots and the planner are ready" "$WORK/run.logs/world.log" 2>/dev/null && break
   kill -0 "$run" 2>/dev/null || break
   sleep 0.1
@@ -120,7 +120,7 @@ done
 ok "robot_node processes per namespace: $counts(world and planner in ${hosts[0]})"
 
 check "the run completes; trajectory.csv and events.csv byte-identical to formation_sim"
-wait_pid "$run" 110
+wait_pid "$run" 210
 expect_rc 0 "$RC" "run_scenario.sh --netns"
 log "$(grep -E '^run_scenario: .* on DDS domain' "$WORK/run.out")"
 run_complete "$WORK/run"
