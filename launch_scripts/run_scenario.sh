@@ -143,12 +143,14 @@ wanted() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
 # (transport/config/launch.xml; docs/dds.md, "Start-up of large teams").
 case "$discovery" in mesh|hub|auto) ;; *) die "--discovery needs mesh, hub or auto (got '$discovery')" ;; esac
 # A relay run: --exchange relay, or network.exchange: relay in the scenario
-# (validated by the loader above; read here only to choose the discovery).
+# (validated by the loader above; read here only to choose the discovery:
+# block or flow style; a form not recognised here leaves discovery mesh,
+# which a relay run works with too, only slower to start).
 relay_run=0
 if [ "${exchange:-}" = relay ]; then
   relay_run=1
-elif [ -z "${exchange:-}" ] && awk '/^network:/ { n = 1; next } /^[^ #]/ { n = 0 }
-    n && /^[ ]+exchange:[ ]*["'"'"']?relay/ { f = 1 } END { exit !f }' "$scenario"; then
+elif [ -z "${exchange:-}" ] && awk '/^network:/ { n = 1; if ($0 ~ /exchange:[ ]*["'"'"']?relay/) f = 1; next }
+    /^[^ #]/ { n = 0 } n && /^[ ]+exchange:[ ]*["'"'"']?relay/ { f = 1 } END { exit !f }' "$scenario"; then
   relay_run=1
 fi
 user_uri=${CYCLONEDDS_URI:-}
