@@ -33,6 +33,9 @@ pace=$(awk -v s="$steps" 'BEGIN { printf "%g", s / 100 / 5 }')
 # one robot short), and with 3 s the world's obstacle writer, as seen by the
 # planner, which then left before 54 robots had its mission.
 lease=${LEASE:-10}
+# Start-up time-out: 150 s for a team beyond one host's worth (a start-up of
+# more than 60 s was seen for 194 processes on the loaded machine), else 30 s.
+startup=30; [ "$robots" -le 64 ] || startup=150
 BENCH=$BUILD_DIR/bench/formation_sim_bench
 [ -x "$BENCH" ] || fail "missing $BENCH (build with -DFORMATION_BUILD_BENCH=ON or tests on)"
 [ "$(id -u)" -eq 0 ] || skip "needs root (CAP_NET_ADMIN) to create network namespaces"
@@ -86,7 +89,7 @@ check "$robots robots ($exchange) over $n_hosts namespaces: every process where 
 netns_list=$(IFS=,; echo "${hosts[*]}")
 ex=(); [ "$exchange" = direct ] || ex=(--exchange "$exchange")
 bg "$WORK/run.out" "$RUN_SCENARIO" "$scenario" --netns "$netns_list" "${ex[@]}" --out "$WORK/run" \
-  --no-plots --startup-timeout 150 --timeout 200 --pace "$pace" --lease "$lease"
+  --no-plots --startup-timeout "$startup" --timeout $((startup + 50)) --pace "$pace" --lease "$lease"
 run=$BG
 # Once every robot is ready the world steps: count the processes in each namespace then.
 for _ in $(seq 1 1600); do
@@ -120,7 +123,7 @@ done
 ok "robot_node processes per namespace: $counts(world and planner in ${hosts[0]})"
 
 check "the run completes; trajectory.csv and events.csv byte-identical to formation_sim"
-wait_pid "$run" 210
+wait_pid "$run" $((startup + 60))
 expect_rc 0 "$RC" "run_scenario.sh --netns"
 log "$(grep -E '^run_scenario: .* on DDS domain' "$WORK/run.out")"
 run_complete "$WORK/run"
