@@ -77,6 +77,9 @@ void RunNavigation(const formation::Scenario& scenario, formation::io::RunRecord
     record();
     progress.Update(state.step);
   }
+  if (state.radio.enabled()) {
+    recorder.AddMetrics("radio", io::RadioMetricsJson(state.radio.counts(), state.radio.params()));
+  }
 }
 
 /// Tracking-only (Section IV) and integrated (Section V) runs: real robots.
@@ -93,6 +96,9 @@ void RunRobots(const formation::Scenario& scenario, formation::io::RunRecorder& 
     recorder.RecordEvents(events);
     recorder.RecordRobotSample(step, samples);
     progress.Update(state.step);
+  }
+  if (state.radio.enabled()) {
+    recorder.AddMetrics("radio", io::RadioMetricsJson(state.radio.counts(), state.radio.params()));
   }
 }
 

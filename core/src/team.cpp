@@ -30,6 +30,13 @@ void Publish(const std::vector<Member>& members, std::vector<PeerState>& exchang
   }
 }
 
+TeamRadio MakeTeamRadio(const Scenario& scenario) {
+  if (!scenario.network.radio.enabled) return {};
+  std::vector<int> ids;
+  for (const RobotSpec& robot : scenario.robots) ids.push_back(robot.id);
+  return TeamRadio(scenario.network.radio, scenario.navigation.sample_time_s, std::move(ids));
+}
+
 std::array<ZonePhase, kMaxObstacles> Phases(const NavigationModel& model, const AgentState& agent) {
   std::array<ZonePhase, kMaxObstacles> phases{};
   for (size_t j = 0; j < model.obstacles.size(); ++j) phases[j] = agent.contacts[j].phase;
@@ -55,6 +62,7 @@ TeamState MakeTeamState(const Scenario& scenario) {
     state.members.push_back(m);
   }
   state.exchange.reserve(scenario.robots.size());
+  state.radio = MakeTeamRadio(scenario);
   state.scratch.slots.reserve(scenario.robots.size());
   state.scratch.phases.reserve(scenario.robots.size());
   PublishExchange(state);
@@ -107,6 +115,24 @@ void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>
     PublishExchange(state);
   }
 
+  // With the radio: every active robot steps on what it heard (its own
+  // view), one at a time.
+  if (state.radio.enabled()) {
+    state.radio.Receive(state.step, state.exchange);
+    for (size_t i = 0; i < state.members.size(); ++i) {
+      TeamMember& m = state.members[i];
+      if (!m.active) continue;
+      const auto phases = Phases(model, m.agent);
+      const std::span<const PeerState> team =
+          state.radio.Team(i, {m.robot_id, m.agent.p_m, m.agent.v_mps});
+      StepNavigation(model, m.robot_id, team, m.agent, m.centre);
+      ZoneEvents(model, state.step, m.robot_id, phases, m.agent, events);
+    }
+    ++state.step;
+    PublishExchange(state);
+    return;
+  }
+
   // Stage 2: every active robot steps on the exchange of this sample (all
   // together: StepNavigationTeam gives each the bits of StepNavigation).
   TeamState::Scratch& scratch = state.scratch;
@@ -155,6 +181,7 @@ RobotTeamState MakeRobotTeamState(const Scenario& scenario) {
     state.members.push_back(m);
   }
   state.exchange.reserve(scenario.robots.size());
+  state.radio = MakeTeamRadio(scenario);
   Publish(state.members, state.exchange,
           [](const RobotMember& m) -> const AgentState& { return m.onboard.agent; });
   return state;
@@ -197,9 +224,12 @@ void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotT
     Publish(state.members, state.exchange, agent_of);
   }
 
-  // Stage 2: on-board software of every active robot, on this sample's exchange.
+  // Stage 2: on-board software of every active robot, on this sample's
+  // exchange (with the radio: on what it heard).
+  state.radio.Receive(state.step, state.exchange);
   bool batch_logged = false;
-  for (RobotMember& m : state.members) {
+  for (size_t index = 0; index < state.members.size(); ++index) {
+    RobotMember& m = state.members[index];
     if (!m.active) continue;
     MemberSample sample;
     sample.robot_id = m.robot_id;
@@ -210,10 +240,12 @@ void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotT
     const auto contacts_before = Phases(model, m.onboard.agent);
     const TrackingMode mode_before = m.onboard.tracker.mode;
     const bool had_mode = m.onboard.tracker.initialised;
-    sample.out =
-        scenario.kind == ScenarioKind::kTracking
-            ? StepTrackingOnly(scenario, m.robot_id, m.onboard, m.pose, t)
-            : StepOnboard(onboard, m.robot_id, m.onboard, {state.step, m.pose, state.exchange});
+    const std::span<const PeerState> team = state.radio.enabled()
+                                                ? state.radio.Team(index, sample.nav)
+                                                : std::span<const PeerState>(state.exchange);
+    sample.out = scenario.kind == ScenarioKind::kTracking
+                     ? StepTrackingOnly(scenario, m.robot_id, m.onboard, m.pose, t)
+                     : StepOnboard(onboard, m.robot_id, m.onboard, {state.step, m.pose, team});
     ZoneEvents(model, state.step, m.robot_id, contacts_before, m.onboard.agent, events);
     if (had_mode && sample.out.tracking.mode != mode_before) {
       TeamEvent e{TeamEvent::Kind::kModeSwitch, state.step, m.robot_id, -1};

@@ -97,6 +97,39 @@ nlohmann::json FiniteOrNull(double x) {
 
 }  // namespace
 
+nlohmann::json RadioMetricsJson(const RadioCounts& counts, const RadioParams& radio) {
+  const size_t n = counts.size();
+  auto matrix = [n](const std::vector<long long>& m) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (size_t i = 0; i < n; ++i) {
+      rows.push_back(std::vector<long long>(m.begin() + static_cast<std::ptrdiff_t>(i * n),
+                                            m.begin() + static_cast<std::ptrdiff_t>((i + 1) * n)));
+    }
+    return rows;
+  };
+  const long long lost = RadioCounts::Total(counts.lost);
+  const long long out_of_range = RadioCounts::Total(counts.out_of_range);
+  return {{"range_m", FiniteOrNull(radio.range_m)},  // null: unlimited
+          {"loss_probability", radio.loss_probability},
+          {"latency_samples", radio.latency_samples},
+          {"seed", radio.seed},
+          {"peer_timeout_s", radio.peer_timeout_s},
+          {"robot_ids", counts.robot_ids},
+          {"totals",
+           {{"delivered", RadioCounts::Total(counts.delivered)},
+            {"dropped", lost + out_of_range},
+            {"lost", lost},
+            {"out_of_range", out_of_range},
+            {"stale", RadioCounts::Total(counts.stale)},
+            {"forgotten", RadioCounts::Total(counts.forgotten)}}},
+          {"links",
+           {{"delivered", matrix(counts.delivered)},
+            {"lost", matrix(counts.lost)},
+            {"out_of_range", matrix(counts.out_of_range)},
+            {"stale", matrix(counts.stale)},
+            {"forgotten", matrix(counts.forgotten)}}}};
+}
+
 RunRecorder::RunRecorder(const Scenario& scenario, const std::string& scenario_path,
                          const fs::path& out_dir)
     : scenario_(scenario),

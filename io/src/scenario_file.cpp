@@ -575,6 +575,29 @@ void ParseReference(Fields f, UnicycleReferenceSpec& r) {
   f.Finish();
 }
 
+void ParseRadio(Fields f, RadioParams& r) {
+  r.enabled = true;  // the section's presence turns the channel on
+  const YAML::Node range = f.node()["range_m"];
+  double x = 0.0;
+  if (range && range.IsScalar() &&
+      (range.Scalar() == "inf" ||
+       (YAML::convert<double>::decode(range, x) && std::isinf(x) && x > 0.0))) {
+    f.Take("range_m");  // unlimited, the default
+  } else {
+    r.range_m = f.Double("range_m", r.range_m, 0.0, kBig);
+  }
+  r.loss_probability = f.Double("loss_probability", r.loss_probability, 0.0, 1.0);
+  r.latency_samples = f.Int("latency_samples", r.latency_samples, 0, 10000);
+  r.seed = static_cast<std::uint64_t>(f.Int("seed", 0, 0, 2147483647));
+  r.peer_timeout_s = f.Double("peer_timeout_s", r.peer_timeout_s, 0.0, 1e5, true);
+  f.Finish();
+}
+
+void ParseNetwork(Fields f, NetworkSpec& n) {
+  if (f.Has("radio")) ParseRadio(f.Sub("radio"), n.radio);
+  f.Finish();
+}
+
 }  // namespace
 
 const char* KindName(ScenarioKind kind) {
@@ -648,6 +671,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
   ParseTracking(top.Sub("tracking"), s.tracking, s.navigation.sample_time_s);
   ParseSchedule(top.Sub("schedule"), s);
   ParseReference(top.Sub("reference"), s.reference);
+  ParseNetwork(top.Sub("network"), s.network);
   {
     Fields out = top.Sub("output");
     s.output.every_n_steps = out.Int("every_n_steps", s.output.every_n_steps, 1, 1 << 30);

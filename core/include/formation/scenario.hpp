@@ -8,6 +8,7 @@
 
 #include "formation/navigation.hpp"
 #include "formation/onboard.hpp"
+#include "formation/radio.hpp"
 #include "formation/robot_dynamics.hpp"
 #include "formation/tracking.hpp"
 
@@ -41,6 +42,11 @@ struct OutputSpec {
   bool plots = true;      ///< make PNG plots after the run
 };
 
+/// How the robots' navigation states reach each other (scenario section network).
+struct NetworkSpec {
+  RadioParams radio;  ///< simulated radio channel; off unless network.radio is given
+};
+
 struct Scenario {
   std::string name;         ///< short name, used for the default output directory
   std::string description;  ///< free text: what it reproduces and what was chosen
@@ -51,6 +57,7 @@ struct Scenario {
   std::vector<RobotSpec> robots;  ///< sorted by ascending id after loading
   std::vector<FaultSpec> faults;
   OutputSpec output;
+  NetworkSpec network;
 
   // Execution layer (tracking and integrated scenarios).
   RobotParams robot;                ///< differential-drive robot of every team member

@@ -76,6 +76,7 @@ struct TeamState {
   long long step = 0;               ///< index of the next sample to take
   std::vector<TeamMember> members;  ///< all robots, active or not
   std::vector<PeerState> exchange;  ///< what the active robots published at `step`
+  TeamRadio radio;                  ///< the simulated channel (off unless the scenario has one)
 
   /// Buffers StepTeam reuses (sized once; no allocation per step).
   struct Scratch {
@@ -93,6 +94,8 @@ TeamState MakeTeamState(const Scenario& scenario);
 /// applied first (the robot leaves before the exchange is read). Events are
 /// appended to `events` (cleared first; its capacity is reused). With
 /// `parallel`, large teams are stepped in concurrent jobs (same bits).
+/// With the scenario's radio on, each robot steps (StepNavigation) on its
+/// own view of the exchange (radio.hpp) instead of the shared one.
 void StepTeam(const Scenario& scenario, TeamState& state, std::vector<TeamEvent>& events,
               ParallelJobs* parallel = nullptr);
 
@@ -115,6 +118,7 @@ struct RobotTeamState {
   long long step = 0;
   std::vector<RobotMember> members;
   std::vector<PeerState> exchange;  ///< navigation states published at `step`
+  TeamRadio radio;                  ///< the simulated channel (off unless the scenario has one)
 };
 
 /// What one robot did at one sample: the inputs it saw and what it output.
@@ -133,9 +137,9 @@ RobotTeamState MakeRobotTeamState(const Scenario& scenario);
 int HighestZonePhase(const NavigationModel& model, const AgentState& agent);
 
 /// One sample of the robot team: faults, then every active robot's on-board
-/// step on the shared exchange (integrated: StepOnboard; tracking: the
-/// scenario's reference and the tracker), then the world integrates every
-/// active robot's dynamics with its torques (and the disturbance).
+/// step on the shared exchange (with the radio on: on its own view) (integrated: StepOnboard;
+/// tracking: the scenario's reference and the tracker), then the world integrates every active
+/// robot's dynamics with its torques (and the disturbance).
 void StepRobotTeam(const Scenario& scenario, const OnboardModel& onboard, RobotTeamState& state,
                    std::vector<TeamEvent>& events, std::vector<MemberSample>& samples);
 

@@ -35,6 +35,13 @@ std::string EventDetail(const TeamEvent& event);
 /// Name of a tracking mode as written in events ("forward", "reverse", "heading").
 const char* ModeName(int mode);
 
+/// The "radio" block of metrics.json (docs/radio.md): the channel's
+/// parameters, the robot ids, per-link N x N matrices (row = receiver,
+/// column = sender, in the order of the ids) of delivered, out_of_range,
+/// lost, stale and forgotten counts, and their totals (dropped = lost +
+/// out_of_range).
+nlohmann::json RadioMetricsJson(const RadioCounts& counts, const RadioParams& radio);
+
 class RunRecorder {
  public:
   /// Opens the run directory and copies the scenario file into it.
