@@ -207,8 +207,21 @@ struct Result {
   bool tracking = false;
   double rms_rho_e_m = 0, rms_phi_e_rad = 0, rms_theta_e_rad = 0, max_rho_e_m = 0;
   double min_robot_distance_m = 0, min_robot_clearance_m = 0;
+  std::string
+      end_state;  ///< navigation runs: what the team settled into (metrics.json's end_state)
+  double delivered_fraction = std::numeric_limits<double>::quiet_NaN();  ///< radio runs
   double wall_s = 0;
 };
+
+/// Share of the radio's messages that arrived (NaN without a radio).
+double DeliveredFraction(const TeamRadio& radio) {
+  if (!radio.enabled()) return std::numeric_limits<double>::quiet_NaN();
+  const RadioCounts& c = radio.counts();
+  const double delivered = static_cast<double>(RadioCounts::Total(c.delivered));
+  const double sent = delivered + static_cast<double>(RadioCounts::Total(c.lost) +
+                                                      RadioCounts::Total(c.out_of_range));
+  return sent > 0 ? delivered / sent : std::numeric_limits<double>::quiet_NaN();
+}
 
 double FinalMeanRadius(std::span<const PeerState> team, const Vec2& c) {
   double sum = 0;
@@ -239,8 +252,9 @@ Result RunOne(const Scenario& s) {
     // robot's centre copy.
     TeamState state = MakeTeamState(s);
     std::vector<TeamEvent> events;
-    Vec2 c = Vec2::Zero();
+    Vec2 c = Vec2::Zero(), c_before = Vec2::Zero();
     auto record = [&] {
+      c_before = c;
       for (const TeamMember& m : state.members) {
         if (m.active) {
           c = m.centre.p_m;
@@ -255,6 +269,12 @@ Result RunOne(const Scenario& s) {
       record();
     }
     FillFormation(r, metrics, state.exchange, c);
+    // As metrics.json: the centre's velocity over the last sample.
+    const Vec2 c_v = state.step > 0 ? Vec2((c - c_before) / dt) : Vec2::Zero();
+    r.end_state = EndStateName(ClassifyEndState(s.navigation.formation, s.navigation.agent.charge_C,
+                                                state.exchange, c, c_v)
+                                   .kind);
+    r.delivered_fraction = DeliveredFraction(state.radio);
   } else {
     r.tracking = true;
     const OnboardModel onboard = s.Onboard();
@@ -296,6 +316,7 @@ Result RunOne(const Scenario& s) {
     }
     r.min_robot_distance_m = tracking.min_robot_distance_m();
     r.min_robot_clearance_m = tracking.min_robot_clearance_m();
+    r.delivered_fraction = DeliveredFraction(state.radio);
   }
   r.ok = true;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -702,7 +723,7 @@ int Sweep(int argc, char** argv) {
            "radius_over_alpha,max_radius_error_m,relative_radius_error,max_gap_error_deg,min_inter_"
            "robot_distance_m,"
            "min_obstacle_clearance_m,rms_rho_e_m,rms_phi_e_rad,rms_theta_e_rad,max_rho_e_m,"
-           "min_robot_distance_m,min_robot_clearance_m,error\n";
+           "min_robot_distance_m,min_robot_clearance_m,end_state,delivered_fraction,error\n";
     size_t failed = 0;
     for (const size_t r : mine) {
       const Result& x = results[r];
@@ -710,7 +731,7 @@ int Sweep(int argc, char** argv) {
       for (double v : points[r]) csv << "," << Csv(v);
       if (!x.ok) {
         ++failed;
-        csv << ",invalid" << std::string(16, ',') << "," << Quote(x.error) << "\n";
+        csv << ",invalid" << std::string(18, ',') << "," << Quote(x.error) << "\n";
         continue;
       }
       timings << r << "," << Csv(x.wall_s) << "\n";
@@ -730,7 +751,7 @@ int Sweep(int argc, char** argv) {
       } else {
         csv << ",,,,,,";
       }
-      csv << ",\n";
+      csv << "," << x.end_state << "," << Csv(x.delivered_fraction) << ",\n";
     }
     WriteFileAtomically(csv_path, csv.str());
     WriteFileAtomically(fs::path(out_dir) / "timings.csv", timings.str());

@@ -5,8 +5,9 @@ usage: heatmap.py RESULTS.csv KEY_X KEY_Y OUT.png
 
 One panel per metric (time to converge, final radius over alpha, final
 radius error relative to the predicted radius r*, closest approach of two
-agents; tracking errors when the runs have them). Runs that did not converge, diverged or were invalid are
-grey.
+agents; tracking errors when the runs have them; the share of messages
+delivered when the runs have a radio; the end state of navigation runs).
+Runs that did not converge, diverged or were invalid are grey.
 """
 import csv
 import math
@@ -15,6 +16,8 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.colors  # noqa: E402
+import matplotlib.patches  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -40,7 +43,37 @@ def main(argv):
                ("min_inter_robot_distance_m", "closest approach [m]", "cividis")]
     if any(r.get("rms_rho_e_m") for r in rows):
         metrics.append(("rms_rho_e_m", "RMS rho_e [m]", "plasma"))
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.8 * len(metrics), 4.2), squeeze=False)
+    if any(r.get("delivered_fraction") for r in rows):
+        metrics.append(("delivered_fraction", "messages delivered [-]", "Blues"))
+    end_states = any(r.get("end_state") for r in rows)
+    panels = len(metrics) + (1 if end_states else 0)
+    # At most three panels a row.
+    ncols = min(panels, 3)
+    nrows = (panels + ncols - 1) // ncols
+    fig, grid_axes = plt.subplots(nrows, ncols, figsize=(4.8 * ncols, 4.2 * nrows), squeeze=False)
+    axes = [list(grid_axes.flat)]
+    for ax in axes[0][panels:]:
+        ax.set_visible(False)
+    dx = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.5
+    dy = (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.5
+    extent = [xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy]
+    if end_states:
+        kinds = ["polygon", "centre_trapped", "other_equilibrium", "not_converged"]
+        colours = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a"]
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for r in rows:
+            if r["status"] == "ok" and r.get("end_state") in kinds:
+                grid[ys.index(number(r[ky])), xs.index(number(r[kx]))] = kinds.index(r["end_state"])
+        ax = axes[0][len(metrics)]
+        cm = matplotlib.colors.ListedColormap(colours)
+        cm.set_bad("#cccccc")
+        ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap=cm,
+                  vmin=-0.5, vmax=len(kinds) - 0.5, extent=extent, interpolation="nearest")
+        handles = [matplotlib.patches.Patch(color=c, label=k) for k, c in zip(kinds, colours)]
+        ax.legend(handles=handles, fontsize=7, loc="upper right")
+        ax.set_xlabel(kx)
+        ax.set_ylabel(ky)
+        ax.set_title("end state (grey: diverged / invalid)", fontsize=9)
     for ax, (key, label, cmap) in zip(axes[0], metrics):
         grid = np.full((len(ys), len(xs)), np.nan)
         for r in rows:
@@ -50,10 +83,7 @@ def main(argv):
         masked = np.ma.masked_invalid(grid)
         cm = plt.get_cmap(cmap).copy()
         cm.set_bad("#cccccc")
-        dx = (xs[1] - xs[0]) / 2 if len(xs) > 1 else 0.5
-        dy = (ys[1] - ys[0]) / 2 if len(ys) > 1 else 0.5
-        im = ax.imshow(masked, origin="lower", aspect="auto", cmap=cm,
-                       extent=[xs[0] - dx, xs[-1] + dx, ys[0] - dy, ys[-1] + dy])
+        im = ax.imshow(masked, origin="lower", aspect="auto", cmap=cm, extent=extent)
         fig.colorbar(im, ax=ax, label=label)
         ax.set_xlabel(kx)
         ax.set_ylabel(ky)

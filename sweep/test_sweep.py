@@ -4,7 +4,8 @@
 Checks the row count, that every run is valid, that the values vary as the
 physics says (at fixed k_r, a larger k_sk pulls the predicted and the
 simulated radius closer to alpha; at fixed k_sk a larger k_r pushes them
-out), that --jobs does not change the results, and the usage errors.
+out), that --jobs does not change the results, the radio keys, and the
+usage errors.
 """
 import csv
 import os
@@ -65,6 +66,21 @@ def main():
         rows = list(csv.DictReader(open(os.path.join(out1, "results.csv"))))
         assert [x["status"] for x in rows] == ["invalid", "invalid", "ok"], [x["status"] for x in rows]
         assert "out of range" in rows[0]["error"] or "must be > 0" in rows[0]["error"], rows[0]["error"]
+        # The radio keys (docs/radio.md): range 0 hears nothing, range 4 m
+        # (beyond the square's diagonal) without loss hears everything and
+        # forms the polygon; loss 0.5 delivers about half the messages
+        # (3600 per run: 5 sigma = 0.042); a loss above 1 is rejected.
+        r = run([sweep, scenario, "--grid", "network.radio.range_m=0:4:4", "--grid",
+                 "network.radio.loss_probability=0:1.5:0.5", "--no-plot", "--out", out1])
+        assert r.returncode == 0, r.stderr
+        rows = {(float(x["network.radio.range_m"]), float(x["network.radio.loss_probability"])): x
+                for x in csv.DictReader(open(os.path.join(out1, "results.csv")))}
+        assert float(rows[(0.0, 0.0)]["delivered_fraction"]) == 0.0
+        assert rows[(0.0, 0.0)]["end_state"] != "polygon", rows[(0.0, 0.0)]
+        assert float(rows[(4.0, 0.0)]["delivered_fraction"]) == 1.0
+        assert rows[(4.0, 0.0)]["end_state"] == "polygon", rows[(4.0, 0.0)]
+        assert abs(float(rows[(4.0, 0.5)]["delivered_fraction"]) - 0.5) < 0.042, rows[(4.0, 0.5)]
+        assert rows[(4.0, 1.5)]["status"] == "invalid" and "out of range" in rows[(4.0, 1.5)]["error"]
         r = run([sweep, "--help"])
         assert r.returncode == 0 and "--grid" in r.stdout
     print("formation_sweep test: ok")
