@@ -21,7 +21,8 @@
 #include "scenario_text.hpp"
 #include "test_support.hpp"
 
-namespace formation {
+// Its own namespace: the unit tests are compiled in batches (unity build).
+namespace formation::radio_test {
 namespace {
 
 bool SameBits(const Vec2& a, const Vec2& b) {
@@ -485,4 +486,4 @@ TEST(Radio, MetricsJsonHasOneMatrixPerCount) {
 }
 
 }  // namespace
-}  // namespace formation
+}  // namespace formation::radio_test
