@@ -111,6 +111,31 @@ void TeamRadio::Receive(long long step, std::span<const PeerState> exchange) {
   }
 }
 
+RobotRadio::RobotRadio(const RadioParams& radio, double sample_time_s, int self_id,
+                       size_t team_size)
+    : radio_(radio),
+      timeout_samples_(TimeoutSamples(radio, sample_time_s)),
+      self_id_(self_id),
+      in_flight_(static_cast<size_t>(radio.latency_samples) + 1) {
+  for (std::vector<PeerState>& slot : in_flight_) slot.reserve(team_size);
+  view_.peers.reserve(team_size);
+  team_.reserve(team_size);
+}
+
+std::span<const PeerState> RobotRadio::Receive(long long step, std::span<const PeerState> exchange,
+                                               const PeerState& self) {
+  // The same ring as TeamRadio's: the exchange sent at s at (s + 1) mod (L + 1).
+  const long long slots = static_cast<long long>(in_flight_.size());
+  in_flight_[static_cast<size_t>(step % slots)].assign(exchange.begin(), exchange.end());
+  const long long sent_step = step - 1 - radio_.latency_samples;
+  std::span<const PeerState> arriving;
+  if (sent_step >= -1) arriving = in_flight_[static_cast<size_t>((sent_step + 1) % slots)];
+  ReceiveStep(radio_, timeout_samples_, step, self_id_, arriving, view_, LinkTally{},
+              [](int) { return 0; });
+  ComposeTeam(view_, self, team_);
+  return team_;
+}
+
 std::span<const PeerState> TeamRadio::Team(size_t member, const PeerState& self) {
   ComposeTeam(views_[member], self, team_);
   return team_;

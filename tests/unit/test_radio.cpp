@@ -415,6 +415,56 @@ TEST(Radio, IntegratedTeamWithAnIdealRadioIsBitForBitTheLosslessOne) {
   EXPECT_GT(RadioCounts::Total(z.radio.counts().lost), 0);
 }
 
+TEST(Radio, ARobotProcessesRadioGivesItTheTeamOfTheSimulatorsMember) {
+  // What a robot process would run (one RobotRadio fed every step's
+  // exchange) against formation_sim's TeamRadio: the same team, bit for
+  // bit, with loss, a limited range, latency, a timeout and a fault.
+  RadioParams radio;
+  radio.range_m = 2.5;
+  radio.loss_probability = 0.4;
+  radio.latency_samples = 2;
+  radio.seed = 17;
+  radio.peer_timeout_s = 0.05;
+  const Scenario s = WithRadio(Load("swarm_alpha3.yaml"), radio);
+  TeamState state = MakeTeamState(s);
+  std::vector<RobotRadio> robots;
+  for (const RobotSpec& r : s.robots) {
+    robots.emplace_back(s.network.radio, s.navigation.sample_time_s, r.id, s.robots.size());
+  }
+  std::vector<TeamEvent> events;
+  long long compared = 0, differing_views = 0;
+  while (state.step < 1500) {
+    const TeamState before = state;
+    StepTeam(s, state, events);
+    // The exchange after this step's faults: `before`'s minus the robots
+    // that left at it (they no longer publish).
+    std::vector<PeerState> exchange;
+    for (const PeerState& p : before.exchange) {
+      bool active = false;
+      for (const TeamMember& m : state.members) active |= m.robot_id == p.robot_id && m.active;
+      if (active) exchange.push_back(p);
+    }
+    for (size_t i = 0; i < state.members.size(); ++i) {
+      if (!state.members[i].active) continue;
+      const TeamMember& m = before.members[i];
+      const PeerState self{m.robot_id, m.agent.p_m, m.agent.v_mps};
+      const std::span<const PeerState> team = robots[i].Receive(before.step, exchange, self);
+      std::vector<PeerState> expected;
+      ComposeTeam(state.radio.view(i), self, expected);
+      ASSERT_EQ(team.size(), expected.size()) << "step " << before.step;
+      for (size_t j = 0; j < team.size(); ++j) {
+        ASSERT_EQ(team[j].robot_id, expected[j].robot_id);
+        ASSERT_TRUE(SameBits(team[j].p_m, expected[j].p_m) &&
+                    SameBits(team[j].v_mps, expected[j].v_mps));
+      }
+      differing_views += expected.size() != exchange.size();
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 5000);
+  EXPECT_GT(differing_views, compared / 10);  // the channel did drop peers
+}
+
 // ---------------------------------------------------------------------------
 // Scenario keys and metrics
 // ---------------------------------------------------------------------------

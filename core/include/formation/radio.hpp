@@ -149,6 +149,33 @@ class TeamRadio {
   std::vector<PeerState> team_;  ///< Team's buffer
 };
 
+/// The channel as one robot process runs it: the exchanges in flight and
+/// its own view, fed with what the lossless exchange would hand it (e.g. a
+/// relayed tick). Gives the robot the team TeamRadio gives the same member.
+class RobotRadio {
+ public:
+  RobotRadio() = default;
+  RobotRadio(const RadioParams& radio, double sample_time_s, int self_id, size_t team_size);
+
+  bool enabled() const { return radio_.enabled; }
+
+  /// At step k: `exchange` holds the states in effect at the start of
+  /// sample k (sent at k - 1, every active robot's, this one's included);
+  /// returns the team this robot steps on, with `self` as its entry.
+  std::span<const PeerState> Receive(long long step, std::span<const PeerState> exchange,
+                                     const PeerState& self);
+
+  const PeerView& view() const { return view_; }
+
+ private:
+  RadioParams radio_;
+  long long timeout_samples_ = 0;
+  int self_id_ = 0;
+  std::vector<std::vector<PeerState>> in_flight_;  ///< ring of latency + 1 exchanges
+  PeerView view_;
+  std::vector<PeerState> team_;
+};
+
 // ---------------------------------------------------------------------------
 
 template <typename SenderIndex>
