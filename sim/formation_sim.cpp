@@ -146,7 +146,9 @@ int main(int argc, char** argv) {
   SimOptions options;
   CLI::App app{
       "formation_sim: runs a scenario of the formation-control framework in one process\n"
-      "and writes a run directory (trajectory.csv, events.csv, metrics.json, plots/)."};
+      "and writes a run directory (trajectory.csv, events.csv, metrics.json, plots/).\n"
+      "A scenario with a network.radio section runs the simulated radio channel (range,\n"
+      "loss, latency; docs/radio.md): each robot steps on what it heard."};
   app.add_option("scenario", options.scenario_path, "scenario YAML file (see scenarios/)")
       ->required()
       ->check(CLI::ExistingFile);

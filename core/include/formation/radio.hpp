@@ -14,6 +14,7 @@
 // hears at step k is what was sent at step k - 1 - L.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -79,9 +80,9 @@ struct LinkTally {
 };
 
 /// One receiver's update at step k:
-///   1. every message of `sent` (the exchange sent at step k - 1 - L, any
-///      order, may hold the receiver itself; empty when nothing is in
-///      flight yet) from a peer is passed through EvaluateLink with the
+///   1. every message of `sent` (the exchange sent at step k - 1 - L, in
+///      ascending id like every exchange, may hold the receiver itself;
+///      empty when nothing is in flight yet) from a peer is passed through EvaluateLink with the
 ///      receiver's own state in `sent`; a delivered one replaces the
 ///      peer's entry. A receiver absent from `sent` hears nothing.
 ///   2. peers silent for more than TimeoutSamples are forgotten (dropped
@@ -191,6 +192,7 @@ void ReceiveStep(const RadioParams& radio, long long timeout_samples, long long 
     if (s.robot_id == self_id) self = &s;
   }
   if (self) {
+    size_t at = 0;
     for (const PeerState& s : sent) {
       if (s.robot_id == self_id) continue;
       const LinkOutcome outcome =
@@ -204,13 +206,13 @@ void ReceiveStep(const RadioParams& radio, long long timeout_samples, long long 
         continue;
       }
       bump(tally.delivered, s.robot_id);
-      auto it = view.peers.begin();
-      while (it != view.peers.end() && it->state.robot_id < s.robot_id) ++it;
+      // `sent` and the view are both in ascending id: one forward walk.
+      while (at < view.peers.size() && view.peers[at].state.robot_id < s.robot_id) ++at;
       const PeerEntry entry{s, sent_step, step};
-      if (it != view.peers.end() && it->state.robot_id == s.robot_id) {
-        *it = entry;
+      if (at < view.peers.size() && view.peers[at].state.robot_id == s.robot_id) {
+        view.peers[at] = entry;
       } else {
-        view.peers.insert(it, entry);
+        view.peers.insert(view.peers.begin() + static_cast<std::ptrdiff_t>(at), entry);
       }
     }
   }
