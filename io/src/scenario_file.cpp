@@ -540,6 +540,12 @@ void ParseSchedule(Fields f, Scenario& s) {
   if (c.curve != ReferenceCurve::kCubic && c.join != BatchJoin::kContinuous) {
     f.Fail(f.node()["curve"], f.Key("curve"), "needs join: continuous");
   }
+  c.governor_torque_fraction =
+      f.Double("governor_torque_fraction", c.governor_torque_fraction, 0.0, 1.0);
+  if (c.governor_torque_fraction > 0.0 && c.join != BatchJoin::kContinuous) {
+    f.Fail(f.node()["governor_torque_fraction"], f.Key("governor_torque_fraction"),
+           "needs join: continuous");
+  }
   const ScheduleSteps st = ToSteps(c, dt);
   // Only present keys are range-checked above, so a default can still be
   // shorter than a sample (waypoint_period_s = 0.1 s with sample_time_s =
@@ -593,12 +599,43 @@ void ParseRadio(Fields f, RadioParams& r) {
   f.Finish();
 }
 
+/// The `network` section: how the robots exchange their states.
 void ParseNetwork(Fields f, NetworkSpec& n) {
+  n.exchange = f.Choice<ExchangeMode>("exchange", n.exchange,
+                                      {{ExchangeName(ExchangeMode::kDirect), ExchangeMode::kDirect},
+                                       {ExchangeName(ExchangeMode::kRelay), ExchangeMode::kRelay}});
   if (f.Has("radio")) ParseRadio(f.Sub("radio"), n.radio);
   f.Finish();
 }
 
 }  // namespace
+
+const char* ExchangeName(ExchangeMode mode) {
+  switch (mode) {
+    case ExchangeMode::kDirect:
+      return "direct";
+    case ExchangeMode::kRelay:
+      return "relay";
+  }
+  return "?";
+}
+
+ExchangeMode ExchangeFromName(const std::string& name) {
+  for (ExchangeMode m : {ExchangeMode::kDirect, ExchangeMode::kRelay}) {
+    if (name == ExchangeName(m)) return m;
+  }
+  throw ScenarioError("exchange: expected direct or relay, got " + name);
+}
+
+void ApplyExchange(Scenario& scenario, const std::string& exchange, bool realtime) {
+  if (!exchange.empty()) scenario.network.exchange = ExchangeFromName(exchange);
+  if (realtime && scenario.network.exchange == ExchangeMode::kRelay) {
+    throw ScenarioError(
+        "--realtime with exchange relay: the world relays the states of step k-1 in tick k, a "
+        "lockstep exchange; run relay in lockstep (with --pace for wall-clock pacing) or "
+        "--realtime with --exchange direct");
+  }
+}
 
 const char* KindName(ScenarioKind kind) {
   switch (kind) {
@@ -671,13 +708,13 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
   ParseTracking(top.Sub("tracking"), s.tracking, s.navigation.sample_time_s);
   ParseSchedule(top.Sub("schedule"), s);
   ParseReference(top.Sub("reference"), s.reference);
-  ParseNetwork(top.Sub("network"), s.network);
   {
     Fields out = top.Sub("output");
     s.output.every_n_steps = out.Int("every_n_steps", s.output.every_n_steps, 1, 1 << 30);
     s.output.plots = out.Bool("plots", s.output.plots);
     out.Finish();
   }
+  ParseNetwork(top.Sub("network"), s.network);
   top.Finish();
   return s;
 }

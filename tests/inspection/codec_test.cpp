@@ -86,7 +86,20 @@ TEST(SpyCodec, SequencesAndStrings) {
   t.time_s = 0.42;
   t.robots._length = t.robots._maximum = 3;
   t.robots._buffer = poses;
+  formation_msgs_RelayedState relayed[2] = {{1, 41, 0.5, -0.25, 1e-300, -0.0},
+                                            {3, 41, -1e9, 7.0, 0.1, 0.2}};
+  t.relayed._length = t.relayed._maximum = 2;
+  t.relayed._buffer = relayed;
   const auto back = RoundTrip(t);
+  ASSERT_EQ(back.sample.relayed._length, 2u);
+  for (int i = 0; i < 2; ++i) {
+    const formation_msgs_RelayedState& a = back.sample.relayed._buffer[i];
+    const formation_msgs_RelayedState& b = relayed[i];
+    EXPECT_EQ(a.robot_id, b.robot_id);
+    EXPECT_EQ(a.step, b.step);
+    EXPECT_TRUE(SameBits(a.nav_x_m, b.nav_x_m) && SameBits(a.nav_y_m, b.nav_y_m) &&
+                SameBits(a.nav_vx_mps, b.nav_vx_mps) && SameBits(a.nav_vy_mps, b.nav_vy_mps));
+  }
   ASSERT_EQ(back.sample.robots._length, 3u);
   for (int i = 0; i < 3; ++i) {  // field by field: the padding of `poses` is not initialised
     const formation_msgs_RobotPose& a = back.sample.robots._buffer[i];
@@ -123,6 +136,22 @@ TEST(SpyCodec, SequencesAndStrings) {
   const auto rb = RoundTrip(r);
   EXPECT_STREQ(rb.sample.node, "robot_3");
   EXPECT_EQ(rb.sample.pid, 4711);
+}
+
+TEST(SpyCodec, StringsThatAreNotUtf8AreEscapedNotFatal) {
+  // A stranger's Ready sample: a lone continuation byte, a truncated
+  // two-byte sequence and a control character in its node name.
+  formation_msgs_Ready r{};
+  std::strcpy(r.node, "robot\x80_\xc3");
+  std::strcpy(r.role, "tool\x1b[2J");
+  std::string text;
+  ASSERT_NO_THROW(text = ToJson(r).dump());  // nlohmann throws on invalid UTF-8
+  const Json back = Json::parse(text);
+  EXPECT_EQ(back["node"], "robot\\x80_\\xc3");
+  EXPECT_EQ(back["role"], "tool\\x1b[2J");
+  // Printable names pass unchanged.
+  std::strcpy(r.node, "robot_3");
+  EXPECT_EQ(ToJson(r)["node"], "robot_3");
 }
 
 TEST(SpyCodec, BadInputNamesTheField) {

@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "codec_fields.hpp"
+#include "formation_io/printable.hpp"
 
 namespace formation::spy {
 namespace {
@@ -21,7 +22,10 @@ Json Value(const V& v) {
   } else if constexpr (std::is_same_v<V, bool>) {
     return v;
   } else if constexpr (std::is_array_v<V>) {  // bounded string: char[N+1]
-    return std::string(v, strnlen(v, sizeof v));
+    // A sample's string is whatever its writer put there: bytes that are not
+    // printable UTF-8 are escaped (io::Printable), so JSON output never
+    // fails on them (and a recording of such a sample replays the escape).
+    return io::Printable(std::string_view(v, strnlen(v, sizeof v)));
   } else if constexpr (std::is_same_v<V, uint8_t> || std::is_same_v<V, uint16_t>) {
     return static_cast<unsigned>(v);
   } else {
@@ -105,6 +109,9 @@ const Json& ArrayField(const Json& j, const char* name, std::size_t bound) {
 void PoseFromJson(const Json& j, formation_msgs_RobotPose& s) {
   FS_ROBOT_POSE(FS_GET)
 }
+void RelayedFromJson(const Json& j, formation_msgs_RelayedState& s) {
+  FS_RELAYED_STATE(FS_GET)
+}
 void ObstacleFromJson(const Json& j, formation_msgs_Obstacle& s) {
   FS_OBSTACLE(FS_GET)
 }
@@ -128,10 +135,17 @@ Json ToJson(const formation_msgs_RobotPose& s) {
   return j;
 }
 
+Json ToJson(const formation_msgs_RelayedState& s) {
+  Json j;
+  FS_RELAYED_STATE(FS_PUT)
+  return j;
+}
+
 Json ToJson(const formation_msgs_WorldTick& s) {
   Json j;
   FS_WORLD_TICK_SCALARS(FS_PUT)
   j["robots"] = Array<formation_msgs_RobotPose>(s.robots);
+  j["relayed"] = Array<formation_msgs_RelayedState>(s.relayed);
   return j;
 }
 
@@ -198,6 +212,10 @@ void FromJson(const Json& j, Owned<formation_msgs_WorldTick>& out, bool key_only
   out.robots.resize(a.size());
   for (std::size_t i = 0; i < a.size(); ++i) PoseFromJson(a[i], out.robots[i]);
   PointSequence(s.robots, out.robots);
+  const Json& r = ArrayField(j, "relayed", fields::kWorldTickRelayed);
+  out.relayed.resize(r.size());
+  for (std::size_t i = 0; i < r.size(); ++i) RelayedFromJson(r[i], out.relayed[i]);
+  PointSequence(s.relayed, out.relayed);
 }
 
 void FromJson(const Json& j, Owned<formation_msgs_RobotOutput>& out, bool key_only) {

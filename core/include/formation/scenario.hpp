@@ -37,14 +37,23 @@ struct FaultSpec {
   FaultKind kind = FaultKind::kLeave;
 };
 
+/// How the robots of a multi-process lockstep run learn their peers'
+/// navigation states (formation_sim steps every robot on the same exchange
+/// either way).
+enum class ExchangeMode : std::uint8_t {
+  kDirect = 0,  ///< each robot reads every peer's robot_output
+  kRelay = 1,   ///< the world relays every robot's state of step k-1 in tick k
+};
+
+/// The communication between the robots (scenario section `network`).
+struct NetworkSpec {
+  ExchangeMode exchange = ExchangeMode::kDirect;  ///< multi-process runs: direct or relay
+  RadioParams radio;  ///< simulated radio channel; off unless network.radio is given
+};
+
 struct OutputSpec {
   int every_n_steps = 1;  ///< write one trajectory row per robot every n samples
   bool plots = true;      ///< make PNG plots after the run
-};
-
-/// How the robots' navigation states reach each other (scenario section network).
-struct NetworkSpec {
-  RadioParams radio;  ///< simulated radio channel; off unless network.radio is given
 };
 
 struct Scenario {
