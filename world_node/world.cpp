@@ -46,6 +46,16 @@ std::string Join(const std::vector<std::string>& names) {
   return out;
 }
 
+/// The world's copy of the radio, for the per-link counts (relay only).
+TeamRadio MakeWorldRadio(const Scenario& scenario) {
+  if (!scenario.network.radio.enabled || scenario.network.exchange != ExchangeMode::kRelay) {
+    return {};
+  }
+  std::vector<int> ids;
+  for (const RobotSpec& r : scenario.robots) ids.push_back(r.id);
+  return TeamRadio(scenario.network.radio, scenario.navigation.sample_time_s, std::move(ids));
+}
+
 class World {
  public:
   World(const Scenario& scenario, const WorldOptions& options)
@@ -109,6 +119,9 @@ class World {
         {{"steady_from_step", steady_from_step_},
          {"steady_steps_per_s", static_cast<double>(steady_steps) / std::max(steady_s, 1e-9)}});
     recorder.AddMetrics("dds", DdsMetrics());
+    if (radio_.enabled()) {
+      recorder.AddMetrics("radio", io::RadioMetricsJson(radio_.counts(), radio_.params()));
+    }
     recorder.Finish(options_.no_plots ? "" : DefaultPlotter());
     spdlog::info("run complete: {}", out);
     return 0;
@@ -251,6 +264,18 @@ class World {
     collector_.TickPoses(poses_);
     relayed_.clear();
     if (relay()) collector_.TickRelay(relayed_);
+    if (radio_.enabled() && k > radio_step_) {
+      // The radio's per-link counts (docs/radio.md): the same pure function
+      // of every relayed state as each robot evaluates on its own.
+      radio_step_ = k;
+      radio_exchange_.clear();
+      for (const formation_msgs_RelayedState& r : relayed_) {
+        radio_exchange_.push_back(tp::PeerFromRelayed(r));
+      }
+      std::sort(radio_exchange_.begin(), radio_exchange_.end(),
+                [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
+      radio_.Receive(k, radio_exchange_);
+    }
     formation_msgs_WorldTick tick{};
     tick.step = k;
     tick.time_s = k * scenario_.navigation.sample_time_s;
@@ -467,6 +492,9 @@ class World {
   tp::ListenerLoop loop_;  ///< lockstep: guards everything below
   std::vector<formation_msgs_RobotPose> poses_;
   std::vector<formation_msgs_RelayedState> relayed_;  ///< relay: tick k's states of step k-1
+  TeamRadio radio_ = MakeWorldRadio(scenario_);       ///< relay with network.radio: link counts
+  std::vector<PeerState> radio_exchange_;             ///< the relayed states, ascending id
+  long long radio_step_ = -1;                         ///< last tick counted (ticks repeat)
   formation_msgs_WorldTick last_tick_{};
   io::RunRecorder* recorder_ = nullptr;
   nodes::StepRecord record_;

@@ -635,6 +635,11 @@ void ApplyExchange(Scenario& scenario, const std::string& exchange, bool realtim
         "lockstep exchange; run relay in lockstep (with --pace for wall-clock pacing) or "
         "--realtime with --exchange direct");
   }
+  if (scenario.network.radio.enabled && scenario.network.exchange != ExchangeMode::kRelay) {
+    throw ScenarioError(
+        "network.radio: the nodes apply the simulated radio to the states the world relays; run "
+        "it with exchange relay (--exchange relay), or in formation_sim");
+  }
 }
 
 const char* KindName(ScenarioKind kind) {

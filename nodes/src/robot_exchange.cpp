@@ -38,6 +38,10 @@ RobotExchange::RobotExchange(const Scenario& scenario, int self_id, bool realtim
   for (const RobotSpec& r : scenario.robots) {
     if (r.id != self_id) peers_[r.id] = PeerHistory{};
   }
+  if (scenario.network.radio.enabled && relay_) {
+    radio_ = RobotRadio(scenario.network.radio, scenario.navigation.sample_time_s, self_id,
+                        scenario.robots.size());
+  }
 }
 
 std::vector<int> RobotExchange::PeerIds() const {
@@ -145,7 +149,7 @@ bool RobotExchange::Exchange(const PeerState& self, std::vector<PeerState>& team
   return true;
 }
 
-void RobotExchange::RelayTeam(const PeerState& self, std::vector<PeerState>& team) const {
+void RobotExchange::RelayTeam(const PeerState& self, std::vector<PeerState>& team) {
   // The relayed states are exactly the active robots' of step k-1 (checked
   // on receipt), as the world accepted them from their own writers: the
   // entries direct mode takes from the peers' outputs, bit for bit.
@@ -155,6 +159,13 @@ void RobotExchange::RelayTeam(const PeerState& self, std::vector<PeerState>& tea
   }
   std::sort(team.begin(), team.end(),
             [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
+  if (radio_.enabled()) {
+    // The lossless exchange of step k is what the radio's senders sent at
+    // k-1; this robot steps on what of it (and of earlier ones) it heard.
+    const std::span<const PeerState> heard = radio_.Receive(last_tick_, team, self);
+    heard_.assign(heard.begin(), heard.end());
+    team.swap(heard_);
+  }
 }
 
 RobotState RobotExchange::SelfPose() const {

@@ -42,6 +42,11 @@ endforeach()
 # in relay, cut to 14 s.
 formation_integration_test(equivalence.relay.integrated_alpha3_malfunction_short 120
                            test_equivalence.sh ${FORMATION_IT_DIR}/scenarios/integrated_alpha3_malfunction_short.yaml relay)
+# The simulated radio (docs/radio.md) in relay: each robot applies the channel
+# to the relayed states, the world counts every link; the same seed gives
+# formation_sim's trajectory and metrics.json (radio block included).
+formation_integration_test(equivalence.relay.radio_fig4 90 test_equivalence.sh
+                           ${FORMATION_IT_DIR}/scenarios/radio_fig4.yaml relay)
 # 2. A scheduled malfunction (Fig. 3).
 formation_integration_test(scheduled_malfunction 90 test_scheduled_malfunction.sh)
 # 3. kill -9 of a robot, at three times of the run (simulated seconds).

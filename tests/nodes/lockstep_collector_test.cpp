@@ -302,9 +302,34 @@ class InProcessRun {
   std::vector<PeerState> team_;
 };
 
-void ExpectIntegratedRunIsTheSimulators(ExchangeMode exchange) {
+/// The simulated radio of the radio variants (docs/radio.md): every part of
+/// the channel at work in a short run.
+RadioParams TestRadio(double range_m) {
+  RadioParams radio;
+  radio.enabled = true;
+  radio.range_m = range_m;
+  radio.loss_probability = 0.3;
+  radio.latency_samples = 1;
+  radio.seed = 3;
+  radio.peer_timeout_s = 0.05;
+  return radio;
+}
+
+/// With a radio, the channel really dropped and delayed messages.
+void ExpectTheRadioWorked(const TeamRadio& radio) {
+  if (!radio.enabled()) return;
+  EXPECT_GT(RadioCounts::Total(radio.counts().lost), 0);
+  EXPECT_GT(RadioCounts::Total(radio.counts().out_of_range), 0);
+  EXPECT_GT(RadioCounts::Total(radio.counts().forgotten), 0);
+}
+
+void ExpectIntegratedRunIsTheSimulators(ExchangeMode exchange, bool radio = false) {
   Scenario s = Load("integrated_alpha3_obstacle.yaml", 3.0);
   s.network.exchange = exchange;
+  if (radio) {
+    s.network.radio = TestRadio(4.0);
+    s.schedule.hold_s = 0.5;  // navigation steps (on what each robot heard) within the 3 s
+  }
   s.faults = {{s.robots[1].id, 1.5, FaultKind::kLeave}};
   const OnboardModel onboard = s.Onboard();
   RobotTeamState sim = MakeRobotTeamState(s);
@@ -338,14 +363,16 @@ void ExpectIntegratedRunIsTheSimulators(ExchangeMode exchange) {
     if (::testing::Test::HasFailure()) FAIL() << "differs at sample " << k;
   }
   EXPECT_TRUE(saw_fault);
+  ExpectTheRadioWorked(sim.radio);
   // Every robot until the fault, one fewer after it.
   const size_t n = s.robots.size();
   EXPECT_EQ(compared, 150 * n + 150 * (n - 1));
 }
 
-void ExpectNavigationRunIsTheSimulators(ExchangeMode exchange) {
+void ExpectNavigationRunIsTheSimulators(ExchangeMode exchange, bool radio = false) {
   Scenario s = Load("fig3_swarm_alpha1.yaml", 2.0);
   s.network.exchange = exchange;
+  if (radio) s.network.radio = TestRadio(2.0);
   s.faults = {{s.robots.back().id, 1.0, FaultKind::kLeave}};
   TeamState sim = MakeTeamState(s);
   std::vector<TeamEvent> sim_events, world_events;
@@ -384,6 +411,7 @@ void ExpectNavigationRunIsTheSimulators(ExchangeMode exchange) {
     expect_sample(record);
     if (::testing::Test::HasFailure()) FAIL() << "differs at sample " << k;
   }
+  ExpectTheRadioWorked(sim.radio);
 }
 
 TEST(InProcessLockstep, IntegratedRunIsTheSimulatorsBitForBit) {
@@ -400,6 +428,16 @@ TEST(InProcessLockstep, NavigationRunIsTheSimulatorsBitForBit) {
 
 TEST(InProcessLockstep, NavigationRelayRunIsTheSimulatorsBitForBit) {
   ExpectNavigationRunIsTheSimulators(ExchangeMode::kRelay);
+}
+
+// The simulated radio in relay: each robot applies the channel to the
+// relayed states (RobotExchange) and gets the simulator's member's bits.
+TEST(InProcessLockstep, NavigationRelayRunWithARadioIsTheSimulatorsBitForBit) {
+  ExpectNavigationRunIsTheSimulators(ExchangeMode::kRelay, /*radio=*/true);
+}
+
+TEST(InProcessLockstep, IntegratedRelayRunWithARadioIsTheSimulatorsBitForBit) {
+  ExpectIntegratedRunIsTheSimulators(ExchangeMode::kRelay, /*radio=*/true);
 }
 
 }  // namespace

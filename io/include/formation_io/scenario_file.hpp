@@ -48,7 +48,9 @@ ExchangeMode ExchangeFromName(const std::string& name);
 /// A node's command line over the scenario: `exchange` ("direct", "relay";
 /// "": keep network.exchange) replaces the scenario's exchange mode, and
 /// relay is refused with the real-time clock (`realtime`): it relays step
-/// k-1 in tick k, a lockstep exchange. Throws ScenarioError.
+/// k-1 in tick k, a lockstep exchange. A scenario with network.radio needs
+/// relay (the robots apply the radio to the relayed states). Throws
+/// ScenarioError.
 void ApplyExchange(Scenario& scenario, const std::string& exchange, bool realtime);
 
 }  // namespace formation::io

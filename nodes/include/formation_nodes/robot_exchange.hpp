@@ -99,7 +99,10 @@ class RobotExchange {
  private:
   /// Exchange relay: the team of the accepted tick from its relayed states
   /// — the one place where the relayed states become this robot's team.
-  void RelayTeam(const PeerState& self, std::vector<PeerState>& team) const;
+  /// With the scenario's radio (network.radio), the relayed states are what
+  /// the lossless exchange would give; the robot's RobotRadio turns them into
+  /// what it heard (docs/radio.md), as formation_sim does for its member.
+  void RelayTeam(const PeerState& self, std::vector<PeerState>& team);
 
   int self_id_;
   bool realtime_;
@@ -116,6 +119,8 @@ class RobotExchange {
   std::vector<formation_msgs_RelayedState> relayed_;  ///< of the accepted tick (relay)
   std::size_t scan_from_ = 0;                         ///< poses_ before it have their exchange in
   long long stale_peers_ = 0;
+  RobotRadio radio_;  ///< relay with network.radio: this robot's view of the relayed states
+  std::vector<PeerState> heard_;  ///< RelayTeam's buffer
 };
 
 /// A robot's on-board software: its own configuration, the mission and the
