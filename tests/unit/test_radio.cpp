@@ -489,9 +489,13 @@ TEST(Radio, ScenarioKeys) {
         std::string(kValid) + "network: {radio: {range_m: " + inf + "}}\n", "t.yaml");
     EXPECT_TRUE(std::isinf(u.network.radio.range_m));
   }
-  const Scenario ideal = io::ParseScenario(std::string(kValid) + "network: {radio: {}}\n", "t");
+  Scenario ideal = io::ParseScenario(std::string(kValid) + "network: {radio: {}}\n", "t");
   EXPECT_TRUE(ideal.network.radio.enabled);
   EXPECT_TRUE(std::isinf(ideal.network.radio.range_m));
+  // The nodes apply the radio to the world's relay only: direct is refused.
+  EXPECT_THROW(io::ApplyExchange(ideal, "", /*realtime=*/false), io::ScenarioError);
+  EXPECT_THROW(io::ApplyExchange(ideal, "direct", /*realtime=*/false), io::ScenarioError);
+  EXPECT_NO_THROW(io::ApplyExchange(ideal, "relay", /*realtime=*/false));
 
   const std::pair<const char*, const char*> bad[] = {
       {"range_m: -1", "network.radio.range_m: out of range"},
