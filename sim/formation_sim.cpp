@@ -78,6 +78,9 @@ void RunNavigation(const formation::Scenario& scenario, formation::io::RunRecord
     record();
     progress.Update(state.step);
   }
+  if (state.radio.enabled()) {
+    recorder.AddMetrics("radio", io::RadioMetricsJson(state.radio.counts(), state.radio.params()));
+  }
 }
 
 /// Tracking-only (Section IV) and integrated (Section V) runs: real robots.
@@ -94,6 +97,9 @@ void RunRobots(const formation::Scenario& scenario, formation::io::RunRecorder& 
     recorder.RecordEvents(events);
     recorder.RecordRobotSample(step, samples);
     progress.Update(state.step);
+  }
+  if (state.radio.enabled()) {
+    recorder.AddMetrics("radio", io::RadioMetricsJson(state.radio.counts(), state.radio.params()));
   }
 }
 
@@ -146,7 +152,9 @@ int main(int argc, char** argv) {
   SimOptions options;
   CLI::App app{
       "formation_sim: runs a scenario of the formation-control framework in one process\n"
-      "and writes a run directory (trajectory.csv, events.csv, metrics.json, plots/)."};
+      "and writes a run directory (trajectory.csv, events.csv, metrics.json, plots/).\n"
+      "A scenario with a network.radio section runs the simulated radio channel (range,\n"
+      "loss, latency; docs/radio.md): each robot steps on what it heard."};
   app.add_option("scenario", options.scenario_path, "scenario YAML file (see scenarios/)")
       ->required()
       ->check(CLI::ExistingFile);

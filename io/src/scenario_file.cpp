@@ -581,11 +581,30 @@ void ParseReference(Fields f, UnicycleReferenceSpec& r) {
   f.Finish();
 }
 
+void ParseRadio(Fields f, RadioParams& r) {
+  r.enabled = true;  // the section's presence turns the channel on
+  const YAML::Node range = f.node()["range_m"];
+  double x = 0.0;
+  if (range && range.IsScalar() &&
+      (range.Scalar() == "inf" ||
+       (YAML::convert<double>::decode(range, x) && std::isinf(x) && x > 0.0))) {
+    f.Take("range_m");  // unlimited, the default
+  } else {
+    r.range_m = f.Double("range_m", r.range_m, 0.0, kBig);
+  }
+  r.loss_probability = f.Double("loss_probability", r.loss_probability, 0.0, 1.0);
+  r.latency_samples = f.Int("latency_samples", r.latency_samples, 0, 10000);
+  r.seed = static_cast<std::uint64_t>(f.Int("seed", 0, 0, 2147483647));
+  r.peer_timeout_s = f.Double("peer_timeout_s", r.peer_timeout_s, 0.0, 1e5, true);
+  f.Finish();
+}
+
 /// The `network` section: how the robots exchange their states.
 void ParseNetwork(Fields f, NetworkSpec& n) {
   n.exchange = f.Choice<ExchangeMode>("exchange", n.exchange,
                                       {{ExchangeName(ExchangeMode::kDirect), ExchangeMode::kDirect},
                                        {ExchangeName(ExchangeMode::kRelay), ExchangeMode::kRelay}});
+  if (f.Has("radio")) ParseRadio(f.Sub("radio"), n.radio);
   f.Finish();
 }
 
@@ -615,6 +634,11 @@ void ApplyExchange(Scenario& scenario, const std::string& exchange, bool realtim
         "--realtime with exchange relay: the world relays the states of step k-1 in tick k, a "
         "lockstep exchange; run relay in lockstep (with --pace for wall-clock pacing) or "
         "--realtime with --exchange direct");
+  }
+  if (scenario.network.radio.enabled && scenario.network.exchange != ExchangeMode::kRelay) {
+    throw ScenarioError(
+        "network.radio: the nodes apply the simulated radio to the states the world relays; run "
+        "it with exchange relay (--exchange relay), or in formation_sim");
   }
 }
 

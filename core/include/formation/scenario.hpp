@@ -8,6 +8,7 @@
 
 #include "formation/navigation.hpp"
 #include "formation/onboard.hpp"
+#include "formation/radio.hpp"
 #include "formation/robot_dynamics.hpp"
 #include "formation/tracking.hpp"
 
@@ -47,6 +48,7 @@ enum class ExchangeMode : std::uint8_t {
 /// The communication between the robots (scenario section `network`).
 struct NetworkSpec {
   ExchangeMode exchange = ExchangeMode::kDirect;  ///< multi-process runs: direct or relay
+  RadioParams radio;  ///< simulated radio channel; off unless network.radio is given
 };
 
 struct OutputSpec {

@@ -56,6 +56,13 @@ inline constexpr double kMaxStateMagnitude = 1e9;
 /// for sample `step`; empty when every quantity is fine.
 std::string FindDivergence(long long step, std::span<const TrajectoryRow> rows);
 
+/// The "radio" block of metrics.json (docs/radio.md): the channel's
+/// parameters, the robot ids, per-link N x N matrices (row = receiver,
+/// column = sender, in the order of the ids) of delivered, out_of_range,
+/// lost, stale and forgotten counts, and their totals (dropped = lost +
+/// out_of_range).
+nlohmann::json RadioMetricsJson(const RadioCounts& counts, const RadioParams& radio);
+
 class RunRecorder {
  public:
   /// Opens the run directory and copies the scenario file into it.
