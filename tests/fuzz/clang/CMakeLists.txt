@@ -23,6 +23,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CycloneDDS REQUIRED)
+find_package(spdlog REQUIRED)
 
 set(SANITIZERS address,undefined)
 # Same floating-point code as the main build (-ffp-contract=off); UB aborts.
@@ -43,13 +44,16 @@ file(GLOB IO_SOURCES CONFIGURE_DEPENDS ${FORMATION_ROOT}/io/src/*.cpp)
 add_library(fuzz_under_test STATIC
   ${CORE_SOURCES} ${IO_SOURCES}
   ${FORMATION_ROOT}/transport/protocol/src/convert.cpp
+  ${FORMATION_ROOT}/transport/protocol/src/hostile.cpp  # WorldTickCheck (relayed states)
+  ${FORMATION_ROOT}/transport/protocol/src/rejection_log.cpp
+  ${FORMATION_ROOT}/transport/dds/src/error.cpp
   ${FUZZ_DIR}/fuzz_support.cpp)
 # One translation unit per directory: the Eigen and yaml-cpp headers are
 # parsed once instead of once per file (the instrumented build is slow).
 set_target_properties(fuzz_under_test PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH UNITY_BUILD_BATCH_SIZE 8)
 target_include_directories(fuzz_under_test PUBLIC
   ${FORMATION_ROOT}/core/include ${FORMATION_ROOT}/io/include ${FORMATION_ROOT}/transport/dds/include ${FORMATION_ROOT}/transport/protocol/include ${FUZZ_DIR})
-target_link_libraries(fuzz_under_test PUBLIC fuzz_msgs Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json
+target_link_libraries(fuzz_under_test PUBLIC fuzz_msgs Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog
   CycloneDDS::ddsc)
 
 # The corpus regression runner of the main build (regress_main.cpp), here
