@@ -10,7 +10,8 @@
 # turns them on. With -DFORMATION_BUILD_TESTS=ON the test packages (GoogleTest,
 # clang, ...) are installed too.
 # Environment: BUILD_DIR (default build/), BUILD_TYPE (default Release),
-# JOBS (default nproc).
+# JOBS (default nproc + 1: one job more than cores keeps them busy while
+# another job links or waits on the disk).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 targets=() cmake_args=() profile=()
@@ -25,4 +26,4 @@ done
 "$root/launch_scripts/install_deps.sh" "${profile[@]}"
 build_dir=${BUILD_DIR:-$root/build}
 cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" "${cmake_args[@]}" >/dev/null
-cmake --build "$build_dir" -j"${JOBS:-$(nproc)}" "${targets[@]}"
+cmake --build "$build_dir" -j"${JOBS:-$(($(nproc) + 1))}" "${targets[@]}"

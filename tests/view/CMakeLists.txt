@@ -20,9 +20,13 @@ function(formation_view_test name timeout script)
   set_tests_properties(view.${name} PROPERTIES
     TIMEOUT ${timeout}
     LABELS view
-    RESOURCE_LOCK formation_integration
+    RESOURCE_LOCK formation_view
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
+# RESOURCE_LOCK formation_view: one view test at a time, beside the chain of
+# timed tests (formation_integration) rather than in it: a paced run and a
+# browser that wait on each other tolerate one other job on the machine, as
+# the timed tests tolerate the fuzz build (docs/testing.md).
 
 formation_view_test(protocol 200 test_view_protocol.sh)  # 36-93 s measured here
 set_tests_properties(view.protocol PROPERTIES COST 40)  # start long tests first
