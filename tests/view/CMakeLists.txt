@@ -29,8 +29,9 @@ endfunction()
 # the timed tests tolerate the fuzz build (docs/testing.md).
 
 formation_view_test(protocol 200 test_view_protocol.sh)  # 36-93 s measured here
-set_tests_properties(view.protocol PROPERTIES COST 40)  # start long tests first
 # Chromium takes up to ~10 s to start on a loaded 2-core machine, twice:
 # 70-150 s measured here under the load of six other engineers.
 formation_view_test(browser 300 test_view_browser.sh)
-set_tests_properties(view.browser PROPERTIES COST 45)
+# No COST here, unlike the long tests of the timed chain: while the fuzz
+# build holds one of the two slots, the other should run the chain, not the
+# view tests (they follow the fuzz build in its slot).
