@@ -81,8 +81,25 @@ async function main() {
     }
     log(`page loaded from ${url}`);
 
-    const state = () => page.evaluate(() => {
+    // A goto that timed out on a loaded machine can still complete later,
+    // destroying the context an evaluate runs in: such an evaluate is
+    // repeated on the new page (bounded by the check's deadline).
+    const navigated = (e) =>
+      /Execution context was destroyed|Cannot find context|view not ready yet/.test(String(e));
+    const state = async () => {
+      for (;;) {
+        try {
+          return await evaluateState();
+        } catch (e) {
+          if (!navigated(e) || Date.now() > deadline) throw e;
+          log('the page navigated during a check: checking again');
+          await new Promise((r) => setTimeout(r, 100));
+        }
+      }
+    };
+    const evaluateState = () => page.evaluate(() => {
       const v = window.formationView;
+      if (!v) throw new Error('view not ready yet');  // a new page whose script has not run
       return {
         connected: v.connected, simTime: v.simTime, step: v.step, world: v.world,
         rStar: v.rStar, obstacles: v.obstacles.length, framesDrawn: v.framesDrawn,
