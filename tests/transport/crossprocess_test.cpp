@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdio>
 #include <string>
+#include <thread>
 
 #include "test_util.hpp"
 
@@ -165,7 +166,14 @@ TEST(CrossProcess, LockstepOverLoopbackThenKillIsDetectedWithinTheLease) {
   // instance of a writer that lost its liveliness as DISPOSED, like a
   // graceful exit; the liveliness status tells the two apart.
   EXPECT_EQ(state, DDS_IST_NOT_ALIVE_DISPOSED);
-  const dds_liveliness_changed_status_t live = outputs.Liveliness();
+  // The instance state and the liveliness status follow the same lease
+  // expiry but are not updated at once: give the status a moment to follow
+  // (seen once on a loaded machine: disposed, yet still counted alive).
+  dds_liveliness_changed_status_t live = outputs.Liveliness();
+  for (int i = 0; i < 100 && live.alive_count != 0; ++i) {
+    std::this_thread::sleep_for(10ms);
+    live = outputs.Liveliness();
+  }
   EXPECT_EQ(live.alive_count, 0u);
   EXPECT_LT(detected, 2s);
   std::printf(
