@@ -121,8 +121,8 @@ class Rogue {
     dds_qos_t* reader_qos = dds_create_qos();
     Checked(dds_copy_qos(reader_qos, tick_qos_.get()), "tick reader qos");
     dds_qset_ignorelocal(reader_qos, DDS_IGNORELOCAL_PARTICIPANT);
-    tick_reader_ = Checked(dds_create_reader(participant_, tick_topic_, reader_qos, nullptr),
-                           "tick reader");
+    tick_reader_ =
+        Checked(dds_create_reader(participant_, tick_topic_, reader_qos, nullptr), "tick reader");
     dds_delete_qos(reader_qos);
     for (const char* c : {"nan", "inf", "past", "future", "impostor", "relay"})
       Add(tick_topic_, tp::kWorldTickTopic, c, tick_qos_);
