@@ -72,7 +72,7 @@ class RobotNode {
         exchange_(scenario, options.robot_id, options.realtime),
         participant_(options.node.domain),
         tick_check_(tp::WorldTickCheck(scenario)),
-        tick_filter_(kTick, rejections_, tick_check_),
+        tick_filter_(kTick, rejections_),
         output_filter_(kOutput, rejections_, tp::RobotOutputCheck(scenario)),
         obstacle_filter_(kObstacles, rejections_, tp::CheckObstacleSet),
         mission_filter_(kMission, rejections_, tp::CheckMission),
@@ -393,10 +393,17 @@ class RobotNode {
     if (output_condition_) waitset_.Detach(*output_condition_);
     waitset_.Attach(wake_, 6);
     progress_at_ = last_repeat_ = Clock::now();
-    // A tick (once per step) takes everything; a peer's output (N - 1 per
-    // step) only the outputs: fewer takes per step at large N.
-    const tp::DataListener on_tick(tick_reader_.Handle(),
-                                   [this] { loop_.FromListener([this] { Pump(); }); });
+    // A tick (once per step) takes the ticks and the outputs, a peer's
+    // output (N - 1 per step) only the outputs: the fewest takes per step.
+    // The setup topics and the announcements are taken by this thread's
+    // watch (every timing::kWatchPeriod): nothing of a step depends on them.
+    const tp::DataListener on_tick(tick_reader_.Handle(), [this] {
+      loop_.FromListener([this] {
+        TakeTicks();
+        DrainOutputs();
+        TryStep();
+      });
+    });
     std::optional<tp::DataListener> on_output;
     if (output_reader_) {
       on_output.emplace(output_reader_->Handle(), [this] {
@@ -518,10 +525,13 @@ class RobotNode {
   std::optional<nodes::RobotSoftware> software_;  ///< once the mission and obstacles are in
   tp::Participant participant_;
   tp::RejectionLog rejections_;  // before the filters and the barrier that count into it
-  /// Content check of a tick, relayed states included (filter and take).
+  /// Content check of a tick, relayed states included, when it is taken.
   std::function<std::string(const formation_msgs_WorldTick&)> tick_check_;
-  tp::SampleFilter<formation_msgs_WorldTick>
-      tick_filter_;  // before the topics they are installed on
+  /// Ticks: denied writers only (tp::WriterFilter): the listener takes each
+  /// tick as it is delivered and checks it then, so an invalid tick holds
+  /// one of the history's qos::kHostileDepth places only until that take; a
+  /// content filter would deserialize every tick twice.
+  tp::WriterFilter tick_filter_;  // before the topics they are installed on
   tp::SampleFilter<formation_msgs_RobotOutput> output_filter_;
   tp::SampleFilter<formation_msgs_ObstacleSet> obstacle_filter_;
   tp::SampleFilter<formation_msgs_Mission> mission_filter_;

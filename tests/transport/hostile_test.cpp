@@ -8,6 +8,8 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <thread>
 
 #include "formation_transport/convert.hpp"
@@ -125,6 +127,79 @@ TEST(Hostile, FilterKeepsInvalidSamplesAndDeniedWritersOutOfTheHistory) {
                             std::to_string(kBad) + "}"),
             std::string::npos)
       << log.Json();
+}
+
+// A robot's tick reader: WriterFilter (no content check before the
+// history) and a listener that takes and checks each tick on arrival. A
+// flood of invalid ticks, far deeper than the history, never pushes a valid
+// tick out before it is taken; a denied writer's ticks are dropped unseen.
+TEST(Hostile, WriterFilterWithATakingListenerKeepsEveryValidTick) {
+  Participant sub_p(TestDomain()), pub_p(TestDomain());
+  RejectionLog log;
+  WriterFilter filter(std::string(kWorldTickTopic), log);
+  auto topic = MakeTopic<formation_msgs_WorldTick>(sub_p, qos::WorldTick());
+  filter.Install(topic.Handle());
+  Reader<formation_msgs_WorldTick> reader(sub_p, topic, qos::WorldTickReader());
+  auto pub_topic = MakeTopic<formation_msgs_WorldTick>(pub_p, qos::WorldTick());
+  Writer<formation_msgs_WorldTick> good(pub_p, pub_topic, qos::WorldTick());
+  Writer<formation_msgs_WorldTick> bad(pub_p, pub_topic, qos::WorldTick());
+  ASSERT_TRUE(reader.WaitForMatched(2, 5s));
+  ASSERT_TRUE(good.WaitForMatched(1, 5s));
+  ASSERT_TRUE(bad.WaitForMatched(1, 5s));
+
+  std::mutex mutex;
+  std::vector<long long> valid_steps;
+  int invalid = 0;
+  dds_instance_handle_t good_handle = 0;
+  auto take = [&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    reader.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (!CheckWorldTick(t).empty()) {
+        ++invalid;
+        return;
+      }
+      valid_steps.push_back(t.step);
+      good_handle = info.publication_handle;
+    });
+  };
+  std::optional<DataListener> listener(std::in_place, reader.Handle(), take);
+  formation_msgs_WorldTick tick{};
+  formation_msgs_WorldTick garbage{};
+  garbage.time_s = std::numeric_limits<double>::quiet_NaN();
+  constexpr int kTicks = 20, kBadPerTick = 5 * qos::kHostileDepth;
+  for (int k = 0; k < kTicks; ++k) {
+    tick.step = k;
+    tick.time_s = 0.01 * k;
+    good.Write(tick);
+    for (int i = 0; i < kBadPerTick; ++i) bad.Write(garbage);
+  }
+  ASSERT_TRUE(good.WaitForAcks(5s));
+  ASSERT_TRUE(bad.WaitForAcks(5s));
+  const auto give_up = std::chrono::steady_clock::now() + 5s;
+  while (std::chrono::steady_clock::now() < give_up) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (static_cast<int>(valid_steps.size()) == kTicks) break;
+    }
+    std::this_thread::sleep_for(10ms);
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::vector<long long> expected;
+    for (int k = 0; k < kTicks; ++k) expected.push_back(k);
+    EXPECT_EQ(valid_steps, expected) << "a valid tick was pushed out by the flood";
+    EXPECT_EQ(invalid, kTicks * kBadPerTick) << "the filter must not check content";
+  }
+  // A denied writer's ticks never reach the reader, and are counted.
+  filter.Deny(good_handle);
+  good.Write(tick);
+  ASSERT_TRUE(good.WaitForAcks(5s));
+  std::this_thread::sleep_for(100ms);
+  listener.reset();
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_EQ(static_cast<int>(valid_steps.size()), kTicks);
+  EXPECT_EQ(log.Get(std::string(kWorldTickTopic), kImpostor), 1);
 }
 
 TEST(Hostile, WriterDirectoryNamesTheWritersParticipant) {

@@ -1,8 +1,9 @@
 #include "formation_transport/convert.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <initializer_list>
-#include <set>
 
 namespace formation::transport {
 namespace {
@@ -164,20 +165,51 @@ std::string CheckWorldTick(const formation_msgs_WorldTick& t) {
   return "";
 }
 
-std::string CheckRelayedStates(const formation_msgs_WorldTick& t, const std::set<int>& ids) {
+std::string CheckRelayedStates(const formation_msgs_WorldTick& t, std::span<const int> sorted_ids) {
   if (t.relayed._length == 0) return "";
-  std::set<int> relayed;
+  // Per-thread marks, one per scenario robot, reused from tick to tick (a
+  // robot checks every tick on its receive thread: no allocation per tick).
+  // A mark equal to this call's generation: that robot was seen in this call.
+  thread_local std::vector<std::uint64_t> relayed_mark, active_mark;
+  thread_local std::uint64_t generation = 0;
+  if (relayed_mark.size() < sorted_ids.size()) {
+    relayed_mark.assign(sorted_ids.size(), 0);
+    active_mark.assign(sorted_ids.size(), 0);
+  }
+  ++generation;
+  // Ids 0..N-1 (or any run of consecutive distinct ids): the index is the
+  // offset from the first.
+  const long long first = sorted_ids.empty() ? 0 : sorted_ids.front();
+  const auto count = static_cast<long long>(sorted_ids.size());
+  const bool consecutive = sorted_ids.empty() || sorted_ids.back() - first + 1 == count;
+  const auto index_of = [&](int id) -> std::ptrdiff_t {
+    if (consecutive) {
+      const long long offset = id - first;
+      return offset >= 0 && offset < count ? static_cast<std::ptrdiff_t>(offset) : -1;
+    }
+    const auto it = std::lower_bound(sorted_ids.begin(), sorted_ids.end(), id);
+    return it != sorted_ids.end() && *it == id ? it - sorted_ids.begin() : -1;
+  };
   for (std::uint32_t i = 0; i < t.relayed._length; ++i) {
     const formation_msgs_RelayedState& r = t.relayed._buffer[i];
-    if (!ids.count(r.robot_id)) return "relayed state of an unknown robot";
-    if (!relayed.insert(r.robot_id).second) return "relayed state twice";
+    const std::ptrdiff_t j = index_of(r.robot_id);
+    if (j < 0) return "relayed state of an unknown robot";
+    if (relayed_mark[j] == generation) return "relayed state twice";
+    relayed_mark[j] = generation;
     if (r.step != t.step - 1) return "relayed state of another step";
   }
-  std::set<int> active;
+  // The relayed robots (distinct, known) must be exactly the active ones.
+  std::uint32_t distinct_active = 0;
   for (std::uint32_t i = 0; i < t.robots._length; ++i) {
-    if (t.robots._buffer[i].active) active.insert(t.robots._buffer[i].robot_id);
+    if (!t.robots._buffer[i].active) continue;
+    const std::ptrdiff_t j = index_of(t.robots._buffer[i].robot_id);
+    if (j < 0 || relayed_mark[j] != generation) {
+      return "relayed states not those of the active robots";
+    }
+    if (active_mark[j] != generation) ++distinct_active;
+    active_mark[j] = generation;
   }
-  if (active != relayed) return "relayed states not those of the active robots";
+  if (distinct_active != t.relayed._length) return "relayed states not those of the active robots";
   return "";
 }
 

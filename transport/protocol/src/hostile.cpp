@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <vector>
@@ -81,22 +82,36 @@ bool SampleFilterBase::Denied(dds_instance_handle_t publication) const {
 
 void SampleFilterBase::Install(dds_entity_t topic) {
   dds_topic_filter filter{};
-  filter.mode = DDS_TOPIC_FILTER_SAMPLE_SAMPLEINFO_ARG;
-  filter.f.sample_sampleinfo_arg = &SampleFilterBase::Accept;
+  if (ChecksContent()) {
+    filter.mode = DDS_TOPIC_FILTER_SAMPLE_SAMPLEINFO_ARG;
+    filter.f.sample_sampleinfo_arg = &SampleFilterBase::Accept;
+  } else {
+    filter.mode = DDS_TOPIC_FILTER_SAMPLEINFO_ARG;
+    filter.f.sampleinfo_arg = &SampleFilterBase::AcceptWriter;
+  }
   filter.arg = this;
   Check(dds_set_topic_filter_extended(topic, &filter), "dds_set_topic_filter_extended",
         topic_name_);
 }
 
-bool SampleFilterBase::Accept(const void* sample, const dds_sample_info_t* info, void* arg) {
-  auto* self = static_cast<SampleFilterBase*>(arg);
+bool SampleFilterBase::WriterAllowed(const dds_sample_info_t* info) {
   // A write through a filtered topic passes an all-zero info (handle 0): our
   // own writers never use the filtered topic, but let such a sample through
   // to the content check only.
-  if (info != nullptr && info->publication_handle != 0 && self->Denied(info->publication_handle)) {
-    self->log_.Count(self->topic_name_, kImpostor);
+  if (info != nullptr && info->publication_handle != 0 && Denied(info->publication_handle)) {
+    log_.Count(topic_name_, kImpostor);
     return false;
   }
+  return true;
+}
+
+bool SampleFilterBase::AcceptWriter(const dds_sample_info_t* info, void* arg) {
+  return static_cast<SampleFilterBase*>(arg)->WriterAllowed(info);
+}
+
+bool SampleFilterBase::Accept(const void* sample, const dds_sample_info_t* info, void* arg) {
+  auto* self = static_cast<SampleFilterBase*>(arg);
+  if (!self->WriterAllowed(info)) return false;
   if (info != nullptr && !info->valid_data) return true;  // dispose / unregister: key only
   const std::string why = self->CheckSample(sample);
   if (why.empty()) return true;
@@ -117,11 +132,12 @@ std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
 
 std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(
     const Scenario& scenario) {
-  std::set<int> ids;
-  for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
-  return [ids = std::move(ids)](const formation_msgs_WorldTick& t) {
+  std::vector<int> sorted_ids;
+  for (const RobotSpec& r : scenario.robots) sorted_ids.push_back(r.id);
+  std::sort(sorted_ids.begin(), sorted_ids.end());
+  return [sorted_ids = std::move(sorted_ids)](const formation_msgs_WorldTick& t) {
     std::string why = CheckWorldTick(t);
-    if (why.empty()) why = CheckRelayedStates(t, ids);
+    if (why.empty()) why = CheckRelayedStates(t, sorted_ids);
     return why;
   };
 }

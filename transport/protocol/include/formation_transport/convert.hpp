@@ -4,7 +4,7 @@
 // message and back is the same bits.
 #pragma once
 
-#include <set>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -81,10 +81,13 @@ std::uint16_t InsideMask(const NavigationModel& model, const AgentState& agent);
 std::string CheckRobotOutput(const formation_msgs_RobotOutput& out);
 std::string CheckWorldTick(const formation_msgs_WorldTick& tick);
 /// Why a tick's relayed states (exchange relay) are not the relay of its
-/// step (empty: they are, or there are none): each of a robot in `ids`
-/// (the scenario's), at most once, of step tick.step - 1, and together
-/// exactly the robots the tick shows active. Values: CheckWorldTick.
-std::string CheckRelayedStates(const formation_msgs_WorldTick& tick, const std::set<int>& ids);
+/// step (empty: they are, or there are none): each of a robot in
+/// `sorted_ids` (the scenario's, ascending and distinct), at most once, of step
+/// tick.step - 1, and together exactly the robots the tick shows active.
+/// Values: CheckWorldTick. Allocates nothing after its first call on a
+/// thread (it runs on every robot's receive path, once per tick).
+std::string CheckRelayedStates(const formation_msgs_WorldTick& tick,
+                               std::span<const int> sorted_ids);
 std::string CheckMission(const formation_msgs_Mission& mission);
 std::string CheckObstacleSet(const formation_msgs_ObstacleSet& set);
 

@@ -11,6 +11,8 @@
 //     the reader history. Without it a keyless KEEP_LAST reader (world_tick,
 //     mission, obstacles) holds whatever arrived last: a flood of garbage
 //     from an outsider would replace the real sample before the node takes it.
+//     WriterFilter drops the denied writers' samples only (no deserialization),
+//     for a reader whose listener takes and checks every sample as it arrives;
 //
 // Without DDS Security any process on the domain can write any topic; this
 // limits what it can do (nothing it sends is used, memory stays bounded) but
@@ -85,9 +87,15 @@ class SampleFilterBase {
 
  protected:
   virtual std::string CheckSample(const void* sample) const = 0;
+  /// False: the filter looks at the sample info only (WriterFilter), and
+  /// Cyclone does not deserialize the sample for it.
+  virtual bool ChecksContent() const { return true; }
 
  private:
   static bool Accept(const void* sample, const dds_sample_info_t* info, void* self);
+  static bool AcceptWriter(const dds_sample_info_t* info, void* self);
+  /// Whether a sample of `info`'s writer passes: not a denied writer (counted).
+  bool WriterAllowed(const dds_sample_info_t* info);
   static constexpr std::size_t kMaxDenied = 1024;
   std::string topic_name_;
   RejectionLog& log_;
@@ -109,6 +117,25 @@ class SampleFilter final : public SampleFilterBase {
 
  private:
   Check check_;
+};
+
+/// A receive-path filter that drops the samples of denied writers only,
+/// from the sample info alone: Cyclone hands it no sample, so it costs no
+/// deserialization. For a topic whose reader checks every sample's content
+/// after taking it, with a data-available listener that takes each sample as
+/// it is delivered (a robot's world_tick reader, once stepping: the content
+/// filter's deserialization was a third of a 64-robot relay tick's receive
+/// cost). Invalid samples of a writer not denied yet then reach the history
+/// (KEEP_LAST qos::kHostileDepth) and are counted when taken: a flood of them
+/// cannot push a valid sample out, as each is taken on arrival
+/// (docs/dds.md#who-wrote-a-sample).
+class WriterFilter final : public SampleFilterBase {
+ public:
+  using SampleFilterBase::SampleFilterBase;
+
+ protected:
+  std::string CheckSample(const void*) const override { return ""; }
+  bool ChecksContent() const override { return false; }
 };
 
 /// `topic` with `filter` installed (before any reader is created on it).
