@@ -13,8 +13,10 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
+#include <map>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -213,6 +215,7 @@ class World {
     collector_.InitialSample(record_);
     if (record_.has_navigation_sample) nodes::RecordStep(*recorder_, record_);
     if (options_.realtime) {
+      const tp::DataListener liveliness(output_reader_.Handle(), {}, RecordLapses());
       const Clock::time_point start = Clock::now();
       for (long long k = 0; k < steps; ++k) {
         BeginStep(k);
@@ -305,8 +308,9 @@ class World {
       BeginStep(0);
       Advance();
     }
-    const tp::DataListener on_output(output_reader_.Handle(),
-                                     [this] { loop_.FromListener([this] { Pump(); }); });
+    const tp::DataListener on_output(
+        output_reader_.Handle(), [this] { loop_.FromListener([this] { Pump(); }); },
+        RecordLapses());
     loop_.Run(waitset_, [this] {
       Pump();
       if (loop_.ended()) return;
@@ -378,7 +382,7 @@ class World {
   /// Who wrote a sample for robot `robot_id`.
   Source SourceOf(const dds_sample_info_t& info, int robot_id) {
     return nodes::Classify(directory_.Lookup(output_reader_.Handle(), info.publication_handle),
-                           barrier_.Owner(tp::Barrier::RobotNodeName(robot_id)));
+                           barrier_.Owner(NodeName(robot_id)));
   }
 
   /// Takes every pending output: current ones are kept, stale or malformed
@@ -422,23 +426,55 @@ class World {
     });
   }
 
+  /// The liveliness listener of the output reader: records each writer
+  /// whose liveliness lapsed (or that left while alive), one change at a
+  /// time, for DropLapsedOwners. Bounded: beyond kMaxLapsed changes between
+  /// two pumps (a stranger's flood of short-lived writers) the rest are not
+  /// recorded; a robot whose lapse is lost among them fails the run by the
+  /// step time-out instead.
+  tp::DataListener::LivelinessFn RecordLapses() {
+    // The changes of the start-up are in the status until it is read: reset
+    // them, so that the first call reports its own change only.
+    (void)output_reader_.Liveliness();
+    return [this](const dds_liveliness_changed_status_t& change) {
+      if (change.alive_count_change >= 0 && change.not_alive_count_change <= 0) return;
+      const std::lock_guard<std::mutex> lock(lapses_mutex_);
+      if (lapses_.size() < kMaxLapsed) lapses_.push_back(change.last_publication_handle);
+      has_lapses_.store(true, std::memory_order_release);
+    };
+  }
+
   /// A robot's own writer whose liveliness lapsed while another writer
   /// (a restarted process with the same id, refused as an impostor) keeps
   /// the instance alive: the instance never goes not-alive, so the lapse is
-  /// taken from the reader's liveliness status (its last changed writer).
+  /// taken from the liveliness changes (RecordLapses), writer by writer — a
+  /// writer that lapsed and one that came back alive since are told apart.
   void DropLapsedOwners() {
-    const dds_liveliness_changed_status_t status = output_reader_.Liveliness();
-    if (status.not_alive_count_change <= 0 && status.alive_count_change >= 0) return;
-    const auto key = directory_.Lookup(output_reader_.Handle(), status.last_publication_handle);
-    if (!key) return;  // never seen: not a robot's own writer we heard from
-    for (const nodes::RobotSlot& s : collector_.slots()) {
-      if (!s.active) continue;
-      if (nodes::Classify(key, barrier_.Owner(tp::Barrier::RobotNodeName(s.robot_id))) !=
-          Source::kOwner) {
-        continue;
-      }
-      if (const auto lost = collector_.WriterGone(s.robot_id, Clock::now())) RecordLost(*lost);
+    if (!has_lapses_.load(std::memory_order_acquire)) return;
+    {
+      const std::lock_guard<std::mutex> lock(lapses_mutex_);
+      lapses_taken_.swap(lapses_);
+      has_lapses_.store(false, std::memory_order_relaxed);
     }
+    for (const dds_instance_handle_t writer : lapses_taken_) {
+      const auto key = directory_.Lookup(output_reader_.Handle(), writer);
+      if (!key) continue;  // never seen: not a robot's own writer we heard from
+      for (const nodes::RobotSlot& s : collector_.slots()) {
+        if (!s.active) continue;
+        if (nodes::Classify(key, barrier_.Owner(NodeName(s.robot_id))) != Source::kOwner) {
+          continue;
+        }
+        if (const auto lost = collector_.WriterGone(s.robot_id, Clock::now())) RecordLost(*lost);
+      }
+    }
+    lapses_taken_.clear();
+  }
+
+  /// "robot_<id>" of a scenario robot, made once.
+  const std::string& NodeName(int robot_id) {
+    auto [it, added] = node_names_.try_emplace(robot_id);
+    if (added) it->second = tp::Barrier::RobotNodeName(robot_id);
+    return it->second;
   }
 
   void RecordLost(const nodes::LostRobot& lost) {
@@ -489,7 +525,13 @@ class World {
   tp::GuardCondition wake_;  ///< set by the listener when the run has ended or failed
   tp::WaitSet waitset_;
   tp::Barrier barrier_;
-  tp::ListenerLoop loop_;  ///< lockstep: guards everything below
+  static constexpr std::size_t kMaxLapsed = 1024;
+  std::mutex lapses_mutex_;                          ///< guards lapses_ (the liveliness listener)
+  std::vector<dds_instance_handle_t> lapses_;        ///< writers that lapsed, not yet handled
+  std::atomic<bool> has_lapses_{false};              ///< lapses_ is not empty
+  tp::ListenerLoop loop_;                            ///< lockstep: guards everything below
+  std::vector<dds_instance_handle_t> lapses_taken_;  ///< DropLapsedOwners' batch
+  std::map<int, std::string> node_names_;            ///< NodeName's
   std::vector<formation_msgs_RobotPose> poses_;
   std::vector<formation_msgs_RelayedState> relayed_;  ///< relay: tick k's states of step k-1
   TeamRadio radio_ = MakeWorldRadio(scenario_);       ///< relay with network.radio: link counts

@@ -28,6 +28,7 @@ LockstepCollector::LockstepCollector(const Scenario& scenario, Options options)
     // The exchange at sample 0: every agent at rest at its initial position.
     slot.prev = tp::MakeRobotOutput(r.id, -1, 0.0, MakeAgentState(r.position_m),
                                     scenario.centre_initial, scenario.navigation, nullptr);
+    slot_of_id_.emplace(r.id, slots_.size());
     slots_.push_back(slot);
   }
 }
@@ -67,17 +68,16 @@ void LockstepCollector::SetPose(int robot_id, const RobotState& pose) {
 }
 
 const RobotSlot* LockstepCollector::Find(int robot_id) const {
-  for (const RobotSlot& s : slots_) {
-    if (s.robot_id == robot_id) return &s;
-  }
-  return nullptr;
+  const auto it = slot_of_id_.find(robot_id);
+  return it == slot_of_id_.end() ? nullptr : &slots_[it->second];
 }
 
 RobotSlot& LockstepCollector::Slot(int robot_id) {
-  for (RobotSlot& s : slots_) {
-    if (s.robot_id == robot_id) return s;
+  const auto it = slot_of_id_.find(robot_id);
+  if (it == slot_of_id_.end()) {
+    throw std::out_of_range("no robot " + std::to_string(robot_id) + " in the scenario");
   }
-  throw std::out_of_range("no robot " + std::to_string(robot_id) + " in the scenario");
+  return slots_[it->second];
 }
 
 LockstepCollector::Taken LockstepCollector::Accept(const formation_msgs_RobotOutput& out,

@@ -2,9 +2,12 @@
 // and the output reader profile that ignores its own participant's writer.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdlib>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -126,6 +129,72 @@ TEST(DataListener, OutputReaderIgnoresItsOwnParticipant) {
   std::this_thread::sleep_for(50ms);
   EXPECT_EQ(ids, std::vector<int32_t>{2});
   EXPECT_EQ(reader.MatchedCount(), 1u);  // the peer's writer only
+}
+
+// The liveliness callback is called once per change, naming the writer that
+// changed: a writer that lapsed is told apart from one that came back alive
+// since (a status read later holds only the last changed writer). Changes
+// from before the listener was installed are in the status: the world reads
+// (and so resets) it before installing its listener, as here.
+TEST(DataListener, ReportsEachLivelinessChangeWithItsWriter) {
+  Participant pub(TestDomain()), sub(TestDomain());
+  Qos manual = qos::RobotOutput();
+  dds_qset_liveliness(manual.get(), DDS_LIVELINESS_MANUAL_BY_TOPIC, DDS_MSECS(300));
+  auto wtopic = MakeTopic<formation_msgs_RobotOutput>(pub, qos::RobotOutput());
+  auto rtopic = MakeTopic<formation_msgs_RobotOutput>(sub, qos::RobotOutput());
+  Writer<formation_msgs_RobotOutput> a(pub, wtopic, manual), b(pub, wtopic, manual);
+  Reader<formation_msgs_RobotOutput> reader(sub, rtopic, qos::RobotOutputReader());
+  const auto wait_for = [&](auto pred) {
+    const auto give_up = std::chrono::steady_clock::now() + 5s;
+    while (!pred() && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(5ms);
+    return pred();
+  };
+  ASSERT_TRUE(reader.WaitForMatched(2, 5s));
+  a.Write(Output(1, 0));
+  b.Write(Output(2, 0));
+  std::map<int32_t, dds_instance_handle_t> writer_of_id;
+  ASSERT_TRUE(wait_for([&] {
+    reader.Take([&](const formation_msgs_RobotOutput& o, const dds_sample_info_t& info) {
+      if (info.valid_data) writer_of_id[o.robot_id] = info.publication_handle;
+    });
+    return writer_of_id.size() == 2;
+  }));
+  const dds_instance_handle_t wa = writer_of_id[1], wb = writer_of_id[2];
+
+  struct Change {
+    dds_instance_handle_t writer;
+    int32_t alive_change, not_alive_change;
+  };
+  std::mutex mutex;
+  std::vector<Change> changes;
+  const auto count = [&](dds_instance_handle_t w, bool lapse) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    return std::count_if(changes.begin(), changes.end(), [&](const Change& c) {
+      return c.writer == w && (lapse ? c.alive_change < 0 : c.alive_change > 0);
+    });
+  };
+  (void)reader.Liveliness();  // resets the change counts of the matching
+  DataListener listener(reader.Handle(), {}, [&](const dds_liveliness_changed_status_t& s) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    changes.push_back({s.last_publication_handle, s.alive_count_change, s.not_alive_count_change});
+  });
+  // a lapses while b keeps writing; then b lapses and comes back.
+  for (int i = 0; i < 30; ++i) {
+    b.Write(Output(2, i + 1));
+    std::this_thread::sleep_for(25ms);
+  }
+  ASSERT_TRUE(wait_for([&] { return count(wa, true) == 1; })) << "a's lapse not reported";
+  EXPECT_EQ(count(wb, true), 0) << "b wrote within its lease all along";
+  ASSERT_TRUE(wait_for([&] { return count(wb, true) == 1; })) << "b's lapse not reported";
+  b.Write(Output(2, 100));
+  ASSERT_TRUE(wait_for([&] { return count(wb, false) == 1; })) << "b's return not reported";
+  const std::lock_guard<std::mutex> lock(mutex);
+  ASSERT_EQ(changes.size(), 3u);
+  for (const Change& c : changes) {
+    // One writer per call: one moves from alive to not alive or back.
+    EXPECT_EQ(std::abs(c.alive_change), 1);
+    EXPECT_EQ(c.not_alive_change, -c.alive_change);
+  }
 }
 
 TEST(ReentryGuard, TellsANestedEntryOnTheSameThread) {

@@ -17,6 +17,7 @@
 
 #include <chrono>
 #include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include "formation.h"
@@ -138,7 +139,8 @@ class LockstepCollector {
 
   const Scenario& scenario_;
   Options options_;
-  std::vector<RobotSlot> slots_;  ///< scenario order (ascending id)
+  std::vector<RobotSlot> slots_;                     ///< scenario order (ascending id)
+  std::unordered_map<int, std::size_t> slot_of_id_;  ///< robot id -> index in slots_
   std::vector<LostRobot> lost_;
   long long k_ = 0;  ///< the step being collected
 };

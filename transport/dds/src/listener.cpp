@@ -9,11 +9,13 @@ namespace formation::transport {
 
 thread_local bool ReentryGuard::active_ = false;
 
-DataListener::DataListener(dds_entity_t reader, std::function<void()> on_data)
-    : reader_(reader), on_data_(std::move(on_data)) {
+DataListener::DataListener(dds_entity_t reader, std::function<void()> on_data,
+                           LivelinessFn on_liveliness)
+    : reader_(reader), on_data_(std::move(on_data)), on_liveliness_(std::move(on_liveliness)) {
   dds_listener_t* listener = dds_create_listener(this);
   if (listener == nullptr) throw std::bad_alloc();
-  dds_lset_data_available(listener, &DataListener::Trampoline);
+  if (on_data_) dds_lset_data_available(listener, &DataListener::Trampoline);
+  if (on_liveliness_) dds_lset_liveliness_changed(listener, &DataListener::LivelinessTrampoline);
   const dds_return_t rc = dds_set_listener(reader_, listener);
   dds_delete_listener(listener);  // dds_set_listener copies it
   Check(rc, "dds_set_listener");
@@ -34,6 +36,17 @@ void DataListener::Trampoline(dds_entity_t, void* arg) {
   auto* self = static_cast<DataListener*>(arg);
   try {
     self->on_data_();
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(self->error_mutex_);
+    if (!self->error_) self->error_ = std::current_exception();
+  }
+}
+
+void DataListener::LivelinessTrampoline(dds_entity_t, const dds_liveliness_changed_status_t status,
+                                        void* arg) {
+  auto* self = static_cast<DataListener*>(arg);
+  try {
+    self->on_liveliness_(status);
   } catch (...) {
     std::lock_guard<std::mutex> lock(self->error_mutex_);
     if (!self->error_) self->error_ = std::current_exception();

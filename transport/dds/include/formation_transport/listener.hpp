@@ -30,9 +30,19 @@ namespace formation::transport {
 // The destructor removes the listener (dds_set_listener waits for a running
 // callback to return) before `on_data` is destroyed; destroy it before the
 // state `on_data` uses.
+//
+// `on_liveliness` (optional) is called for each change of the liveliness of
+// the reader's matched writers, with that change's status (Cyclone resets the
+// change counts after each call): status.last_publication_handle is the
+// writer that changed, alive_count_change < 0 one that lapsed or left while
+// alive. It runs on whichever Cyclone thread saw the change (lease expiry,
+// discovery, receive) and must only record the change: take no lock the
+// node holds while it calls into DDS. An empty `on_data` installs no
+// data-available callback (a waitset reads the samples).
 class DataListener {
  public:
-  DataListener(dds_entity_t reader, std::function<void()> on_data);
+  using LivelinessFn = std::function<void(const dds_liveliness_changed_status_t&)>;
+  DataListener(dds_entity_t reader, std::function<void()> on_data, LivelinessFn on_liveliness = {});
   ~DataListener();
   DataListener(const DataListener&) = delete;
   DataListener& operator=(const DataListener&) = delete;
@@ -42,9 +52,12 @@ class DataListener {
 
  private:
   static void Trampoline(dds_entity_t reader, void* arg);
+  static void LivelinessTrampoline(dds_entity_t reader, dds_liveliness_changed_status_t status,
+                                   void* arg);
 
   dds_entity_t reader_;
   std::function<void()> on_data_;
+  LivelinessFn on_liveliness_;
   std::mutex error_mutex_;
   std::exception_ptr error_;
 };
