@@ -59,6 +59,24 @@ void SetTurnRate(double c, double dc, double n, double dn, double max_turn_rate_
     ref.thetadd_radps2 = (dc * n - c * dn) / (n * n);
   }
 }
+
+/// A point of the cubic Hermite from (p0, m0) to (p1, m1) over a segment of
+/// T seconds, at u in [0, 1] (tangents m in units of the segment): the
+/// position and its first three time derivatives, by the chain rule.
+struct PathPoint {
+  Vec2 p, dp, ddp, dddp;
+};
+PathPoint CubicHermite(const Vec2& p0, const Vec2& m0, const Vec2& p1, const Vec2& m1, double T,
+                       double u) {
+  const double u2 = u * u, u3 = u2 * u;
+  return {(2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 +
+              (u3 - u2) * m1,
+          ((6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 +
+           (3 * u2 - 2 * u) * m1) /
+              T,
+          ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (T * T),
+          (12 * p0 + 6 * m0 - 12 * p1 + 6 * m1) / (T * T * T)};
+}
 }  // namespace
 
 Reference WaypointReference(const OnboardState& state, double period_s, double tau_s,
@@ -75,17 +93,9 @@ Reference WaypointReference(const OnboardState& state, double period_s, double t
   // Cubic Hermite on [w_i, w_{i+1}] in u in [0, 1]; derivatives by the chain rule.
   const double u = std::clamp(u_total - i, 0.0, 1.0);
   const double T = period_s;
-  const Vec2 p0 = state.waypoints[i].p_m, p1 = state.waypoints[i + 1].p_m;
-  const Vec2 m0 = T * state.waypoints[i].v_mps, m1 = T * state.waypoints[i + 1].v_mps;
-  const double u2 = u * u, u3 = u2 * u;
-  const Vec2 p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 +
-                 (u3 - u2) * m1;
-  const Vec2 dp = ((6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 +
-                   (3 * u2 - 2 * u) * m1) /
-                  T;
-  const Vec2 ddp =
-      ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (T * T);
-  const Vec2 dddp = (12 * p0 + 6 * m0 - 12 * p1 + 6 * m1) / (T * T * T);
+  const auto [p, dp, ddp, dddp] =
+      CubicHermite(state.waypoints[i].p_m, T * state.waypoints[i].v_mps, state.waypoints[i + 1].p_m,
+                   T * state.waypoints[i + 1].v_mps, T, u);
   ref.x_m = p.x();
   ref.y_m = p.y();
   ref.xd_mps = dp.x();
@@ -121,25 +131,15 @@ double ContinuousTimeScale(const IntegratedSchedule& schedule) {
 
 namespace {
 
-// Cubic Hermite from (p0, m0) to (p1, m1) over a segment of T seconds at
-// u in [0, 1] (tangents m in units of the segment), heading along the
-// velocity as in WaypointReference.
 // The reference along a path point with its first three time derivatives:
 // heading along the velocity (or its opposite, see below).
 Reference PathReference(const Vec2& p, const Vec2& dp, const Vec2& ddp, const Vec2& dddp,
                         double fallback_heading_rad, double max_turn_rate_radps);
 
+// The reference on a cubic Hermite segment (CubicHermite).
 Reference HermiteSegment(const Vec2& p0, const Vec2& m0, const Vec2& p1, const Vec2& m1, double T,
                          double u, double fallback_heading_rad, double max_turn_rate_radps) {
-  const double u2 = u * u, u3 = u2 * u;
-  const Vec2 p = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 +
-                 (u3 - u2) * m1;
-  const Vec2 dp = ((6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 +
-                   (3 * u2 - 2 * u) * m1) /
-                  T;
-  const Vec2 ddp =
-      ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (T * T);
-  const Vec2 dddp = (12 * p0 + 6 * m0 - 12 * p1 + 6 * m1) / (T * T * T);
+  const auto [p, dp, ddp, dddp] = CubicHermite(p0, m0, p1, m1, T, u);
   return PathReference(p, dp, ddp, dddp, fallback_heading_rad, max_turn_rate_radps);
 }
 
