@@ -12,7 +12,9 @@
 #                       network.exchange: direct (each reads every peer's
 #                       robot_output) or relay (the world relays the states of
 #                       step k-1 in tick k; lockstep only, not with --realtime)
-#   --domain N          DDS domain id (default: the first free one from 1 up)
+#   --domain N          DDS domain id (default: the first free one from 1 up;
+#                       with discovery hub or --netns at most about 100: fixed
+#                       participant indices must stay below the ephemeral ports)
 #   --lease S           liveliness lease [s] (default 1)
 #   --startup-timeout S how long processes wait for each other (default 30)
 #   --timeout S         the longest the run may take [s] (default: startup
@@ -239,6 +241,15 @@ if [ -z "$domain" ]; then
     exec {lockfd}>&-
   done
   [ -n "$domain" ] || die "no free DDS domain"
+fi
+# Fixed participant indices (discovery hub, --netns) bind their ports or fail:
+# keep them below the kernel's ephemeral range, where any socket of the host
+# may hold a port at random (auto indices just move on to the next one).
+if [ $plan -eq 1 ]; then
+  ephemeral_low=$(cut -f1 /proc/sys/net/ipv4/ip_local_port_range 2>/dev/null || echo 32768)
+  top_port=$((7400 + 250 * domain + 10 + 2 * max_index + 1))
+  [ "$top_port" -lt "$ephemeral_low" ] ||
+    die "DDS domain $domain: the participant indices 0-$max_index of discovery $discovery use ports up to $top_port, inside the ephemeral range from $ephemeral_low; use --domain $(( (ephemeral_low - 7411 - 2 * max_index) / 250 )) or lower"
 fi
 
 logs="$out.logs"
