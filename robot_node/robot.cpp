@@ -71,9 +71,9 @@ class RobotNode {
         spec_(SpecOf(scenario, options)),
         exchange_(scenario, options.robot_id, options.realtime),
         participant_(options.node.domain),
-        tick_check_(tp::WorldTickCheck(scenario)),
+        tick_check_(tp::WorldTickCheck(scenario, /*finite=*/false)),
         tick_filter_(kTick, rejections_),
-        output_filter_(kOutput, rejections_, tp::RobotOutputCheck(scenario)),
+        output_filter_(kOutput, rejections_, tp::RobotOutputCheck(scenario, /*finite=*/false)),
         obstacle_filter_(kObstacles, rejections_, tp::CheckObstacleSet),
         mission_filter_(kMission, rejections_, tp::CheckMission),
         tick_admission_(kTick, rejections_, kOwnerOnly),
@@ -318,7 +318,11 @@ class RobotNode {
         if (v == Verdict::kOwnerGone) exchange_.PeerGone(out.robot_id);
         return;
       }
-      if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
+      // A peer's own non-finite output: it diverged, and this robot steps on
+      // it as the simulator does (the world stops the run when it records
+      // the diverged state). From anyone else: rejected.
+      if (std::string why = tp::CheckRobotOutput(out);
+          !why.empty() && !(why == tp::kNonFiniteValue && from == Source::kOwner)) {
         output_admission_.Reject(why);
         return;
       }
@@ -441,7 +445,12 @@ class RobotNode {
         if (v == Verdict::kOwnerGone) world_gone_ = true;
         return;
       }
-      if (const std::string why = tick_check_(t); !why.empty()) {
+      // Non-finite values only in the world's own tick: a diverged robot's
+      // state, relayed (or its pose) as the simulator passes it on; the
+      // world stops the run when it records it. From anyone else: rejected.
+      std::string why = tick_check_(t);
+      if (why.empty() && from != Source::kOwner) why = tp::CheckWorldTick(t);
+      if (!why.empty()) {
         tick_admission_.Reject(why);
         return;
       }
@@ -525,7 +534,8 @@ class RobotNode {
   std::optional<nodes::RobotSoftware> software_;  ///< once the mission and obstacles are in
   tp::Participant participant_;
   tp::RejectionLog rejections_;  // before the filters and the barrier that count into it
-  /// Content check of a tick, relayed states included, when it is taken.
+  /// Content check of a tick, relayed states included, when it is taken
+  /// (values: CheckWorldTick, for ticks not from the world's own writer).
   std::function<std::string(const formation_msgs_WorldTick&)> tick_check_;
   /// Ticks: denied writers only (tp::WriterFilter): the listener takes each
   /// tick as it is delivered and checks it then, so an invalid tick holds

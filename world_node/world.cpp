@@ -65,7 +65,7 @@ class World {
         options_(options),
         participant_(options.node.domain),
         output_filter_(std::string(tp::kRobotOutputTopic), rejections_,
-                       tp::RobotOutputCheck(scenario)),
+                       tp::RobotOutputCheck(scenario, /*finite=*/options.realtime)),
         admission_(std::string(tp::kRobotOutputTopic), rejections_),
         collector_(scenario, {.realtime = options.realtime, .integrate = true}),
         tick_topic_(tp::MakeTopic<formation_msgs_WorldTick>(
@@ -410,7 +410,12 @@ class World {
         }
         return;
       }
-      if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
+      // A non-finite value from the robot's own writer (lockstep: the filter
+      // lets it through) is a diverged robot, not an attack: its output is
+      // recorded as the simulator records it, and the recorder stops the run
+      // naming the quantity (io::FindDivergence). From anyone else: rejected.
+      if (std::string why = tp::CheckRobotOutput(out);
+          !why.empty() && !(why == tp::kNonFiniteValue && from == Source::kOwner)) {
         collector_.CountRejected(id);
         admission_.Reject(why);
         return;

@@ -54,6 +54,11 @@ formation_integration_test(equivalence.relay.integrated_alpha3_malfunction_short
 # formation_sim's trajectory and metrics.json (radio block included).
 formation_integration_test(equivalence.relay.radio_fig4 90 test_equivalence.sh
                            ${FORMATION_IT_DIR}/scenarios/radio_fig4.yaml relay)
+# A diverged run (the integrated obstacle run without the agents' speed
+# limit) fails over DDS at formation_sim's step, with its reason and rows.
+foreach(exchange direct relay)
+  formation_integration_test(equivalence.diverged.${exchange} 90 test_diverged.sh ${exchange})
+endforeach()
 # 2. A scheduled malfunction (Fig. 3).
 formation_integration_test(scheduled_malfunction 90 test_scheduled_malfunction.sh)
 # 3. kill -9 of a robot, at three times of the run (simulated seconds).

@@ -215,8 +215,9 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
           ? tp::RobotOutputCheck(*scenario)
           : std::function<std::string(const formation_msgs_RobotOutput&)>(
                 [](const formation_msgs_RobotOutput& out) { return tp::CheckRobotOutput(out); });
-  Source<formation_msgs_WorldTick> ticks(session.participant(), rejections, &tp::CheckWorldTick,
-                                         o.reliable);
+  Source<formation_msgs_WorldTick> ticks(
+      session.participant(), rejections,
+      [](const formation_msgs_WorldTick& t) { return tp::CheckWorldTick(t); }, o.reliable);
   Source<formation_msgs_RobotOutput> outputs(session.participant(), rejections, output_check,
                                              o.reliable);
   Source<formation_msgs_ObstacleSet> obstacles(session.participant(), rejections,

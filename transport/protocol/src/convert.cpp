@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <initializer_list>
 
+#include "formation_transport/rejection_log.hpp"
+
 namespace formation::transport {
 namespace {
 
@@ -135,27 +137,28 @@ formation_msgs_RobotOutput MakeRobotOutput(int robot_id, long long step, double 
   return o;
 }
 
-std::string CheckRobotOutput(const formation_msgs_RobotOutput& o) {
+std::string CheckRobotOutput(const formation_msgs_RobotOutput& o, bool finite) {
   if (o.robot_id < 0 || o.robot_id > kMaxRobotId) return "robot id out of range";
-  if (!AllFinite({o.time_s, o.nav_x_m, o.nav_y_m, o.nav_vx_mps, o.nav_vy_mps, o.centre_x_m,
-                  o.centre_y_m, o.centre_vx_mps, o.centre_vy_mps, o.ref_x_m, o.ref_y_m,
-                  o.ref_theta_rad, o.rho_e_m, o.phi_e_rad, o.theta_e_rad, o.tau_left_Nm,
-                  o.tau_right_Nm})) {
-    return "non-finite value";
+  if (finite && !AllFinite({o.time_s, o.nav_x_m, o.nav_y_m, o.nav_vx_mps, o.nav_vy_mps,
+                            o.centre_x_m, o.centre_y_m, o.centre_vx_mps, o.centre_vy_mps, o.ref_x_m,
+                            o.ref_y_m, o.ref_theta_rad, o.rho_e_m, o.phi_e_rad, o.theta_e_rad,
+                            o.tau_left_Nm, o.tau_right_Nm})) {
+    return kNonFiniteValue;
   }
   if (o.zone_phase > 2 || o.mode > 2) return "enumeration out of range";
   return "";
 }
 
-std::string CheckWorldTick(const formation_msgs_WorldTick& t) {
+std::string CheckWorldTick(const formation_msgs_WorldTick& t, bool finite) {
   if (t.step < 0) return "negative step";
   if (!std::isfinite(t.time_s)) return "non-finite time";
   if (t.robots._length > static_cast<std::uint32_t>(kMaxRobots)) return "too many robots";
+  if (t.relayed._length > static_cast<std::uint32_t>(kMaxRobots)) return "too many relayed states";
+  if (!finite) return "";
   for (std::uint32_t i = 0; i < t.robots._length; ++i) {
     const formation_msgs_RobotPose& p = t.robots._buffer[i];
     if (!AllFinite({p.x_m, p.y_m, p.theta_rad, p.v_mps, p.omega_radps})) return "non-finite pose";
   }
-  if (t.relayed._length > static_cast<std::uint32_t>(kMaxRobots)) return "too many relayed states";
   for (std::uint32_t i = 0; i < t.relayed._length; ++i) {
     const formation_msgs_RelayedState& r = t.relayed._buffer[i];
     if (!AllFinite({r.nav_x_m, r.nav_y_m, r.nav_vx_mps, r.nav_vy_mps})) {

@@ -120,23 +120,23 @@ bool SampleFilterBase::Accept(const void* sample, const dds_sample_info_t* info,
 }
 
 std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
-    const Scenario& scenario) {
+    const Scenario& scenario, bool finite) {
   std::set<int> ids;
   for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
-  return [ids = std::move(ids)](const formation_msgs_RobotOutput& o) {
-    std::string why = CheckRobotOutput(o);
+  return [ids = std::move(ids), finite](const formation_msgs_RobotOutput& o) {
+    std::string why = CheckRobotOutput(o, finite);
     if (why.empty() && !ids.count(o.robot_id)) why = kUnknownRobot;
     return why;
   };
 }
 
-std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(
-    const Scenario& scenario) {
+std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(const Scenario& scenario,
+                                                                           bool finite) {
   std::vector<int> sorted_ids;
   for (const RobotSpec& r : scenario.robots) sorted_ids.push_back(r.id);
   std::sort(sorted_ids.begin(), sorted_ids.end());
-  return [sorted_ids = std::move(sorted_ids)](const formation_msgs_WorldTick& t) {
-    std::string why = CheckWorldTick(t);
+  return [sorted_ids = std::move(sorted_ids), finite](const formation_msgs_WorldTick& t) {
+    std::string why = CheckWorldTick(t, finite);
     if (why.empty()) why = CheckRelayedStates(t, sorted_ids);
     return why;
   };

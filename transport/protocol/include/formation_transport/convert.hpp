@@ -77,9 +77,11 @@ std::uint16_t InsideMask(const NavigationModel& model, const AgentState& agent);
 
 // ---- Validation -------------------------------------------------------------
 
-/// Why a received sample was rejected (empty: accepted).
-std::string CheckRobotOutput(const formation_msgs_RobotOutput& out);
-std::string CheckWorldTick(const formation_msgs_WorldTick& tick);
+/// Why a received sample was rejected (empty: accepted). `finite` false:
+/// NaN and infinities are not looked at (RobotOutputCheck).
+std::string CheckRobotOutput(const formation_msgs_RobotOutput& out, bool finite = true);
+/// `finite` false: the poses' and relayed states' values are not looked at.
+std::string CheckWorldTick(const formation_msgs_WorldTick& tick, bool finite = true);
 /// Why a tick's relayed states (exchange relay) are not the relay of its
 /// step (empty: they are, or there are none): each of a robot in
 /// `sorted_ids` (the scenario's, ascending and distinct), at most once, of step

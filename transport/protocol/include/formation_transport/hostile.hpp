@@ -146,13 +146,18 @@ Topic<T> Filtered(Topic<T> topic, SampleFilterBase& filter) {
 }
 
 /// The receive-path check of robot outputs in a run of `scenario`:
-/// CheckRobotOutput, and the robot id must be one of the scenario's.
+/// CheckRobotOutput, and the robot id must be one of the scenario's. With
+/// `finite` false a sample whose only fault is a non-finite value passes: a
+/// reader whose listener takes each sample on arrival checks that when it
+/// takes it, and accepts it from the robot's own writer (a diverged robot,
+/// see docs/dds.md#who-wrote-a-sample).
 std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
-    const Scenario& scenario);
+    const Scenario& scenario, bool finite = true);
 
 /// The receive-path check of world ticks in a run of `scenario`:
 /// CheckWorldTick, then CheckRelayedStates against the scenario's robot ids.
-std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(
-    const Scenario& scenario);
+/// `finite` false: NaN and infinities are not looked at (as RobotOutputCheck).
+std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(const Scenario& scenario,
+                                                                           bool finite = true);
 
 }  // namespace formation::transport

@@ -25,6 +25,8 @@ inline constexpr const char* kImpostor = "impostor";  ///< writer is not the bou
 inline constexpr const char* kStepFromPast = "step from the past";
 inline constexpr const char* kStepFromFuture = "step from the future";
 inline constexpr const char* kUnknownRobot = "unknown robot id";  ///< in range, not in the scenario
+/// A sample holds a NaN or an infinity (CheckRobotOutput and the other checks).
+inline constexpr const char* kNonFiniteValue = "non-finite value";
 
 /// Thread-safe counts of rejected samples per (topic, reason). Count() may be
 /// called from Cyclone's receive thread (SampleFilter) and the node's thread.
