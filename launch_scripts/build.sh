@@ -11,7 +11,11 @@
 # clang, ...) are installed too.
 # Environment: BUILD_DIR (default build/), BUILD_TYPE (default Release),
 # JOBS (default nproc + 1: one job more than cores keeps them busy while
-# another job links or waits on the disk).
+# another job links or waits on the disk), GENERATOR (default Ninja when
+# ninja is installed, as install_deps.sh does: it starts a target's files
+# before the libraries it links are done, which make does not, and spends
+# less time in itself; a build directory keeps the generator it was
+# configured with).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 targets=() cmake_args=() profile=()
@@ -25,5 +29,13 @@ while [ $# -gt 0 ]; do
 done
 "$root/launch_scripts/install_deps.sh" "${profile[@]}"
 build_dir=${BUILD_DIR:-$root/build}
-cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" "${cmake_args[@]}" >/dev/null
+generator=()
+if [ ! -f "$build_dir/CMakeCache.txt" ] && [[ " ${cmake_args[*]} " != *" -G"* ]]; then
+  if [ -n "${GENERATOR:-}" ]; then
+    generator=(-G "$GENERATOR")
+  elif command -v ninja >/dev/null; then
+    generator=(-G Ninja)
+  fi
+fi
+cmake -S "$root" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" "${cmake_args[@]}" >/dev/null
 cmake --build "$build_dir" -j"${JOBS:-$(($(nproc) + 1))}" "${targets[@]}"

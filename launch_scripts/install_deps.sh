@@ -9,6 +9,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config      # compiler and build system
+  ninja-build                            # build tool (launch_scripts/build.sh, tests/fuzz/run_fuzzers.sh)
   libeigen3-dev                          # core math
   libyaml-cpp-dev                        # scenario files
   libcli11-dev                           # command lines
