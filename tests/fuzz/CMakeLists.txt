@@ -58,5 +58,9 @@ add_test(NAME fuzz_libfuzzer
 # COST (here and at the other long tests: typical seconds on two cores) makes
 # ctest start the long tests first even on a fresh clone, which has no timing
 # history: started last, this one (a whole instrumented build there) was the
-# tail of the run.
-set_tests_properties(fuzz_libfuzzer PROPERTIES LABELS "fuzz" SKIP_RETURN_CODE 77 TIMEOUT 900 COST 300)
+# tail of the run. 70, below the 80 of scale.netns_relay_192: ctest starts
+# the fixture security_material first whatever the costs, and the second
+# slot goes to the first test of the timed chain (the run's longest path);
+# the fuzz build takes the fixture's slot 8 s later (it builds at a lower
+# priority, run_fuzzers.sh, and is not on the longest path).
+set_tests_properties(fuzz_libfuzzer PROPERTIES LABELS "fuzz" SKIP_RETURN_CODE 77 TIMEOUT 900 COST 70)

@@ -12,6 +12,11 @@
 #   FUZZ_SECONDS   seconds of fuzzing per target (default 3; 0: corpus only)
 #   FUZZ_TARGETS   space-separated subset (default: all)
 #   FUZZ_JOBS      build parallelism (default 2)
+#   FUZZ_NICE      niceness of the build (default 10; 0: none). In ctest the
+#                  build runs beside the timed multi-process tests, the
+#                  longest path of the suite (docs/testing.md): at a lower
+#                  priority it takes the CPU they leave. The fuzzing itself
+#                  runs at normal priority (it runs for fixed seconds).
 # Exit: 0 clean, 1 a target crashed (the input is kept in
 # BUILD_DIR/artifacts/ and printed), 2 usage or build error, 77 (skip) when
 # clang or libFuzzer is not installed (1 instead with FORMATION_REQUIRE_ALL=1,
@@ -26,6 +31,7 @@ out=${1:?usage: run_fuzzers.sh BUILD_DIR}
 seconds=${FUZZ_SECONDS:-3}
 targets=${FUZZ_TARGETS:-"scenario world_tick robot_output obstacles mission ready number_format"}
 jobs=${FUZZ_JOBS:-2}
+niceness=${FUZZ_NICE:-10}
 
 # shellcheck source=../prerequisites.sh
 source "$here/../prerequisites.sh"
@@ -45,11 +51,13 @@ mkdir -p "$out"
 build="$out/build"
 if [ ! -f "$build/CMakeCache.txt" ]; then
   echo "run_fuzzers: configuring $build with $cxx"
-  cmake -S "$here/clang" -B "$build" -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
+  generator=()
+  command -v ninja >/dev/null && generator=(-G Ninja)  # 45 s instead of 53 s with make here
+  cmake -S "$here/clang" -B "$build" "${generator[@]}" -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
     -DCMAKE_BUILD_TYPE=None >"$out/configure.log" 2>&1 || { cat "$out/configure.log" >&2; exit 2; }
 fi
 start=$(date +%s)
-cmake --build "$build" -j"$jobs" >"$out/build.log" 2>&1 || { tail -40 "$out/build.log" >&2; exit 2; }
+nice -n "$niceness" cmake --build "$build" -j"$jobs" >"$out/build.log" 2>&1 || { tail -40 "$out/build.log" >&2; exit 2; }
 echo "run_fuzzers: built in $(( $(date +%s) - start )) s ($build)"
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:allocator_may_return_null=1}
