@@ -95,6 +95,16 @@ run_sim() {
   }
 }
 
+# cut_scenario SCENARIO SECONDS: prints the path of a copy of SCENARIO (in
+# $WORK) cut to SECONDS of simulated time (its top-level duration_s).
+cut_scenario() {
+  local scenario=$1 seconds=$2 out
+  out=$WORK/$(basename "$scenario" .yaml)_${seconds}s.yaml
+  sed "s/^duration_s: .*/duration_s: $seconds/" "$scenario" >"$out"
+  grep -qx "duration_s: $seconds" "$out" || fail "cannot cut $scenario to $seconds s"
+  echo "$out"
+}
+
 # run_mp SCENARIO OUT [run_scenario options...]: a multi-process run in the
 # foreground; sets RC (its exit code) and ELAPSED (wall seconds); its output
 # is in OUT.out.

@@ -10,7 +10,11 @@ source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 kill_time=${1:?usage: test_kill_robot.sh KILL_TIME_S [direct|relay]}
 exchange=${2:-direct}
 TEST_ARGS="at ${kill_time} s ($exchange)"
-scenario=$IT_SCENARIOS/kill_robot_n5.yaml
+# kill_robot_n5 cut to 40 s: nothing acts on the run after the kill, and the
+# four robots left re-form within about 1.3 s, far inside the 25 s or more
+# left (at least half the run, checked below); the 120 s of the full
+# scenario only made the run longer.
+scenario=$(cut_scenario "$IT_SCENARIOS/kill_robot_n5.yaml" 40.0)
 out=$WORK/run
 lease=0.5
 victim=3

@@ -18,7 +18,11 @@ source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 mode=${1:?usage: test_crash_record.sh kill|over|term}
 [[ $mode =~ ^(kill|over|term)$ ]] || fail "mode must be kill, over or term (got '$mode')"
 TEST_ARGS=$mode
-scenario=$IT_SCENARIOS/kill_robot_n5.yaml
+# kill_robot_n5 cut to 60 s: the world is stopped at 5 s; only the older
+# complete run of mode "over" runs to the end, and its length is not what
+# that mode checks. (Not shorter: a crashed run's rows must end before
+# 40 s, below, which a run that went on to its end would break.)
+scenario=$(cut_scenario "$IT_SCENARIOS/kill_robot_n5.yaml" 60.0)
 out=$WORK/run
 lease=0.5
 n=$(scenario_get "$scenario" "len(s['robots'])")

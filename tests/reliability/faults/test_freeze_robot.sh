@@ -30,6 +30,12 @@ case "$mode" in
   long) lease=0.5 ;;
   *) fail "mode must be short or long (got '$mode')" ;;
 esac
+# short: the default scenario cut to 40 s. The lockstep run cannot step
+# while robot_3 is frozen, so the freeze always falls inside it, and the
+# comparison with formation_sim covers the whole run either way. (long
+# keeps the 120 s: the run must still be going when robot_3 is continued
+# after the world has dropped it.)
+[ "$mode" = short ] && [ -z "${3:-}" ] && scenario=$(cut_scenario "$scenario" 40.0)
 
 # SIM_SCENARIO: compare with another scenario's simulation (to see the test fail).
 [ "$mode" = short ] && run_sim "${SIM_SCENARIO:-$scenario}" "$WORK/sim"
