@@ -27,6 +27,7 @@ function(formation_spy_test name timeout script)
     TIMEOUT ${timeout}
     LABELS inspection
     RESOURCE_LOCK formation_integration
+    COST 5  # a test of the timed chain: before the tests without COST (docs/testing.md)
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}"
     ${ARGN})
 endfunction()

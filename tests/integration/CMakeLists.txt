@@ -6,11 +6,12 @@
 #
 # RESOURCE_LOCK: the tests with liveliness and timing checks (and those of
 # tests/reliability, inspection, view, mcap) run one at a time
-# (formation_integration), so they see the machine loaded by at most one
-# other job (2-core CI). The byte-identity runs (equivalence.*) check no
-# timing: they take a lock of their own (formation_lockstep), one at a time
-# beside the timed chain, as the unit tests and the fuzz build do. Every test
-# has its own TIMEOUT, with room for a loaded machine.
+# (formation_integration), so they never run beside each other (2-core CI).
+# The lockstep runs that check bytes and no timing (equivalence.*,
+# scheduled_malfunction, pace) take a lock of their own
+# (formation_lockstep), one at a time beside the timed chain, as the unit
+# tests and the fuzz build do. Every test has its own TIMEOUT, with room for
+# a loaded machine.
 set(FORMATION_IT_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 # formation_integration_test(NAME TIMEOUT_S SCRIPT [ARGS...])
@@ -19,7 +20,7 @@ function(formation_integration_test name timeout script)
            COMMAND bash ${FORMATION_IT_DIR}/${script} ${ARGN}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set(lock formation_integration)
-  if(name MATCHES "^equivalence\\.")
+  if(name MATCHES "^(equivalence\\.|scheduled_malfunction$|pace$)")
     set(lock formation_lockstep)
   endif()
   set_tests_properties(integration.${name} PROPERTIES
@@ -27,6 +28,13 @@ function(formation_integration_test name timeout script)
     LABELS integration
     RESOURCE_LOCK ${lock}
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+  if(lock STREQUAL "formation_integration")
+    # Every test of the timed chain has a COST (5 unless a larger one is set
+    # below): a free slot takes the chain's next test before any test
+    # without one (docs/testing.md); without it the chain waited 50 s on a
+    # clean clone while the tests numbered before it ran.
+    set_tests_properties(integration.${name} PROPERTIES COST 5)
+  endif()
 endfunction()
 
 # 1. Lockstep multi-process runs == the single-process simulator, byte for byte,
@@ -59,7 +67,7 @@ formation_integration_test(scheduled_malfunction 90 test_scheduled_malfunction.s
 # 3. kill -9 of a robot, at three times of the run (simulated seconds).
 foreach(t 2 8 15)
   formation_integration_test(kill_robot.at_${t}s 120 test_kill_robot.sh ${t})
-  set_tests_properties(integration.kill_robot.at_${t}s PROPERTIES COST 14)  # typical seconds: start long tests first
+  set_tests_properties(integration.kill_robot.at_${t}s PROPERTIES COST 8)  # typical seconds: start long tests first
 endforeach()
 #    The same in exchange relay (the world relays the others' states; the
 #    killed robot's last one until it is lost).

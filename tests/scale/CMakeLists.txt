@@ -4,9 +4,10 @@
 # indices of one domain on one address) and checks the bytes against
 # formation_sim. Needs root for the namespaces: skipped with exit 77
 # elsewhere, a failure with FORMATION_REQUIRE_ALL=1 (tests/prerequisites.sh).
-# RESOURCE_LOCK formation_integration and formation_lockstep: no other
-# multi-process run beside it (its start-up of 194 processes fills both
-# cores).
+# netns_relay_192 takes RESOURCE_LOCK formation_integration and
+# formation_lockstep: no other multi-process run beside it (its start-up of
+# 194 processes fills both cores). netns_direct (8 processes, bytes only)
+# takes formation_lockstep, as the other byte-identity runs.
 if(NOT TARGET formation_sim_bench)
   return()
 endif()
@@ -18,7 +19,7 @@ function(formation_scale_test name timeout)
     TIMEOUT ${timeout}
     LABELS scale
     SKIP_RETURN_CODE 77
-    RESOURCE_LOCK "formation_integration;formation_lockstep"
+    RESOURCE_LOCK formation_lockstep
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 # The mechanics with the direct exchange: 6 robots, 2 per namespace.
@@ -28,4 +29,5 @@ formation_scale_test(netns_direct 90 6 direct 3)
 # a start-up of more than 60 s was seen on the loaded shared machine (the
 # test allows 150 s: the start-up of 194 processes is most of its time).
 formation_scale_test(netns_relay_192 300 192 relay 3)
-set_tests_properties(scale.netns_relay_192 PROPERTIES COST 80)  # typical seconds: started first
+set_tests_properties(scale.netns_relay_192 PROPERTIES COST 80  # typical seconds: started first
+  RESOURCE_LOCK "formation_integration;formation_lockstep")

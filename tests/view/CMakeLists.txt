@@ -32,6 +32,9 @@ formation_view_test(protocol 200 test_view_protocol.sh)  # 36-93 s measured here
 # Chromium takes up to ~10 s to start on a loaded 2-core machine, twice:
 # 70-150 s measured here under the load of six other engineers.
 formation_view_test(browser 300 test_view_browser.sh)
-# No COST here, unlike the long tests of the timed chain: while the fuzz
-# build holds one of the two slots, the other should run the chain, not the
-# view tests (they follow the fuzz build in its slot).
+# COST 3, below the 5 or more of every test of the timed chain: while the
+# fuzz build holds one of the two slots, the other runs the chain, not the
+# view tests; they follow the fuzz build in its slot, before the tests
+# without COST (numbered before them: on a clean clone they were the last
+# two tests of the run, the view.browser its tail).
+set_tests_properties(view.protocol view.browser PROPERTIES COST 3)

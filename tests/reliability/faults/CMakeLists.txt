@@ -17,6 +17,7 @@ function(formation_fault_test name timeout labels script)
     TIMEOUT ${timeout}
     LABELS "${labels}"
     RESOURCE_LOCK formation_integration
+    COST 5  # a test of the timed chain: before the tests without COST (docs/testing.md)
     SKIP_RETURN_CODE 77
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
@@ -42,9 +43,13 @@ set_tests_properties(faults.restart_planner PROPERTIES COST 12)  # typical secon
 formation_fault_test(netem.lockstep 90 faults test_netem.sh lockstep)
 formation_fault_test(netem.lockstep_reorder 90 faults test_netem.sh lockstep 10 5 3)
 formation_fault_test(netem.realtime 60 faults test_netem.sh realtime)
-# Typical seconds: ctest starts long tests first.
-set_tests_properties(faults.netem.lockstep PROPERTIES COST 16)
-set_tests_properties(faults.netem.lockstep_reorder PROPERTIES COST 22)
+# The lockstep ones check bytes, no timing (their 2 s lease is for lost
+# packets, not for load): beside the timed chain, with the byte-identity runs
+# (formation_lockstep, docs/testing.md), and without a COST, so that they
+# follow the fuzz build instead of delaying the chain. netem.realtime counts
+# late samples: it stays in the chain.
+set_tests_properties(faults.netem.lockstep faults.netem.lockstep_reorder PROPERTIES
+  RESOURCE_LOCK formation_lockstep COST 0)
 # 5. What a crash of the world leaves.
 foreach(mode kill over term)
   formation_fault_test(crash_record.${mode} 60 faults test_crash_record.sh ${mode})

@@ -4,8 +4,12 @@
 #     nodes' counters show each kind rejected.
 #   hostile.flood: rogue_publisher floods every topic for ~20 s during a run;
 #     the nodes' resident memory stays bounded.
-# Both run one at a time with the other multi-process tests (RESOURCE_LOCK
-# formation_integration) and need the nodes and formation_sim built here.
+# flood checks memory over a real-time run: one at a time with the other
+# timed multi-process tests (RESOURCE_LOCK formation_integration). rogue is a
+# paced lockstep run that checks bytes and counters, no timing (its
+# rate-limit bound follows the run's measured wall time): it takes the lock
+# of the byte-identity runs (formation_lockstep, docs/testing.md). All need
+# the nodes and formation_sim built here.
 
 # rogue.idl: the real types with larger bounds, for oversized samples.
 idlc_generate(TARGET rogue_msgs_idl
@@ -31,10 +35,14 @@ foreach(mode rogue flood rogue_relay)
   add_test(NAME hostile.${mode}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh ${args}
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set(lock formation_lockstep)
+  if(mode STREQUAL "flood")
+    set(lock formation_integration)  # COST below
+  endif()
   set_tests_properties(hostile.${mode} PROPERTIES
     LABELS hostile
     TIMEOUT 90
-    RESOURCE_LOCK formation_integration
+    RESOURCE_LOCK ${lock}
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};ROGUE=$<TARGET_FILE:rogue_publisher>")
 endforeach()
 set_tests_properties(hostile.flood PROPERTIES COST 28)  # start long tests first
