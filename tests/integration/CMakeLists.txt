@@ -34,6 +34,10 @@ function(formation_integration_test name timeout script)
     # without one (docs/testing.md); without it the chain waited 50 s on a
     # clean clone while the tests numbered before it ran.
     set_tests_properties(integration.${name} PROPERTIES COST 5)
+  else()
+    # Beside the chain: COST 2, after the chain's next test and the view
+    # tests, before the unit tests (which then fill both slots at the end).
+    set_tests_properties(integration.${name} PROPERTIES COST 2)
   endif()
 endfunction()
 

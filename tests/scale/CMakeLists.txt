@@ -20,6 +20,7 @@ function(formation_scale_test name timeout)
     LABELS scale
     SKIP_RETURN_CODE 77
     RESOURCE_LOCK formation_lockstep
+    COST 2  # beside the chain, as the byte-identity runs (docs/testing.md)
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endfunction()
 # The mechanics with the direct exchange: 6 robots, 2 per namespace.

@@ -45,11 +45,10 @@ formation_fault_test(netem.lockstep_reorder 90 faults test_netem.sh lockstep 10 
 formation_fault_test(netem.realtime 60 faults test_netem.sh realtime)
 # The lockstep ones check bytes, no timing (their 2 s lease is for lost
 # packets, not for load): beside the timed chain, with the byte-identity runs
-# (formation_lockstep, docs/testing.md), and without a COST, so that they
-# follow the fuzz build instead of delaying the chain. netem.realtime counts
-# late samples: it stays in the chain.
+# (formation_lockstep, COST 2 as they have: docs/testing.md). netem.realtime
+# counts late samples: it stays in the chain.
 set_tests_properties(faults.netem.lockstep faults.netem.lockstep_reorder PROPERTIES
-  RESOURCE_LOCK formation_lockstep COST 0)
+  RESOURCE_LOCK formation_lockstep COST 2)
 # 5. What a crash of the world leaves.
 foreach(mode kill over term)
   formation_fault_test(crash_record.${mode} 60 faults test_crash_record.sh ${mode})

@@ -36,13 +36,15 @@ foreach(mode rogue flood rogue_relay)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile.sh ${args}
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set(lock formation_lockstep)
+  set(cost 2)  # beside the chain, as the byte-identity runs (docs/testing.md)
   if(mode STREQUAL "flood")
-    set(lock formation_integration)  # COST below
+    set(lock formation_integration)
+    set(cost 28)  # typical seconds: start long tests first
   endif()
   set_tests_properties(hostile.${mode} PROPERTIES
     LABELS hostile
     TIMEOUT 90
     RESOURCE_LOCK ${lock}
+    COST ${cost}
     ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};ROGUE=$<TARGET_FILE:rogue_publisher>")
 endforeach()
-set_tests_properties(hostile.flood PROPERTIES COST 28)  # start long tests first
