@@ -14,8 +14,8 @@
 # another job links or waits on the disk), GENERATOR (default Ninja when
 # ninja is installed, as install_deps.sh does: it starts a target's files
 # before the libraries it links are done, which make does not, and spends
-# less time in itself; a build directory keeps the generator it was
-# configured with).
+# less time in itself, docs/testing.md; a build directory keeps the
+# generator it was configured with).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 targets=() cmake_args=() profile=()
