@@ -157,8 +157,10 @@ void RobotExchange::RelayTeam(const PeerState& self, std::vector<PeerState>& tea
   for (const formation_msgs_RelayedState& r : relayed_) {
     team.push_back(r.robot_id == self_id_ ? self : tp::PeerFromRelayed(r));
   }
-  std::sort(team.begin(), team.end(),
-            [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; });
+  // The world relays in ascending id: sorted already, except from a world
+  // that orders them otherwise (the ids are distinct, so the order is unique).
+  const auto by_id = [](const PeerState& a, const PeerState& b) { return a.robot_id < b.robot_id; };
+  if (!std::is_sorted(team.begin(), team.end(), by_id)) std::sort(team.begin(), team.end(), by_id);
   if (radio_.enabled()) {
     // The lossless exchange of step k is what the radio's senders sent at
     // k-1; this robot steps on what of it (and of earlier ones) it heard.
