@@ -200,6 +200,46 @@ TEST_F(RelayTest, CheckRejectsEveryMalformedRelay) {
             "too many relayed states");
 }
 
+// The relayed-state check gives the same verdicts whether the scenario's ids
+// are consecutive (indexed by offset) or sparse (looked up), and repeated
+// calls on one thread do not see each other's marks.
+TEST(RelayCheck, SameVerdictsForConsecutiveAndSparseIds) {
+  for (const std::vector<int>& ids :
+       {std::vector<int>{3, 4, 5, 6}, std::vector<int>{2, 7, 40, 41}}) {
+    SCOPED_TRACE("ids " + std::to_string(ids.front()) + ".." + std::to_string(ids.back()));
+    Tick t;
+    t.step = 10;
+    for (int id : ids) {
+      t.poses.push_back({id, true, 0.0, 0.0, 0.0, 0.0, 0.0});
+      t.relayed.push_back({id, 9, 0.0, 0.0, 0.0, 0.0});
+    }
+    const auto check = [&](Tick tick) { return tp::CheckRelayedStates(tick.Message(), ids); };
+    for (int round = 0; round < 2; ++round) EXPECT_EQ(check(t), "");
+    Tick edited = t;
+    edited.relayed[1].robot_id = ids.back() + 1;  // just past the last id
+    EXPECT_EQ(check(edited), "relayed state of an unknown robot");
+    edited = t;
+    edited.relayed[1].robot_id = ids.front() - 1;  // just before the first
+    EXPECT_EQ(check(edited), "relayed state of an unknown robot");
+    edited = t;
+    edited.relayed[2].robot_id = ids[0];
+    EXPECT_EQ(check(edited), "relayed state twice");
+    edited = t;
+    edited.relayed[3].step = 10;
+    EXPECT_EQ(check(edited), "relayed state of another step");
+    edited = t;
+    edited.poses[1].active = false;
+    EXPECT_EQ(check(edited), "relayed states not those of the active robots");
+    edited = t;
+    edited.relayed.pop_back();
+    EXPECT_EQ(check(edited), "relayed states not those of the active robots");
+    edited = t;
+    edited.poses.push_back(edited.poses[0]);  // an active robot listed twice: the same set
+    EXPECT_EQ(check(edited), "");
+    EXPECT_EQ(check(t), "") << "a rejected call left marks behind";
+  }
+}
+
 // ---- A relay robot's exchange -------------------------------------------------
 
 TEST_F(RelayTest, RobotTeamIsTheTicksRelayWithItsOwnEntry) {
