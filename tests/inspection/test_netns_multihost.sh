@@ -23,46 +23,12 @@ domain=7  # private to these namespaces: no other process can be on it
 command -v ip >/dev/null || skip "no 'ip' command (iproute2)"
 command -v unshare >/dev/null || skip "no 'unshare' command (util-linux)"
 
-# Namespaces of an earlier run of this test that was killed (e.g. by a ctest
-# timeout, which cannot be trapped): fsp<PID>[xwab] whose PID is gone.
-for ns in $(ip netns list 2>/dev/null | awk '{print $1}' | grep -E '^fsp[0-9]+[xwab]$' || true); do
-  pid=${ns#fsp}
-  pid=${pid%?}
-  kill -0 "$pid" 2>/dev/null || { ip netns del "$ns" 2>/dev/null && log "removed stale namespace $ns"; }
-done
+# shellcheck source=../netns_hosts.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../netns_hosts.sh"
+netns_remove_stale fsp
 tag=fsp$$
-sw=${tag}x
-NETNS=()
-extra_cleanup() {
-  local ns pid
-  for ns in "${NETNS[@]}"; do
-    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null || true; done
-  done
-  for ns in "${NETNS[@]}"; do ip netns del "$ns" 2>/dev/null || true; done
-  log "removed network namespaces ${NETNS[*]}"
-}
-
-ip netns add "$sw" 2>"$WORK/ip.err" || skip "cannot create a network namespace: $(cat "$WORK/ip.err")"
-NETNS+=("$sw")
-ip -n "$sw" link add br0 type bridge 2>"$WORK/ip.err" || skip "cannot create a bridge: $(cat "$WORK/ip.err")"
-ip -n "$sw" link set br0 up
-hosts=(w a b)
-peers=""
-i=0
-for h in "${hosts[@]}"; do
-  i=$((i + 1))
-  ns=$tag$h
-  ip netns add "$ns"
-  NETNS+=("$ns")
-  ip -n "$ns" link set lo up
-  ip -n "$ns" link add fc0 type veth peer name "p$h" netns "$sw"
-  ip -n "$ns" addr add "10.77.0.$i/24" dev fc0
-  ip -n "$ns" link set fc0 up
-  ip -n "$sw" link set "p$h" master br0
-  ip -n "$sw" link set "p$h" up
-  peers+="${peers:+,}10.77.0.$i"
-done
-log "namespaces ${NETNS[*]}: hosts w a b on 10.77.0.1-3 (bridge br0 in $sw)"
+netns_hosts "$tag" 10.77.0 w a b
+peers=$(IFS=,; echo "${NETNS_ADDRS[*]}")
 
 export CYCLONEDDS_URI="file://$SRC/transport/config/multihost.xml"
 export FORMATION_DDS_INTERFACE=fc0 FORMATION_DDS_PEERS=$peers

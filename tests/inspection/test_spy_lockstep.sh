@@ -108,7 +108,7 @@ ro = topics['formation/robot_output']
 assert len(ro['writers']) == 4, len(ro['writers'])
 q = ro['writers'][0]['qos']
 assert q['reliability']['kind'] == 'reliable' and q['durability'] == 'volatile', q
-assert q['history'] == {'kind': 'keep_last', 'depth': 2} and q['liveliness']['lease_duration_s'] == 1.0, q
+assert q['history'] == {'kind': 'keep_last', 'depth': 32} and q['liveliness']['lease_duration_s'] == 1.0, q
 assert topics['formation/mission']['writers'][0]['process'] == 'planner_node'
 assert topics['formation/world_tick']['writers'][0]['process'] == 'world_node'
 print('  participants', dict(procs), '; topics', sorted(topics))
@@ -205,7 +205,8 @@ bg "$WORK/robot2_echo.err" sh -c "'$SPY' echo formation/robot_output --robot 2 -
 robot_echo_pid=$BG
 bg "$WORK/robot2.log" "$BUILD_DIR/robot_node/robot_node" "${ROBOT2_SCENARIO:-$scenario}" --id 2 --domain "$replay_domain" --startup-timeout 30
 robot_pid=$BG
-"$SPY" replay "$WORK/rec" --rate 0 --lockstep --skip-robot 2 --domain "$replay_domain" --linger 0.2 \
+# --timeout 30: the robot may take its whole --startup-timeout to be ready under load.
+"$SPY" replay "$WORK/rec" --rate 0 --lockstep --skip-robot 2 --domain "$replay_domain" --linger 0.2 --timeout 30 \
   2>"$WORK/replay_robot.err" || { cat "$WORK/replay_robot.err" "$WORK/robot2.log" >&2; fail "replay --lockstep exited $?"; }
 log "$(tail -1 "$WORK/replay_robot.err")"
 wait_pid "$robot_echo_pid" 30

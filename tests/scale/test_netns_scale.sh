@@ -41,44 +41,13 @@ BENCH=$BUILD_DIR/bench/formation_sim_bench
 [ "$(id -u)" -eq 0 ] || skip "needs root (CAP_NET_ADMIN) to create network namespaces"
 command -v ip >/dev/null || skip "no 'ip' command (iproute2)"
 
-# Namespaces of an earlier run of this test that was killed (e.g. by a ctest
-# timeout, which cannot be trapped): fsc<PID>[x0-9] whose PID is gone.
-for ns in $(ip netns list 2>/dev/null | awk '{print $1}' | grep -E '^fsc[0-9]+h?[x0-9]$' || true); do
-  pid=${ns#fsc}
-  pid=${pid%%h*}
-  pid=${pid%x}
-  kill -0 "$pid" 2>/dev/null || { ip netns del "$ns" 2>/dev/null && log "removed stale namespace $ns"; }
-done
-tag=fsc$$
-sw=${tag}x
-NETNS=()
-extra_cleanup() {
-  local ns pid
-  for ns in "${NETNS[@]}"; do
-    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null || true; done
-  done
-  for ns in "${NETNS[@]}"; do ip netns del "$ns" 2>/dev/null || true; done
-  log "removed network namespaces ${NETNS[*]}"
-}
-
-ip netns add "$sw" 2>"$WORK/ip.err" || skip "cannot create a network namespace: $(cat "$WORK/ip.err")"
-NETNS+=("$sw")
-ip -n "$sw" link add br0 type bridge 2>"$WORK/ip.err" || skip "cannot create a bridge: $(cat "$WORK/ip.err")"
-ip -n "$sw" link set br0 up
-hosts=()
-for i in $(seq 1 "$n_hosts"); do
-  ns=${tag}h$i
-  ip netns add "$ns"
-  NETNS+=("$ns")
-  hosts+=("$ns")
-  ip -n "$ns" link set lo up
-  ip -n "$ns" link add fc0 type veth peer name "p$i" netns "$sw"
-  ip -n "$ns" addr add "10.78.0.$i/24" dev fc0
-  ip -n "$ns" link set fc0 up
-  ip -n "$sw" link set "p$i" master br0
-  ip -n "$sw" link set "p$i" up
-done
-log "namespaces ${hosts[*]} on 10.78.0.1-$n_hosts (bridge br0 in $sw)"
+# shellcheck source=../netns_hosts.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../netns_hosts.sh"
+netns_remove_stale fsc
+host_names=()
+for i in $(seq 1 "$n_hosts"); do host_names+=("h$i"); done
+netns_hosts "fsc$$" 10.78.0 "${host_names[@]}"
+hosts=("${NETNS_HOSTS[@]}")
 
 scenario=$WORK/circle_n$robots.yaml
 duration=$(awk -v s="$steps" 'BEGIN { printf "%.2f", s / 100 }')

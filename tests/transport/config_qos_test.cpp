@@ -88,8 +88,8 @@ struct Expected {
 
 TEST(QosProfiles, MatchTheDocumentedTable) {
   const Expected table[] = {
-      {"world_tick", qos::WorldTick(), DDS_DURABILITY_VOLATILE, 1, DDS_SECS(1)},
-      {"robot_output", qos::RobotOutput(), DDS_DURABILITY_VOLATILE, 2, DDS_SECS(1)},
+      {"world_tick", qos::WorldTick(), DDS_DURABILITY_VOLATILE, 32, DDS_SECS(1)},
+      {"robot_output", qos::RobotOutput(), DDS_DURABILITY_VOLATILE, 32, DDS_SECS(1)},
       {"obstacles", qos::ObstacleSet(), DDS_DURABILITY_TRANSIENT_LOCAL, 1, DDS_INFINITY},
       {"mission", qos::Mission(), DDS_DURABILITY_TRANSIENT_LOCAL, 1, DDS_INFINITY},
       {"ready", qos::Ready(), DDS_DURABILITY_TRANSIENT_LOCAL, 1, DDS_INFINITY},

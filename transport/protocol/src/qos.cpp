@@ -41,11 +41,11 @@ Qos TransientLocal(int32_t depth, Duration lease = kInfinite) {
 namespace qos {
 
 Qos WorldTick(Duration lease, Duration deadline) {
-  return Volatile(1, lease, deadline);
+  return Volatile(qos::kPassiveReaderDepth, lease, deadline);
 }
 
 Qos RobotOutput(Duration lease, Duration deadline) {
-  return Volatile(2, lease, deadline);
+  return Volatile(qos::kPassiveReaderDepth, lease, deadline);
 }
 
 Qos ObstacleSet(Duration lease) {

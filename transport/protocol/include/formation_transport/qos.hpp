@@ -28,8 +28,14 @@
 //     Output k+2 of j needs tick k+2, which needs i's output k+1, which needs
 //     i to have consumed j's output k. So at most two outputs of j (k and k+1)
 //     are unconsumed at i: depth 2 suffices, and is what the profile uses.
-// A reader that is not part of the lockstep loop (a logger, the planner, a
-// browser) may miss samples with these depths: it sees the latest ones.
+// These are the depths the lockstep loop needs. The writers keep
+// kPassiveReaderDepth samples (per instance) instead: a reliable KEEP_LAST
+// writer can only resend to a slow reader what it still holds, and a reader
+// outside the loop (formation_spy record, the live view), which the world
+// does not wait for, fell that far behind when its process was not scheduled
+// for a few steps (a recorder missed 11 of 8 000 outputs and a robot's ticks
+// under load); with 32 it misses samples only when more than 32 steps behind.
+// The readers in the loop still take each sample as it comes.
 //
 // Liveliness: AUTOMATIC means Cyclone asserts it from its own threads, so a
 // busy main loop does not lose liveliness, but a crashed (kill -9) or stopped
@@ -65,7 +71,8 @@ inline constexpr Duration kMaxBlocking = std::chrono::milliseconds(100);
 //   RELIABLE: a lost tick would stall the lockstep.
 //   VOLATILE: a tick is only meaningful at its step; late joiners wait for the
 //     next one (and are admitted via the Ready barrier, not via history).
-//   KEEP_LAST 1: see the lockstep argument above.
+//   KEEP_LAST kPassiveReaderDepth (the loop needs 1: see the lockstep
+//     argument above).
 //   Liveliness AUTOMATIC, `lease`: robots notice a dead world within a lease.
 //   Deadline `deadline` (default none): a real-time run may set it to a few
 //     step periods to be told (REQUESTED_DEADLINE_MISSED) that the world is
@@ -75,8 +82,8 @@ Qos WorldTick(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
 // "formation/robot_output" (RobotOutput, key robot_id: one instance per robot).
 //   RELIABLE: the world waits for every robot's output of the step.
 //   VOLATILE: only the current step matters.
-//   KEEP_LAST 2 per instance: see the lockstep argument above (1 would do for
-//     the world alone; 2 covers robots reading each other's outputs).
+//   KEEP_LAST kPassiveReaderDepth per instance (the loop needs 2: see the
+//     lockstep argument above; 1 would do for the world alone).
 //   Liveliness AUTOMATIC, `lease`: the world detects a crashed robot within
 //     about one lease (its instance becomes NOT_ALIVE_DISPOSED, its writer
 //     not alive; see Reader).
@@ -123,6 +130,8 @@ Qos Ready();
 // Memory bound per reader: max_samples samples (see each profile), whatever
 // is sent.
 inline constexpr int32_t kHostileDepth = 8;
+// Writer depth of the per-step topics (see the lockstep argument at the top).
+inline constexpr int32_t kPassiveReaderDepth = 32;
 // Instances (robot ids) a RobotOutput reader holds; the filters also drop
 // ids that are not in the scenario, so only the team's ids get instances.
 inline constexpr int32_t kMaxOutputInstances = 1024;
