@@ -139,10 +139,14 @@ import json
 print(len({json.loads(l)['sample']['step'] for l in open('$WORK/rec/formation_world_tick.jsonl') if '\"sample\"' in l}))
 ")
 [ "$steps" -ge 2000 ] || fail "the recording has $steps ticks (20 s at 0.01 s: 2000 expected)"
-bg "$WORK/robot2.log" "$BUILD_DIR/robot_node/robot_node" "$scenario" --id 2 --domain "$replay_domain" --startup-timeout 30
+# A domain of its own (nothing left of the replay above on it), and the
+# robot probes the same participant indices as formation_spy (101).
+take_domain lockstep_domain
+bg "$WORK/robot2.log" "$BUILD_DIR/robot_node/robot_node" "$scenario" --id 2 --domain "$lockstep_domain" \
+  --startup-timeout 30 --max-participants 101
 robot_pid=$BG
 # --timeout 30: the robot may take its whole --startup-timeout to be ready under load.
-"$SPY" replay "$WORK/live.mcap" --rate 0 --lockstep --skip-robot 2 --domain "$replay_domain" --linger 0.2 --timeout 30 \
+"$SPY" replay "$WORK/live.mcap" --rate 0 --lockstep --skip-robot 2 --domain "$lockstep_domain" --linger 0.2 --timeout 30 \
   2>"$WORK/replay_robot.err" || { cat "$WORK/replay_robot.err" "$WORK/robot2.log" >&2; fail "replay --lockstep exited $?"; }
 log "$(tail -1 "$WORK/replay_robot.err")"
 grep -q "$steps outputs of the skipped robots, $steps identical to the recording, 0 different" "$WORK/replay_robot.err" ||
