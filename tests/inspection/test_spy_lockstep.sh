@@ -231,3 +231,35 @@ grep -q "$steps outputs of the skipped robots, $steps identical to the recording
 wait_pid "$robot_pid" 20
 expect_rc 0 "$RC" "robot_node --id 2 against the replay"
 ok "the new robot_2 answered all $steps ticks with the recorded outputs, bit for bit"
+
+check "replay --clock reception --lockstep when the recorder took the set-up samples after tick 0"
+# A recorder that joins late takes the mission, the obstacles and the
+# announcements as historical data, possibly after its first ticks (seen:
+# 45 ms after tick 0): the replay must still hand them out before tick 0.
+mkdir -p "$WORK/rec_late"
+py "
+import json, os, shutil
+src, dst = '$WORK/rec', '$WORK/rec_late'
+for f in os.listdir(src):
+    if not f.endswith('.jsonl'): shutil.copy(os.path.join(src, f), dst)
+ticks = [json.loads(l) for l in open(os.path.join(src, 'formation_world_tick.jsonl'))]
+late = min(t['t_s'] for t in ticks if 'sample' in t and t['sample']['step'] == 0) + 0.05
+for f in os.listdir(src):
+    if not f.endswith('.jsonl'): continue
+    with open(os.path.join(src, f)) as i, open(os.path.join(dst, f), 'w') as o:
+        for l in i:
+            j = json.loads(l)
+            if f in ('formation_mission.jsonl', 'formation_obstacles.jsonl', 'formation_ready.jsonl') and 'sample' in j:
+                j['t_s'] = max(j['t_s'], late)
+            o.write(json.dumps(j) + '\n')
+" || fail "cannot write the late-set-up recording"
+take_domain late_domain
+bg "$WORK/robot2_late.log" "$BUILD_DIR/robot_node/robot_node" "${ROBOT2_SCENARIO:-$scenario}" --id 2 --domain "$late_domain" --startup-timeout 30
+robot_pid=$BG
+"$SPY" replay "$WORK/rec_late" --clock reception --rate 0 --lockstep --skip-robot 2 --domain "$late_domain" --linger 0.2 \
+  --timeout 30 2>"$WORK/replay_late.err" || { cat "$WORK/replay_late.err" "$WORK/robot2_late.log" >&2; fail "replay --clock reception --lockstep exited $?"; }
+grep -q "$steps outputs of the skipped robots, $steps identical to the recording, 0 different" "$WORK/replay_late.err" ||
+  fail "replay --clock reception --lockstep: $(cat "$WORK/replay_late.err")"
+wait_pid "$robot_pid" 20
+expect_rc 0 "$RC" "robot_node --id 2 against the late-set-up replay"
+ok "all $steps outputs identical with the set-up samples taken after tick 0"

@@ -259,6 +259,31 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
       moved = true;
     }
   }
+  // Reception times only: the set-up samples (the mission, the obstacles,
+  // each node's announcement) were all written before tick 0 in the run (the
+  // world publishes it once every robot has them), but a recorder that
+  // joined late gets them as historical data, possibly after its first ticks
+  // and outputs (seen: 45 ms after tick 0). The first sample of each is moved
+  // to just before the first tick 0; --lockstep would otherwise wait at tick
+  // 0 for a robot that cannot be ready without them. Later ones (a restarted
+  // planner's announcement, a new mission) keep their place.
+  if (!by_source && first_tick_ns.count(0)) {
+    const long long tick0 = first_tick_ns.at(0);
+    std::set<std::string> seen;  // topic, and the node for announcements
+    for (Event& e : events) {
+      const std::string_view topic = publishers[e.topic]->spec().name;
+      if (!e.sample->valid || (topic != tp::kMissionTopic && topic != tp::kObstaclesTopic &&
+                               topic != tp::kReadyTopic)) {
+        continue;
+      }
+      std::string key(topic);
+      if (topic == tp::kReadyTopic) key += "/" + e.sample->data.value("node", std::string());
+      if (seen.insert(key).second && e.t_ns >= tick0) {
+        e.t_ns = tick0 - 1;
+        moved = true;
+      }
+    }
+  }
   if (moved) std::stable_sort(events.begin(), events.end(), by_time);
   if (events.empty())
     throw SpyError(kFailure,
