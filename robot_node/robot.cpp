@@ -321,8 +321,7 @@ class RobotNode {
       // A peer's own non-finite output: it diverged, and this robot steps on
       // it as the simulator does (the world stops the run when it records
       // the diverged state). From anyone else: rejected.
-      if (std::string why = tp::CheckRobotOutput(out);
-          !why.empty() && !(why == tp::kNonFiniteValue && from == Source::kOwner)) {
+      if (const std::string why = tp::CheckRobotOutput(out); nodes::RefusesContent(why, from)) {
         output_admission_.Reject(why);
         return;
       }

@@ -414,8 +414,7 @@ class World {
       // lets it through) is a diverged robot, not an attack: its output is
       // recorded as the simulator records it, and the recorder stops the run
       // naming the quantity (io::FindDivergence). From anyone else: rejected.
-      if (std::string why = tp::CheckRobotOutput(out);
-          !why.empty() && !(why == tp::kNonFiniteValue && from == Source::kOwner)) {
+      if (const std::string why = tp::CheckRobotOutput(out); nodes::RefusesContent(why, from)) {
         collector_.CountRejected(id);
         admission_.Reject(why);
         return;

@@ -29,6 +29,14 @@ enum class Source {
 Source Classify(const std::optional<ParticipantKey>& writer,
                 const std::optional<ParticipantKey>& owner);
 
+/// Whether a sample whose content check gave `why` is refused: an empty
+/// reason passes, and so does a non-finite value from the name's owner (a
+/// diverged robot's state, taken as the simulator takes it; the world's
+/// recorder stops the run naming the quantity). Anything else is refused.
+inline bool RefusesContent(const std::string& why, Source from) {
+  return !why.empty() && !(why == transport::kNonFiniteValue && from == Source::kOwner);
+}
+
 /// Why an outsider's sample of `step` is refused, for a receiver that takes
 /// steps in [lowest, highest] from the owner: a step from the past, from the
 /// future, or (in the window) only its writer.
