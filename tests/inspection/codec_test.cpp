@@ -55,6 +55,52 @@ TEST(SpyCodec, RobotOutputRoundTripsBitForBit) {
   EXPECT_EQ(std::memcmp(&back.sample, &o, sizeof o), 0);
 }
 
+TEST(SpyCodec, EnumsAreWrittenByNameAndReadByNameOrNumber) {
+  formation_msgs_Mission m{};
+  for (uint8_t kind = 0; kind < 4; ++kind) {
+    m.law_kind = kind;
+    const Json j = ToJson(m);
+    ASSERT_TRUE(j["law_kind"].is_string()) << j["law_kind"];
+    EXPECT_EQ(j["law_kind"], EnumNames("law_kind")[kind]);
+    Owned<formation_msgs_Mission> back;
+    FromJson(j, back);
+    EXPECT_EQ(back.sample.law_kind, kind);
+  }
+  m.law_kind = 3;
+  EXPECT_EQ(ToJson(m)["law_kind"], "waypoints");
+  // The number is still accepted (recordings written before names were).
+  Json j = ToJson(m);
+  j["law_kind"] = 2;
+  Owned<formation_msgs_Mission> back;
+  FromJson(j, back);
+  EXPECT_EQ(back.sample.law_kind, 2);
+  // A value without a name (another writer's) is written as its number and
+  // reads back to itself.
+  m.law_kind = 200;
+  EXPECT_EQ(ToJson(m)["law_kind"], 200);
+  EXPECT_EQ(RoundTrip(m).sample.law_kind, 200);
+  // An unknown name is an error naming the field and the names.
+  j["law_kind"] = "spiral";
+  try {
+    FromJson(j, back);
+    FAIL() << "accepted law_kind 'spiral'";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("law_kind"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("waypoints"), std::string::npos) << e.what();
+  }
+  formation_msgs_RobotOutput o{};
+  o.mode = 2;
+  o.zone_phase = 1;
+  EXPECT_EQ(ToJson(o)["mode"], "heading");
+  EXPECT_EQ(ToJson(o)["zone_phase"], "inside");
+  formation_msgs_Obstacle ob{};
+  ob.shape = 1;
+  EXPECT_EQ(ToJson(ob)["shape"], "circle");
+  // Fields that are no enum keep their numbers.
+  EXPECT_TRUE(EnumNames("robot_id").empty());
+  EXPECT_TRUE(ToJson(o)["inside_mask"].is_number());
+}
+
 TEST(SpyCodec, FieldNamesAreTheIdlOnesInIdlOrder) {
   formation_msgs_RobotOutput o{};
   const Json j = ToJson(o);

@@ -25,9 +25,23 @@ __int128 Int(const Json& x) {
 
 /// A small validator for the subset of JSON Schema the topic schemas use:
 /// type (string or list), properties, required, items, maxItems, maxLength,
-/// minimum, maximum. Returns "" if `v` is valid, else the first problem with
-/// its JSON path.
+/// minimum, maximum, enum, anyOf. Returns "" if `v` is valid, else the first
+/// problem with its JSON path.
 std::string Validate(const Json& schema, const Json& v, const std::string& path = "$") {
+  if (schema.contains("anyOf")) {
+    std::string problems;
+    for (const Json& alternative : schema["anyOf"]) {
+      const std::string e = Validate(alternative, v, path);
+      if (e.empty()) return Validate(Json::object(), v, path);
+      problems += (problems.empty() ? "" : "; ") + e;
+    }
+    return path + ": matches no alternative (" + problems + ")";
+  }
+  if (schema.contains("enum")) {
+    bool listed = false;
+    for (const Json& e : schema["enum"]) listed = listed || e == v;
+    if (!listed) return path + ": " + v.dump() + " is not one of " + schema["enum"].dump();
+  }
   if (schema.contains("type")) {
     std::vector<std::string> types;
     if (schema["type"].is_array()) {
@@ -214,10 +228,40 @@ TEST(SpySchema, ValidatorRejectsSamplesThatBreakTheSchema) {
   t.erase("relayed");
   EXPECT_NE(Validate(tick_schema, t), "");
 
+  bad = ToJson(s.output);
+  bad["mode"] = "sideways";  // not a mode's name
+  EXPECT_NE(Validate(out_schema, bad), "");
+
   const Json set_schema = TopicJsonSchema("formation/obstacles");
   Json o = {{"obstacles", Json::array()}};
   for (int i = 0; i < 17; ++i) o["obstacles"].push_back(ToJson(s.obstacles[0]));  // bound 16
   EXPECT_NE(Validate(set_schema, o), "");
+}
+
+TEST(SpySchema, EnumFieldsAreNamesOrNumbersWithoutName) {
+  // Named values validate as names; a value without a name (shape 255 of
+  // the second obstacle, zone_phase 255) as its number.
+  const Samples s;
+  const Json out = ToJson(s.output);
+  EXPECT_EQ(out["mode"], "heading");
+  EXPECT_EQ(out["zone_phase"], 255);
+  const Json set = ToJson(s.set);
+  EXPECT_EQ(set["obstacles"][0]["shape"], "rectangle");
+  EXPECT_EQ(set["obstacles"][1]["shape"], 255);
+  EXPECT_EQ(ToJson(s.mission)["law_kind"], "waypoints");
+  const Json schema = TopicJsonSchema("formation/robot_output");
+  Json j = out;
+  j["mode"] = 1;  // a number is still valid (recordings made before names)
+  EXPECT_EQ(Validate(schema, j), "");
+  j["zone_phase"] = "inside";
+  EXPECT_EQ(Validate(schema, j), "");
+  Owned<formation_msgs_RobotOutput> back;
+  ASSERT_NO_THROW(FromJson(j, back));
+  EXPECT_EQ(back.sample.mode, 1);
+  EXPECT_EQ(back.sample.zone_phase, 1);
+  j["zone_phase"] = "Inside";  // names are exact
+  EXPECT_NE(Validate(schema, j), "");
+  EXPECT_THROW(FromJson(j, back), std::runtime_error);
 }
 
 TEST(SpySchema, SchemaAndDecoderAgreeOnRanges) {

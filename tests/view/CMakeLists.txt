@@ -30,8 +30,9 @@ endfunction()
 
 formation_view_test(protocol 200 test_view_protocol.sh)  # 36-93 s measured here
 # Chromium takes up to ~10 s to start on a loaded 2-core machine, twice:
-# 70-150 s measured here under the load of six other engineers.
-formation_view_test(browser 300 test_view_browser.sh)
+# 70-150 s measured here under the load of six other engineers, before the
+# third (late-join) run was added.
+formation_view_test(browser 420 test_view_browser.sh)
 # COST 3, below the 5 or more of every test of the timed chain: while the
 # fuzz build holds one of the two slots, the other runs the chain, not the
 # view tests; they follow the fuzz build in its slot, before the tests

@@ -4,7 +4,8 @@
 // pixels at the robots' projected positions.
 //
 // node browser_check.js URL OUT_DIR [--robots N] [--obstacles M] [--lost ID]
-//                       [--left ID] [--shot-at T] [--timeout S]
+//                       [--left ID] [--shot-at T] [--timeout S] [--late T]
+//                       [--zoom] [--history]
 //   1. waits until the page shows N robots (default 4), all active, M
 //      obstacles (default 1), r* > 0, and sim time advancing; then the
 //      pixel at every robot's position, projected with the camera of the
@@ -17,6 +18,18 @@
 //   --left ID: waits until the page marks robot ID left; saves OUT_DIR/left.png;
 //   --shot-at T: waits until sim time >= T s and saves OUT_DIR/at_T.png;
 //   --measure S: prints redraws, messages and sim time per wall second over S s.
+//   --late T: the page is opened only once the bridge's sim time is >= T s
+//      (read with a WebSocket client of its own: the time frames);
+//   --history: then the page's series reach back to the run's start: the
+//      first sample, every robot's trail and the plots begin within 1 s of
+//      t = 0 (and the page received the bridge's history), while the page
+//      was opened at t >= T;
+//   --zoom: the robots drawn to scale: the footprint outline's radius in
+//      pixels (found on the canvas) is footprint x scale, and after a zoom it
+//      changed by the zoom's factor; in fixed-size mode (key G) the dart's
+//      length in pixels stays the same through a zoom.
+// Always: the page never shows a sim time without robots while connected
+// (checked every 10 ms from the page's first script on).
 // Prints one JSON line of the final state; exit 0 on success, 1 on failure.
 'use strict';
 const fs = require('fs');
@@ -27,9 +40,15 @@ const puppeteer = require('puppeteer-core');
 const args = process.argv.slice(2);
 const url = args[0];
 const outDir = args[1];
-const opt = { robots: 4, obstacles: 1, measure: 0, lost: null, left: null, shotAt: null, timeout: 45 };
+const opt = { robots: 4, obstacles: 1, measure: 0, lost: null, left: null, shotAt: null, timeout: 45,
+  late: null, zoom: false, history: false };
 for (let i = 2; i < args.length; i += 2) {
   const v = args[i + 1];
+  if (args[i] === '--zoom' || args[i] === '--history') {  // flags
+    opt[args[i].slice(2)] = true;
+    i--;
+    continue;
+  }
   if (args[i] === '--robots') opt.robots = Number(v);
   else if (args[i] === '--obstacles') opt.obstacles = Number(v);
   else if (args[i] === '--measure') opt.measure = Number(v);
@@ -37,10 +56,40 @@ for (let i = 2; i < args.length; i += 2) {
   else if (args[i] === '--left') opt.left = Number(v);
   else if (args[i] === '--shot-at') opt.shotAt = Number(v);
   else if (args[i] === '--timeout') opt.timeout = Number(v);
+  else if (args[i] === '--late') opt.late = Number(v);
   else { console.error(`unknown option ${args[i]}`); process.exit(2); }
 }
 
 const t0 = Date.now();
+
+// The bridge's sim time (its time frames), once it is >= late_s: a
+// WebSocket client of its own (npm ws), subscribed to view/state.
+function lateJoinTime(pageUrl, lateS, deadlineMs) {
+  const WebSocket = require('ws');
+  const wsUrl = pageUrl.replace(/^http/, 'ws');
+  return new Promise((resolve, reject) => {
+    const tryOnce = () => {
+      if (Date.now() > deadlineMs) { reject(new Error(`the bridge never reached t = ${lateS} s`)); return; }
+      const ws = new WebSocket(wsUrl, ['foxglove.websocket.v1']);
+      ws.on('error', () => setTimeout(tryOnce, 200));
+      ws.on('message', (data, binary) => {
+        if (!binary) {
+          const m = JSON.parse(data.toString());
+          if (m.op === 'advertise') {
+            const ch = m.channels.find((c) => c.topic === 'view/state');
+            ws.send(JSON.stringify({ op: 'subscribe', subscriptions: [{ id: 1, channelId: ch.id }] }));
+          }
+          return;
+        }
+        if (data[0] === 2) {
+          const t = Number(data.readBigUInt64LE(1)) / 1e9;
+          if (t >= lateS) { ws.close(); resolve(t); }
+        }
+      });
+    };
+    tryOnce();
+  });
+}
 const log = (m) => console.log(`[${((Date.now() - t0) / 1000).toFixed(2)} s] ${m}`);
 
 async function main() {
@@ -73,7 +122,21 @@ async function main() {
     // The browser starts first (it is slow to start on a loaded machine); the
     // run and its bridge start when it says so, and the page is loaded as
     // soon as the bridge answers.
+    // Watch for a sim time shown without robots (a page that has the time
+    // but not the state), from the page's first script on.
+    await page.evaluateOnNewDocument(() => {
+      window.__emptyShown = [];
+      setInterval(() => {
+        const v = window.formationView;
+        if (v && v.connected && v.simTime > 0 && v.robots.length === 0 && window.__emptyShown.length < 5)
+          window.__emptyShown.push({ simTime: v.simTime, world: v.world, messages: v.messages });
+      }, 10);
+    });
     console.log('browser ready');
+    if (opt.late !== null) {
+      const bridgeTime = await lateJoinTime(url, opt.late, t0 + opt.timeout * 1000);
+      log(`bridge at sim time ${bridgeTime.toFixed(2)} s: opening the page now`);
+    }
     for (let tries = 0; ; tries++) {
       try {
         await page.goto(url, { waitUntil: 'load', timeout: 5000 });
@@ -110,6 +173,8 @@ async function main() {
         messages: v.messages, lastDrawMs: v.lastDrawMs,
         robots: v.robots.map((r) => ({ id: r.id, status: r.status, mode: r.mode })),
         data: { ...document.body.dataset },
+        series: v.series, plots: v.plots, glyph: v.glyph, footprint: v.footprint,
+        emptyShown: window.__emptyShown || [],
       };
     });
     const deadline = Date.now() + opt.timeout * 1000;
@@ -118,6 +183,9 @@ async function main() {
       for (;;) {
         s = await state();
         if (errors.length) throw new Error(`page error: ${errors.join('; ')}`);
+        if (s.emptyShown.length) {
+          throw new Error(`the page showed a sim time without robots: ${JSON.stringify(s.emptyShown)}`);
+        }
         if (pred(s)) return s;
         if (Date.now() > deadline) throw new Error(`timeout waiting for ${what}; last state ${JSON.stringify(s)}`);
         await new Promise((r) => setTimeout(r, 150));
@@ -128,6 +196,103 @@ async function main() {
       await page.screenshot({ path: file });
       log(`screenshot ${file}`);
     };
+
+    // The robots' drawn size in canvas pixels, found on the canvas in an
+    // animation-frame callback after the page's redraw: to scale, the
+    // outline's radius (the first pixel of the robot's colour after a gap,
+    // scanning out from its centre; median over 32 directions and the
+    // robots); fixed, the dart's extent along the heading (robot's colour
+    // without a gap from the centre).
+    const measure = () => page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => {
+      const v = window.formationView;
+      const canvas = document.getElementById('view');
+      const ctx = canvas.getContext('2d');
+      const img = ctx.getImageData(0, 0, canvas.width, canvas.height).data;
+      const hue = (x, y) => {
+        if (x < 0 || y < 0 || x >= canvas.width || y >= canvas.height) return 'out';
+        const k = 4 * (y * canvas.width + x);
+        const [r, g, b, a] = [img[k], img[k + 1], img[k + 2], img[k + 3]];
+        if (a < 200) return 'none';
+        if (g > r + 40 && g > b + 40) return 0;
+        if (r > g + 40 && g > b + 40) return 1;
+        if (b > r + 40 && b > g + 40) return 2;
+        return 'other';
+      };
+      const dpr = window.devicePixelRatio || 1;
+      const cam = v.camera;
+      const median = (a) => { const b = [...a].sort((p, q) => p - q); return b.length ? b[Math.floor(b.length / 2)] : null; };
+      const radii = [], extents = [];
+      for (const r of v.robots) {
+        if (r.status !== 'active') continue;
+        const cx = canvas.width / 2 + (r.x - cam.x) * cam.scale;
+        const cy = canvas.height / 2 - (r.y - cam.y) * cam.scale;
+        const want = r.mode;
+        const found = [];
+        for (let k = 0; k < 32; k++) {
+          const a = (2 * Math.PI * (k + 0.5)) / 32;
+          let gap = false;
+          for (let d = 4 * dpr; d < 600; d += 0.5) {
+            const h = hue(Math.round(cx + d * Math.cos(a)), Math.round(cy - d * Math.sin(a)));
+            if (h === 'out') break;
+            if (h !== want) { gap = true; continue; }
+            if (gap) { found.push(d); break; }
+          }
+        }
+        if (found.length >= 8) radii.push(median(found));
+        let d = 0;  // along the heading, from the centre
+        while (d < 600 && hue(Math.round(cx + (d + 0.5) * Math.cos(r.theta)),
+          Math.round(cy - (d + 0.5) * Math.sin(r.theta))) === want) d += 0.5;
+        extents.push(d);
+      }
+      resolve({ scale: cam.scale, glyph: v.glyph, glyphRadiusPx: v.glyphRadiusPx, footprint: v.footprint,
+        radius: median(radii), extent: median(extents), robots: radii.length, dpr });
+    })));
+    // Zooms by `factor` about robot 1 (the world point under the pointer stays put).
+    const zoom = async (factor) => {
+      const at = await page.evaluate(() => {
+        const v = window.formationView, canvas = document.getElementById('view');
+        const r = v.robots[0], cam = v.camera, dpr = window.devicePixelRatio || 1;
+        const rect = canvas.getBoundingClientRect();
+        return { x: rect.left + (canvas.width / 2 + (r.x - cam.x) * cam.scale) / dpr,
+          y: rect.top + (canvas.height / 2 - (r.y - cam.y) * cam.scale) / dpr };
+      });
+      await page.mouse.move(at.x, at.y);
+      await page.mouse.wheel({ deltaY: -Math.log(factor) / 0.0015 });
+      await new Promise((r) => setTimeout(r, 300));
+    };
+    async function zoomChecks() {
+      const a = await measure();
+      if (a.glyph !== 'scale' || !(a.footprint > 0)) throw new Error(`robots not drawn to scale: ${JSON.stringify(a)}`);
+      await zoom(2);
+      const b = await measure();
+      const k = b.scale / a.scale;
+      if (a.radius === null || b.radius === null) throw new Error(`no footprint outline found: ${JSON.stringify([a, b])}`);
+      for (const m of [a, b]) {
+        const want = m.footprint * m.scale;
+        if (Math.abs(m.radius - want) > 2 * m.dpr + 0.05 * want) {
+          throw new Error(`outline radius ${m.radius} px, footprint x scale = ${want.toFixed(1)} px`);
+        }
+      }
+      if (!(k > 1.5) || Math.abs(b.radius / a.radius - k) > 0.1 * k) {
+        throw new Error(`zoom x${k.toFixed(3)}: the outline went from ${a.radius} to ${b.radius} px`);
+      }
+      log(`to scale: outline ${a.radius} px at ${a.scale.toFixed(2)} px/m, ${b.radius} px at ` +
+        `${b.scale.toFixed(2)} px/m (zoom x${k.toFixed(3)}, radius x${(b.radius / a.radius).toFixed(3)}; ` +
+        `footprint ${a.footprint} m)`);
+      await page.keyboard.press('g');
+      await new Promise((r) => setTimeout(r, 300));
+      const c = await measure();
+      await zoom(0.5);
+      const d = await measure();
+      if (c.glyph !== 'fixed' || d.glyph !== 'fixed') throw new Error(`key G did not switch to fixed glyphs: ${c.glyph}`);
+      const kd = d.scale / c.scale;
+      if (!(kd < 0.7) || !(c.extent > 3) || Math.abs(d.extent - c.extent) > 1.5 * c.dpr) {
+        throw new Error(`fixed glyphs: dart ${c.extent} px at ${c.scale} px/m, ${d.extent} px at ${d.scale} px/m`);
+      }
+      log(`fixed size: dart ${c.extent} px at ${c.scale.toFixed(2)} px/m and ${d.extent} px at ${d.scale.toFixed(2)} px/m`);
+      await shot('zoom_fixed.png');
+      await page.keyboard.press('g');
+    }
 
     const first = await until(`${opt.robots} active robots, ${opt.obstacles} obstacles and r*`, (s) =>
       s.connected && s.robots.length === opt.robots && s.robots.every((r) => r.status === 'active') &&
@@ -186,6 +351,31 @@ async function main() {
     log(`pixels: every robot's projected position has its mode's colour (${pixels.robots.map((r) =>
       `${r.id}@${r.px},${r.py}=rgba(${r.rgba})`).join(' ')})`);
     await shot('running.png');
+
+    const openedAt = first.simTime;
+    if (opt.history) {
+      // The whole run so far: the series start near t = 0 although the page
+      // was opened at t >= --late.
+      const h = await until('the series of the whole run (history)', (s) => s.series && s.series.histories >= 1 &&
+        s.series.t0 !== null && s.series.t0 <= 1.0 && s.plots.rho_e && s.plots.radius);
+      const sr = h.series;
+      if (!(openedAt >= opt.late)) throw new Error(`opened at t = ${openedAt} s, not after ${opt.late} s`);
+      for (const [id, t] of Object.entries(sr.trailStart)) {
+        if (!(t <= 1.0)) throw new Error(`robot ${id}'s trail starts at t = ${t} s, not near 0`);
+      }
+      if (Object.keys(sr.trailStart).length !== opt.robots) {
+        throw new Error(`trails of ${Object.keys(sr.trailStart).length} robots, not ${opt.robots}`);
+      }
+      for (const id of ['rho_e', 'speed', 'torque', 'radius', 'gap']) {
+        const pl = h.plots[id];
+        if (!pl || !(pl.t0 <= 1.0) || !(pl.t1 >= openedAt - 1.0)) {
+          throw new Error(`plot ${id} spans ${pl ? `${pl.t0}..${pl.t1}` : 'nothing'} s, not 0..${openedAt} s`);
+        }
+      }
+      log(`history: page opened at t = ${openedAt} s; series from t = ${sr.t0} s (${sr.points} samples, ` +
+        `${sr.fromHistory} from the bridge's history), every trail from t <= 1 s, plots from ${h.plots.rho_e.t0} s`);
+    }
+    if (opt.zoom) await zoomChecks();
 
     let last = moving;
     if (opt.measure > 0) {  // figures for the 1000-agent benchmark (bench_page.sh)

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "run_history.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -224,6 +226,159 @@ TEST(SceneView, FootprintsThatOverlapAreInContact) {
   Tick gone = MakeTick(1, 3, {3});
   ApplyTick(v, gone.msg);
   EXPECT_EQ(v.contacts_now, 0);
+}
+
+TEST(SceneView, FootprintOutlineAndHeadingMarkAreToScale) {
+  // Robot 1 at (1, 0) heading 30 degrees, footprint r = 0.4 m: the outline
+  // points lie at r from the robot, the heading mark runs from the robot to
+  // the rim along its heading.
+  RunView v;
+  Tick t = MakeTick(0, 1);
+  t.poses[0].theta_rad = std::numbers::pi / 6;
+  t.msg.robots._buffer = t.poses.data();
+  v.footprint_radius_m = 0.4;
+  ApplyTick(v, t.msg);
+  const Json scene = RobotsScene(v);
+  ASSERT_EQ(scene["entities"].size(), 1u);
+  const Json& lines = scene["entities"][0]["lines"];
+  ASSERT_EQ(lines.size(), 2u);
+  const Json& outline = lines[0];
+  EXPECT_EQ(outline["type"], 1);  // a line loop
+  ASSERT_GE(outline["points"].size(), 16u);
+  for (const Json& p : outline["points"]) {
+    EXPECT_NEAR(std::hypot(p["x"].get<double>() - 1.0, p["y"].get<double>()), 0.4, 1e-12);
+  }
+  const Json& mark = lines[1]["points"];
+  ASSERT_EQ(mark.size(), 2u);
+  EXPECT_DOUBLE_EQ(mark[0]["x"].get<double>(), 1.0);
+  EXPECT_NEAR(mark[1]["x"].get<double>(), 1.0 + 0.4 * std::cos(std::numbers::pi / 6), 1e-12);
+  EXPECT_NEAR(mark[1]["y"].get<double>(), 0.4 * std::sin(std::numbers::pi / 6), 1e-12);
+  // The disc's diameter is 2 r.
+  EXPECT_DOUBLE_EQ(scene["entities"][0]["cylinders"][0]["size"]["x"].get<double>(), 0.8);
+  // Without a footprint: no outline, the fixed-size box and arrow.
+  v.footprint_radius_m = 0.0;
+  const Json plain = RobotsScene(v);
+  EXPECT_TRUE(plain["entities"][0]["lines"].empty());
+  EXPECT_EQ(plain["entities"][0]["arrows"].size(), 1u);
+}
+
+// A square of 4 agents about the centre (1, 2) at radius `radius`, the
+// first one turned by `turn` rad.
+RunView SquareRun(double radius, double turn) {
+  RunView v = AnsweredRun(4, 0);
+  for (int id = 1; id <= 4; ++id) {
+    const double a = std::numbers::pi / 2 * (id - 1) + (id == 1 ? turn : 0.0);
+    formation_msgs_RobotOutput o = Output(id, 0);
+    o.nav_x_m = 1.0 + radius * std::cos(a);
+    o.nav_y_m = 2.0 + radius * std::sin(a);
+    ApplyOutput(v, o);
+  }
+  return v;
+}
+
+TEST(SceneView, FormationErrorsMeasureTheAgentsAgainstTheRStarPolygon) {
+  RunView v = SquareRun(2.0, 0.0);
+  EXPECT_FALSE(MeasureFormation(v).known);  // no mission: no r*
+  v.r_star_m = 2.0;
+  FormationErrors e = MeasureFormation(v);
+  ASSERT_TRUE(e.known);
+  EXPECT_NEAR(e.radius_m, 0.0, 1e-12);
+  EXPECT_NEAR(e.gap_rad, 0.0, 1e-12);
+  // Radius 2.5 against r* = 2: every agent 0.5 m off; agent 1 turned by
+  // 0.1 rad: its two gaps are pi/2 +- 0.1.
+  v = SquareRun(2.5, 0.1);
+  v.r_star_m = 2.0;
+  e = MeasureFormation(v);
+  EXPECT_NEAR(e.radius_m, 0.5, 1e-12);
+  EXPECT_NEAR(e.gap_rad, 0.1, 1e-12);
+  const Json state = ViewStateJson(v);
+  EXPECT_NEAR(state["formation_errors"]["radius_m"].get<double>(), 0.5, 1e-12);
+}
+
+TEST(RunHistory, KeepsTheWholeRunWithinItsBound) {
+  // 4 robots, 100 000 ticks (1000 s at 0.01 s): the history stays within
+  // its budget and its samples count, starts at the first tick and ends at
+  // the last one, and its samples are in time order.
+  HistoryParams p;
+  p.max_values = 20000;
+  p.max_points = 1000;
+  RunHistory h(p);
+  RunView v;
+  v.world = "running";
+  std::size_t most_values = 0;
+  for (long long k = 0; k < 100000; ++k) {
+    Tick t = MakeTick(k, 4);
+    ApplyTick(v, t.msg);
+    h.Add(v);
+    for (int id = 1; id <= 4; ++id) ApplyOutput(v, Output(id, k));
+    most_values = std::max(most_values, h.values());
+  }
+  const std::size_t per_point = 3 + 4 * (2 + 7);
+  EXPECT_EQ(h.capacity(), std::min<std::size_t>(1000, 20000 / per_point));
+  EXPECT_LE(h.points(), h.capacity());
+  EXPECT_GE(h.points(), h.capacity() / 2);  // thinning halves, no more
+  EXPECT_LE(most_values, p.max_values);
+  EXPECT_GT(h.thinned(), 0);
+  EXPECT_DOUBLE_EQ(h.first_time_s(), 0.0);
+  const Json j = h.ToJson();
+  const Json& t = j["t_s"];
+  ASSERT_EQ(t.size(), h.points());
+  for (std::size_t i = 1; i < t.size(); ++i) EXPECT_LT(t[i - 1], t[i]);
+  // The last sample is at most one spacing before the last tick.
+  EXPECT_GE(h.last_time_s(), 999.99 - h.spacing_s() - 1e-9);
+  // Every robot's series as long as the time axis; robot 3's trail is its
+  // pose (x = 3 m in MakeTick).
+  ASSERT_EQ(j["robots"].size(), 4u);
+  for (const Json& r : j["robots"]) {
+    EXPECT_EQ(r["x_m"].size(), t.size());
+    EXPECT_EQ(r["rho_e_m"].size(), t.size());
+  }
+  EXPECT_EQ(j["robots"][2]["x_m"][t.size() / 2], 3.0);
+}
+
+TEST(RunHistory, ManyRobotsShareTheBudgetAndOnlyTheFirstArePlotted) {
+  HistoryParams p;
+  p.max_values = 50000;
+  p.plot_robots = 16;
+  RunHistory h(p);
+  RunView v;
+  for (long long k = 0; k < 3000; ++k) {
+    Tick t = MakeTick(k, 1000);
+    ApplyTick(v, t.msg);
+    h.Add(v);
+  }
+  EXPECT_LE(h.values(), std::max(p.max_values, p.min_points * (3 + 1000 * 2 + 16 * 7)));
+  EXPECT_EQ(h.capacity(), std::max<std::size_t>(p.min_points, 50000 / (3 + 2000 + 112)));
+  const Json j = h.ToJson();
+  ASSERT_EQ(j["robots"].size(), 1000u);
+  EXPECT_TRUE(j["robots"][15].contains("rho_e_m"));
+  EXPECT_FALSE(j["robots"][16].contains("rho_e_m"));
+}
+
+TEST(RunHistory, ANewRunStartsANewHistoryAndLateRobotsAreUnknownBefore) {
+  RunHistory h;
+  RunView v;
+  for (long long k = 0; k < 10; ++k) {
+    Tick t = MakeTick(k, 2);
+    ApplyTick(v, t.msg);
+    EXPECT_TRUE(h.Add(v));
+    EXPECT_FALSE(h.Add(v));  // the same step twice: one sample
+  }
+  Tick t3 = MakeTick(10, 3);  // robot 3 appears
+  ApplyTick(v, t3.msg);
+  h.Add(v);
+  Json j = h.ToJson();
+  ASSERT_EQ(j["robots"].size(), 3u);
+  EXPECT_TRUE(j["robots"][2]["x_m"][0].is_null());
+  EXPECT_EQ(j["robots"][2]["x_m"][10], 3.0);
+  EXPECT_TRUE(j["radius_error_m"][0].is_null());  // no r*: unknown
+  // Time goes back: a new run.
+  RunView w;
+  Tick t0 = MakeTick(0, 2);
+  ApplyTick(w, t0.msg);
+  h.Add(w);
+  EXPECT_EQ(h.points(), 1u);
+  EXPECT_EQ(h.ToJson()["robots"].size(), 2u);
 }
 
 }  // namespace

@@ -7,7 +7,13 @@
 #      time advancing; then robot 3's robot_node is killed (kill -9, pid from
 #      the run's logs/pids) and the page marks robot 3 lost, the others active;
 #   2. integrated_alpha3_malfunction (robot 4 leaves at 50 s; 60 s): the page
-#      marks robot 4 left.
+#      marks robot 4 left;
+#   3. a late page: integrated_alpha3_obstacle (50 s) at --pace 4, the page
+#      opened only once the run is at t >= 15 s: it shows the 4 robots and
+#      the obstacle, its trails and plots reach back to t = 0 (the bridge's
+#      history), the footprints are drawn to scale and change by the zoom's
+#      factor, fixed-size glyphs do not.
+# In every run the page never shows a sim time without robots.
 # Screenshots (artefacts): the build tree's tests/view/screenshots/.
 # MAKE_DOC_SHOT=1: instead, a full integrated_alpha3_obstacle run at --pace 20
 # with a screenshot at t = 110 s into docs/img/viewer.png.
@@ -102,3 +108,10 @@ wait_pid "$RUN_PID" 60
 expect_rc 0 "$RC" "malfunction run"
 grep -q "view: stopped" "$WORK/leave.run.out" || fail "the bridge did not stop with the run: $(tail -n 3 "$WORK/leave.run.out")"
 ok "the bridge stopped with the run"
+
+check "a page opened late (t >= 15 s): robots, obstacles, the whole run's trails and plots; footprints to scale"
+view_run late "$short" 4 --late 15 --history --zoom --timeout 60
+finish_browser late
+ok "the late page showed robots and obstacles, the history from t = 0 and footprints that scale with the zoom"
+wait_pid "$RUN_PID" 60
+expect_rc 0 "$RC" "late-join run"

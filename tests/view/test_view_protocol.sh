@@ -53,7 +53,7 @@ py "
 import sys, urllib.request, urllib.error
 base = 'http://127.0.0.1:$port'
 for path, f in (('/', 'index.html'), ('/index.html', 'index.html'), ('/viewer.js', 'viewer.js'),
-                ('/viewer.css', 'viewer.css')):
+                ('/viewer.css', 'viewer.css'), ('/plots.js', 'plots.js')):
     body = urllib.request.urlopen(base + path, timeout=5).read()
     assert body == open('$SRC/tools/viewer/' + f, 'rb').read(), path + ' differs from ' + f
 try:
@@ -62,7 +62,7 @@ try:
 except urllib.error.HTTPError as e:
     assert e.code == 404, e.code
 " || fail "HTTP checks"
-ok "/, index.html, viewer.js, viewer.css byte for byte as in tools/viewer; 404 otherwise"
+ok "/, index.html, viewer.js, viewer.css, plots.js byte for byte as in tools/viewer; 404 otherwise"
 
 # The echoes start once the client has subscribed (it creates 'subscribed').
 mkdir -p "$WORK/echo"

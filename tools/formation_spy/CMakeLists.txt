@@ -26,6 +26,7 @@ add_library(formation_spy_lib STATIC
   cmd_serve.cpp
   foxglove_server.cpp
   scene_view.cpp
+  run_history.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/viewer_files.cpp)
 target_include_directories(formation_spy_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(ZLIB REQUIRED)  # crc32 of the MCAP records
@@ -39,7 +40,7 @@ find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 target_link_libraries(formation_spy_lib PRIVATE Boost::headers Threads::Threads)
 set(FORMATION_VIEWER_DIR ${PROJECT_SOURCE_DIR}/tools/viewer)
-set(FORMATION_VIEWER_FILES index.html viewer.js viewer.css)
+set(FORMATION_VIEWER_FILES index.html viewer.js viewer.css plots.js)
 list(TRANSFORM FORMATION_VIEWER_FILES PREPEND ${FORMATION_VIEWER_DIR}/ OUTPUT_VARIABLE viewer_paths)
 string(REPLACE ";" "," viewer_list "${FORMATION_VIEWER_FILES}")
 add_custom_command(

@@ -26,6 +26,7 @@
 #include "formation_transport/topic.hpp"
 #include "formation_transport/topics.hpp"
 #include "foxglove_server.hpp"
+#include "run_history.hpp"
 #include "scene_view.hpp"
 #include "schema.hpp"
 
@@ -170,6 +171,7 @@ enum Channel : int {
   kChSceneFormation,
   kChSceneObstacles,
   kChTf,
+  kChHistory,
 };
 
 std::vector<foxglove::ChannelSpec> Channels() {
@@ -188,6 +190,7 @@ std::vector<foxglove::ChannelSpec> Channels() {
       {"scene/formation", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
       {"scene/obstacles", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
       {"tf", "foxglove.FrameTransforms", scene::FrameTransformsSchema()},
+      {"view/history", "formation_view.History", scene::HistorySchema()},
   };
 }
 
@@ -258,6 +261,8 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
                  o.dds.domain, host.c_str(), server.port(), host.c_str(), server.port());
   }
 
+  // The run so far, for viewers that join late (view/history).
+  scene::RunHistory history;
   std::map<dds_instance_handle_t, int> writer_robot;  // robot_output writer -> robot id
   auto publish = [&](int channel, long long key, std::uint64_t t_ns, const Json& j) {
     server.Publish(channel, key, t_ns, j.dump());
@@ -268,6 +273,7 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
         ticks.reader.Take([&](const formation_msgs_WorldTick& s, const dds_sample_info_t& info) {
           if (!info.valid_data) return;
           scene::ApplyTick(view, s);
+          history.Add(view);  // every tick, as far as its spacing lets it
           server.SetTime(SimNs(s.time_s));
           if (server.HasSubscribers(kChWorldTick))
             publish(kChWorldTick, 0, SimNs(s.time_s), ToJson(s));
@@ -309,6 +315,7 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
       o.duration_s > 0 ? start + Seconds(o.duration_s) : Clock::time_point::max();
   Clock::time_point next_scene = start;
   Clock::time_point next_path = start;
+  Clock::time_point next_history = start;
   std::deque<std::pair<Clock::time_point, double>> clock_pairs;  // (wall, sim) for the RTF
   bool world_seen = false;
   std::string last_world;
@@ -350,6 +357,12 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
         if (server.HasSubscribers(kChSceneFormation))
           publish(kChSceneFormation, 0, t, scene::FormationScene(view));
         if (server.HasSubscribers(kChTf)) publish(kChTf, 0, t, scene::Transforms(view));
+      }
+      // The whole history at most once a second: kept in its slot for
+      // every client that subscribes later (one copy, shared by them all).
+      if (now >= next_history && history.TakeChanged()) {
+        next_history = now + std::chrono::seconds(1);
+        publish(kChHistory, 0, SimNs(history.last_time_s()), history.ToJson());
       }
     }
     if (session.Stopped()) break;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <type_traits>
 
@@ -10,6 +11,20 @@
 #include "formation_io/printable.hpp"
 
 namespace formation::spy {
+
+std::span<const char* const> EnumNames(std::string_view field) {
+  // Indexed by the field's value (idl/formation.idl).
+  static constexpr const char* kMode[] = {"forward", "reverse", "heading"};
+  static constexpr const char* kZonePhase[] = {"never_inside", "inside", "left"};
+  static constexpr const char* kShape[] = {"rectangle", "circle"};
+  static constexpr const char* kLawKind[] = {"none", "constant", "sinusoidal", "waypoints"};
+  if (field == "mode") return kMode;
+  if (field == "zone_phase") return kZonePhase;
+  if (field == "shape") return kShape;
+  if (field == "law_kind") return kLawKind;
+  return {};
+}
+
 namespace {
 
 // ---- writing ----------------------------------------------------------------
@@ -33,7 +48,18 @@ Json Value(const V& v) {
   }
 }
 
-#define FS_PUT(f) j[#f] = Value(s.f);
+// An enum field (EnumNames) is written as its value's name; a value without
+// one (a writer's out-of-range number) stays a number, so it round-trips.
+template <class V>
+Json Put(const char* name, const V& v) {
+  if constexpr (std::is_same_v<V, uint8_t>) {
+    const std::span<const char* const> names = EnumNames(name);
+    if (v < names.size()) return names[v];
+  }
+  return Value(v);
+}
+
+#define FS_PUT(f) j[#f] = Put(#f, s.f);
 
 template <class Elem, class Seq>
 Json Array(const Seq& seq) {
@@ -79,6 +105,23 @@ void Get(const Json& j, const char* name, V& out) {
     std::memcpy(out, s.data(), s.size());
   } else {
     static_assert(std::is_integral_v<V>);
+    if constexpr (std::is_same_v<V, uint8_t>) {
+      // An enum field: its name, or (as recordings made before names were
+      // written hold) its number.
+      const std::span<const char* const> names = EnumNames(name);
+      if (!names.empty() && v.is_string()) {
+        const std::string text = v.get<std::string>();
+        for (std::size_t i = 0; i < names.size(); ++i) {
+          if (text == names[i]) {
+            out = static_cast<V>(i);
+            return;
+          }
+        }
+        std::string known;
+        for (const char* n : names) known += std::string(known.empty() ? "" : ", ") + n;
+        Bad(name, "unknown name '" + text.substr(0, 64) + "' (one of " + known + ", or a number)");
+      }
+    }
     if (!v.is_number_integer()) Bad(name, "not an integer");
     if constexpr (std::is_signed_v<V>) {
       const long long x = v.get<long long>();

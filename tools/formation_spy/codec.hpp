@@ -2,15 +2,26 @@
 // IDL's, in IDL order; doubles are written with the shortest representation
 // that reads back to the same bits (non-finite values become null, read back
 // as NaN); booleans are true/false, strings are strings, sequences arrays.
+// The enum fields (EnumNames) are written by name ("mode": "forward",
+// "law_kind": "waypoints"); reading takes the name or the number.
 #pragma once
 
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common.hpp"
 #include "formation.h"
 
 namespace formation::spy {
+
+/// The names of an enum field's values, indexed by value (empty for a field
+/// that is no enum): RobotOutput.mode (forward, reverse, heading),
+/// RobotOutput.zone_phase (never_inside, inside, left), Obstacle.shape
+/// (rectangle, circle), Mission.law_kind (none, constant, sinusoidal,
+/// waypoints). A value past the list is written as its number.
+std::span<const char* const> EnumNames(std::string_view field);
 
 Json ToJson(const formation_msgs_RobotPose& p);
 Json ToJson(const formation_msgs_RelayedState& r);

@@ -1,6 +1,7 @@
 #include "foxglove_server.hpp"
 
 #include <algorithm>
+#include <array>
 #include <utility>  // before Asio: its awaitable.hpp uses std::exchange
 
 #include <atomic>
@@ -156,8 +157,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       return;
     }
     over_since_ = {};
+    // Time frames go to a client once it has subscribed: they precede the
+    // data they stamp, and a time without data would show a viewer a sim
+    // time with nothing at it.
     const std::uint64_t t = server_.hub.time_ns.load();
-    if (t != sent_time_ns_) {
+    if (t != sent_time_ns_ && !subscriptions_.empty()) {
       auto frame = std::make_shared<std::string>();
       frame->push_back(static_cast<char>(kOpTime));
       PutLe(*frame, t, 8);
@@ -182,13 +186,15 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
           continue;
         }
         sub.last_time_ns = slot.time_ns;
-        auto frame = std::make_shared<std::string>();
-        frame->reserve(13 + slot.payload->size());
-        frame->push_back(static_cast<char>(kOpMessageData));
-        PutLe(*frame, sub_id, 4);
-        PutLe(*frame, slot.time_ns, 8);
-        frame->append(*slot.payload);
-        Queue(std::move(frame), true);
+        // The 13-byte header is this client's; the payload is shared with
+        // every other client it goes to (one copy in memory, however many
+        // clients hold it in their queues).
+        auto header = std::make_shared<std::string>();
+        header->reserve(13);
+        header->push_back(static_cast<char>(kOpMessageData));
+        PutLe(*header, sub_id, 4);
+        PutLe(*header, slot.time_ns, 8);
+        Queue(std::move(header), true, slot.payload);
         ++server_.counters.messages_sent;
       }
     }
@@ -220,6 +226,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   struct Out {
     std::shared_ptr<const std::string> data;
     bool binary = false;
+    std::shared_ptr<const std::string> payload;  ///< sent after data in the same frame (or null)
+    std::size_t Size() const { return data->size() + (payload ? payload->size() : 0); }
   };
 
   void OnAccept(beast::error_code ec) {
@@ -296,6 +304,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       Bad("subscribe: 'subscriptions' must be an array");
       return;
     }
+    bool added = false;
     for (const Json& s : j["subscriptions"]) {
       if (!s.is_object() || !s.contains("id") || !s["id"].is_number_unsigned() ||
           !s.contains("channelId") || !s["channelId"].is_number_integer()) {
@@ -325,7 +334,12 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       }
       subscriptions_[id] = Subscription{static_cast<int>(channel), 0};
       ++server_.hub.subscribers[channel];
+      added = true;
     }
+    // What the new subscriptions have now (the kept obstacles and mission,
+    // the latest state, the run's history) goes out at once, in this
+    // handler, not at the next pump.
+    if (added) Pump(Clock::now());
   }
 
   void Unsubscribe(const Json& j) {
@@ -348,18 +362,22 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
   }
 
-  void Queue(std::shared_ptr<const std::string> data, bool binary) {
+  void Queue(std::shared_ptr<const std::string> data, bool binary,
+             std::shared_ptr<const std::string> payload = nullptr) {
     if (closed_) return;
-    queued_bytes_ += data->size();
-    out_.push_back({std::move(data), binary});
+    Out out{std::move(data), binary, std::move(payload)};
+    queued_bytes_ += out.Size();
+    out_.push_back(std::move(out));
     if (!writing_) DoWrite();
   }
 
   void DoWrite() {
     writing_ = true;
-    ws_.binary(out_.front().binary);
-    ws_.async_write(asio::buffer(*out_.front().data),
-                    beast::bind_front_handler(&WsSession::OnWrite, shared_from_this()));
+    const Out& out = out_.front();
+    ws_.binary(out.binary);
+    const std::array<asio::const_buffer, 2> buffers{
+        asio::buffer(*out.data), out.payload ? asio::buffer(*out.payload) : asio::const_buffer()};
+    ws_.async_write(buffers, beast::bind_front_handler(&WsSession::OnWrite, shared_from_this()));
   }
 
   void OnWrite(beast::error_code ec, std::size_t) {
@@ -369,7 +387,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       Close();
       return;
     }
-    queued_bytes_ -= out_.front().data->size();
+    queued_bytes_ -= out_.front().Size();
     out_.pop_front();
     if (!out_.empty()) DoWrite();
   }

@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "formation/contacts.hpp"
+#include "formation/metrics.hpp"
 #include "formation/navigation.hpp"
 
 namespace formation::spy::scene {
@@ -324,6 +325,27 @@ bool ExtendCentrePath(RunView& v, double spacing_m, std::size_t max_points) {
   return true;
 }
 
+FormationErrors MeasureFormation(const RunView& v) {
+  FormationErrors e;
+  double cx, cy;
+  if (!(v.r_star_m > 0.0) || !Centre(v, cx, cy)) return e;
+  std::vector<PeerState> team;
+  for (const auto& [id, r] : v.robots) {
+    if (!r.has_output || r.status != RobotStatus::kActive || !r.in_tick || !r.pose.active) continue;
+    PeerState p;
+    p.robot_id = id;
+    p.p_m = Vec2(r.output.nav_x_m, r.output.nav_y_m);
+    team.push_back(p);
+  }
+  if (team.size() < 2) return e;
+  std::vector<double> scratch;
+  const FormationShape shape = MeasureShape(v.r_star_m, team, Vec2(cx, cy), scratch);
+  e.known = true;
+  e.radius_m = shape.max_radius_error_m;
+  e.gap_rad = shape.max_gap_error_rad;
+  return e;
+}
+
 Json ViewStateJson(const RunView& v) {
   Json j;
   j["step"] = v.step;
@@ -337,7 +359,9 @@ Json ViewStateJson(const RunView& v) {
   Json ids = Json::array(), status = Json::array(), x = Json::array(), y = Json::array(),
        th = Json::array(), mode = Json::array(), nx = Json::array(), ny = Json::array(),
        rx = Json::array(), ry = Json::array(), rth = Json::array(), rho = Json::array(),
-       phi = Json::array(), the = Json::array(), ostep = Json::array(), contact = Json::array();
+       phi = Json::array(), the = Json::array(), ostep = Json::array(), contact = Json::array(),
+       speed = Json::array(), yaw_rate = Json::array(), tau_l = Json::array(),
+       tau_r = Json::array();
   int counts[3] = {0, 0, 0};
   for (const auto& [id, r] : v.robots) {
     ids.push_back(id);
@@ -347,6 +371,8 @@ Json ViewStateJson(const RunView& v) {
     x.push_back(F(r.pose.x_m));
     y.push_back(F(r.pose.y_m));
     th.push_back(F(r.pose.theta_rad));
+    speed.push_back(F(r.pose.v_mps));
+    yaw_rate.push_back(F(r.pose.omega_radps));
     const formation_msgs_RobotOutput& o = r.output;
     mode.push_back(r.has_output ? Json(static_cast<int>(o.mode)) : Json(nullptr));
     auto opt = [&](double d) { return r.has_output ? Json(F(d)) : Json(nullptr); };
@@ -358,6 +384,8 @@ Json ViewStateJson(const RunView& v) {
     rho.push_back(opt(o.rho_e_m));
     phi.push_back(opt(o.phi_e_rad));
     the.push_back(opt(o.theta_e_rad));
+    tau_l.push_back(opt(o.tau_left_Nm));
+    tau_r.push_back(opt(o.tau_right_Nm));
     ostep.push_back(r.has_output ? Json(o.step) : Json(nullptr));
   }
   j["robots"] = {{"robot_id", ids},  {"status", status},     {"x_m", x},
@@ -366,6 +394,13 @@ Json ViewStateJson(const RunView& v) {
                  {"ref_y_m", ry},    {"ref_theta_rad", rth}, {"rho_e_m", rho},
                  {"phi_e_rad", phi}, {"theta_e_rad", the},   {"output_step", ostep}};
   j["robots"]["in_contact"] = contact;
+  j["robots"]["v_mps"] = speed;
+  j["robots"]["omega_radps"] = yaw_rate;
+  j["robots"]["tau_left_Nm"] = tau_l;
+  j["robots"]["tau_right_Nm"] = tau_r;
+  const FormationErrors fe = MeasureFormation(v);
+  j["formation_errors"] =
+      fe.known ? Json{{"radius_m", F(fe.radius_m)}, {"gap_rad", F(fe.gap_rad)}} : Json(nullptr);
   j["counts"] = {{"active", counts[0]}, {"left", counts[1]}, {"lost", counts[2]}};
   j["footprint_radius_m"] = v.footprint_radius_m > 0.0 ? Json(v.footprint_radius_m) : Json(nullptr);
   j["contacts_now"] = v.contacts_now;
@@ -386,18 +421,30 @@ Json RobotsScene(const RunView& v) {
     Json e = Entity(v, "robot_" + std::to_string(id));
     const Rgba& c = RobotColour(r);
     const double x = F(r.pose.x_m), y = F(r.pose.y_m), th = F(r.pose.theta_rad);
-    e["cubes"].push_back(
-        {{"pose", Pose(x, y, 0.1, th)}, {"size", Vec3(0.5, 0.4, 0.2)}, {"color", Color(c)}});
-    e["arrows"].push_back(Arrow(x, y, 0.25, th, 0.8, c));
-    if (v.footprint_radius_m > 0.0) {
-      // The body: a flat disc of the footprint radius, red while in contact.
-      const double d = 2.0 * v.footprint_radius_m;
+    const double radius = v.footprint_radius_m;
+    if (radius > 0.0) {
+      // The body to scale: a flat disc of the footprint radius (red while in
+      // contact), its outline in the robot's colour, a heading mark from the
+      // centre to the rim and a box and arrow inside it.
+      const double d = 2.0 * radius;
       e["cylinders"].push_back({{"pose", Pose(x, y, 0.01, 0)},
                                 {"size", Vec3(d, d, 0.02)},
                                 {"bottom_scale", 1.0},
                                 {"top_scale", 1.0},
                                 {"color", Color(r.in_contact ? kContact : kBody)}});
+      const double thickness = std::max(0.02, 0.06 * radius);
+      e["lines"].push_back(Line(1, Circle(x, y, radius, 48), 0.03, thickness, c));
+      e["lines"].push_back(Line(0, {{x, y}, {x + radius * std::cos(th), y + radius * std::sin(th)}},
+                                0.04, 1.5 * thickness, c));
+      e["cubes"].push_back({{"pose", Pose(x, y, 0.1, th)},
+                            {"size", Vec3(radius, 0.8 * radius, 0.2)},
+                            {"color", Color(c)}});
       e["metadata"].push_back({{"key", "in_contact"}, {"value", r.in_contact ? "true" : "false"}});
+      e["metadata"].push_back({{"key", "footprint_radius_m"}, {"value", Json(radius).dump()}});
+    } else {
+      e["cubes"].push_back(
+          {{"pose", Pose(x, y, 0.1, th)}, {"size", Vec3(0.5, 0.4, 0.2)}, {"color", Color(c)}});
+      e["arrows"].push_back(Arrow(x, y, 0.25, th, 0.8, c));
     }
     std::string label = "robot " + std::to_string(id);
     if (r.status != RobotStatus::kActive) label += std::string(" (") + StatusName(r.status) + ")";
@@ -514,7 +561,11 @@ std::string ViewStateSchema() {
                      {"phi_e_rad", nums},
                      {"theta_e_rad", nums},
                      {"output_step", Arr({{"type", {"integer", "null"}}})},
-                     {"in_contact", Arr({{"type", "boolean"}})}});
+                     {"in_contact", Arr({{"type", "boolean"}})},
+                     {"v_mps", nums},
+                     {"omega_radps", nums},
+                     {"tau_left_Nm", nums},
+                     {"tau_right_Nm", nums}});
   Json s = Obj({{"step", Int()},
                 {"time_s", Num()},
                 {"real_time_factor", Num()},
@@ -526,7 +577,10 @@ std::string ViewStateSchema() {
                 {"counts", Obj({{"active", Int()}, {"left", Int()}, {"lost", Int()}})},
                 {"rejected", Int()},
                 {"footprint_radius_m", {{"type", {"number", "null"}}}},
-                {"contacts_now", Int()}});
+                {"contacts_now", Int()},
+                {"formation_errors",
+                 {{"type", {"object", "null"}},
+                  {"properties", {{"radius_m", Num()}, {"gap_rad", Num()}}}}}});
   s["title"] = "formation_view.State";
   return s.dump();
 }

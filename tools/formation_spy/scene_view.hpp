@@ -96,12 +96,26 @@ bool Centre(const RunView& v, double& x_m, double& y_m);
 /// Returns whether the path changed.
 bool ExtendCentrePath(RunView& v, double spacing_m, std::size_t max_points);
 
+/// How far the navigation agents are from the regular polygon of radius r*
+/// about the centre (core MeasureShape, the measure of metrics.json's
+/// `formation`): the agents of the robots active in the latest tick that
+/// have answered, about Centre(). `known` is false without r*, with fewer
+/// than two such agents or without a centre.
+struct FormationErrors {
+  bool known = false;
+  double radius_m = 0.0;  ///< max_k | |p_k - c| - r* | [m]
+  double gap_rad = 0.0;   ///< max over neighbours of |gap - 2 pi / N| [rad]
+};
+FormationErrors MeasureFormation(const RunView& v);
+
 /// view/state: the page's compact state (columnar robot arrays).
 Json ViewStateJson(const RunView& v);
 /// view/centre_path: {"points": [[x, y], ...]}.
 Json CentrePathJson(const RunView& v);
 /// scene/robots: a foxglove.SceneUpdate entity per robot (body, heading,
-/// label), coloured by tracking mode / status.
+/// label), coloured by tracking mode / status; with a footprint radius, the
+/// footprint to scale: a flat disc (red while in contact), its outline in
+/// the robot's colour and a heading mark from the centre to the rim.
 Json RobotsScene(const RunView& v);
 /// scene/agents: navigation agents (spheres) and tracking references (arrows).
 Json AgentsScene(const RunView& v);

@@ -2,9 +2,11 @@
 
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <string>
 #include <type_traits>
 
+#include "codec.hpp"
 #include "codec_fields.hpp"
 #include "formation.h"
 #include "project_topics.hpp"
@@ -15,9 +17,10 @@ namespace {
 /// The schema of one field whose C type (in the idlc-generated struct) is V,
 /// matching codec.cpp's Value(): doubles are numbers or null, booleans
 /// booleans, char[N+1] strings of at most N characters, integers integers
-/// within the range of V.
+/// within the range of V; an enum field (EnumNames) one of its names or, for
+/// a value without a name, an integer of V's range.
 template <class V>
-Json FieldSchema() {
+Json FieldSchema(const char* name) {
   if constexpr (std::is_same_v<V, double>) {
     return Json{{"type", Json::array({"number", "null"})}};
   } else if constexpr (std::is_same_v<V, bool>) {
@@ -27,9 +30,14 @@ Json FieldSchema() {
     return Json{{"type", "string"}, {"maxLength", std::extent_v<V> - 1}};
   } else {
     static_assert(std::is_integral_v<V>);
-    return Json{{"type", "integer"},
-                {"minimum", static_cast<long long>(std::numeric_limits<V>::min())},
-                {"maximum", static_cast<unsigned long long>(std::numeric_limits<V>::max())}};
+    Json integer{{"type", "integer"},
+                 {"minimum", static_cast<long long>(std::numeric_limits<V>::min())},
+                 {"maximum", static_cast<unsigned long long>(std::numeric_limits<V>::max())}};
+    const std::span<const char* const> names = EnumNames(name);
+    if (names.empty()) return integer;
+    Json list = Json::array();
+    for (const char* n : names) list.push_back(n);
+    return Json{{"anyOf", Json::array({Json{{"type", "string"}, {"enum", list}}, integer})}};
   }
 }
 
@@ -56,7 +64,7 @@ Json ArrayOf(Json items, std::size_t max_items) {
 }
 
 // S is the struct whose field list is expanded (a local alias in each function).
-#define FS_SCHEMA(f) o.Add(#f, FieldSchema<decltype(S::f)>());
+#define FS_SCHEMA(f) o.Add(#f, FieldSchema<decltype(S::f)>(#f));
 
 Json PoseSchema() {
   using S = formation_msgs_RobotPose;
