@@ -358,11 +358,13 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
           publish(kChSceneFormation, 0, t, scene::FormationScene(view));
         if (server.HasSubscribers(kChTf)) publish(kChTf, 0, t, scene::Transforms(view));
       }
-      // The whole history at most once a second: kept in its slot for
-      // every client that subscribes later (one copy, shared by them all).
+      // The whole history at most once a second while someone is
+      // subscribed, every 5 s otherwise: kept in its slot for every client
+      // that subscribes later (one copy, shared by them all); a newcomer
+      // gets that one at once and a fresh one within a second.
       if (now >= next_history && history.TakeChanged()) {
-        next_history = now + std::chrono::seconds(1);
-        publish(kChHistory, 0, SimNs(history.last_time_s()), history.ToJson());
+        next_history = now + std::chrono::seconds(server.HasSubscribers(kChHistory) ? 1 : 5);
+        server.Publish(kChHistory, 0, SimNs(history.last_time_s()), history.ToText());
       }
     }
     if (session.Stopped()) break;

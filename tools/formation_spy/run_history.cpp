@@ -1,8 +1,11 @@
 #include "run_history.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <limits>
+#include <string_view>
+#include <utility>
 
 namespace formation::spy::scene {
 namespace {
@@ -11,17 +14,39 @@ constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr std::size_t kPlotSeries = 7;  // v, omega, rho_e, phi_e, theta_e, tau_left, tau_right
 
 // A number of the message: rounded to 1e-4 of its unit (shorter text; far
-// below what a plot shows), null if not finite.
-Json Rounded(double v) {
-  if (!std::isfinite(v)) return nullptr;
+// below what a plot shows), null if not finite. Written directly (the
+// whole history is rebuilt every second: a JSON tree of 100 000 numbers
+// cost the bridge's DDS thread far more than this).
+void PutNumber(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    out += "null";
+    return;
+  }
+  char buf[64];
   const double r = std::round(v * 1e4) / 1e4;
-  return r == 0.0 ? 0.0 : r;  // no "-0.0"
+  std::to_chars_result res;
+  if (std::abs(r) < 1e12) {
+    res = std::to_chars(buf, buf + sizeof buf, r, std::chars_format::fixed, 4);
+    char* end = res.ptr;  // drop trailing zeros and a trailing point
+    while (end > buf && end[-1] == '0') --end;
+    if (end > buf && end[-1] == '.') --end;
+    res.ptr = end;
+  } else {
+    res = std::to_chars(buf, buf + sizeof buf, v);
+  }
+  const std::string_view text(buf, static_cast<std::size_t>(res.ptr - buf));
+  out += (text == "-0" || text.empty()) ? std::string_view("0") : text;
 }
 
-Json Column(const std::vector<double>& values) {
-  Json a = Json::array();
-  for (double v : values) a.push_back(Rounded(v));
-  return a;
+void PutColumn(std::string& out, const char* key, const std::vector<double>& values) {
+  out += '"';
+  out += key;
+  out += "\":[";
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) out += ',';
+    PutNumber(out, values[i]);
+  }
+  out += ']';
 }
 
 void KeepEven(std::vector<double>& v) {
@@ -134,33 +159,49 @@ bool RunHistory::Add(const RunView& v) {
   return true;
 }
 
-Json RunHistory::ToJson() const {
-  Json j;
-  j["t_s"] = Column(t_s_);
-  j["radius_error_m"] = Column(radius_error_m_);
-  j["gap_error_rad"] = Column(gap_error_rad_);
-  Json robots = Json::array();
+std::string RunHistory::ToText() const {
+  std::string out;
+  out.reserve(values() * 8 + 256);
+  out += '{';
+  PutColumn(out, "t_s", t_s_);
+  out += ',';
+  PutColumn(out, "radius_error_m", radius_error_m_);
+  out += ',';
+  PutColumn(out, "gap_error_rad", gap_error_rad_);
+  out += ",\"robots\":[";
+  bool first = true;
   for (const auto& [id, s] : robots_) {
-    Json r;
-    r["robot_id"] = id;
-    r["x_m"] = Column(s.x_m);
-    r["y_m"] = Column(s.y_m);
+    out += first ? "{" : ",{";
+    first = false;
+    out += "\"robot_id\":" + std::to_string(id) + ",";
+    PutColumn(out, "x_m", s.x_m);
+    out += ',';
+    PutColumn(out, "y_m", s.y_m);
     if (s.plotted) {
-      r["v_mps"] = Column(s.v_mps);
-      r["omega_radps"] = Column(s.omega_radps);
-      r["rho_e_m"] = Column(s.rho_e_m);
-      r["phi_e_rad"] = Column(s.phi_e_rad);
-      r["theta_e_rad"] = Column(s.theta_e_rad);
-      r["tau_left_Nm"] = Column(s.tau_left_Nm);
-      r["tau_right_Nm"] = Column(s.tau_right_Nm);
+      const std::pair<const char*, const std::vector<double>*> plotted[] = {
+          {"v_mps", &s.v_mps},
+          {"omega_radps", &s.omega_radps},
+          {"rho_e_m", &s.rho_e_m},
+          {"phi_e_rad", &s.phi_e_rad},
+          {"theta_e_rad", &s.theta_e_rad},
+          {"tau_left_Nm", &s.tau_left_Nm},
+          {"tau_right_Nm", &s.tau_right_Nm}};
+      for (const auto& [key, column] : plotted) {
+        out += ',';
+        PutColumn(out, key, *column);
+      }
     }
-    robots.push_back(std::move(r));
+    out += '}';
   }
-  j["robots"] = std::move(robots);
-  j["spacing_s"] = spacing_s_;
-  j["thinned"] = thinned_;
-  j["max_points"] = capacity();
-  return j;
+  out += "],\"spacing_s\":";
+  out += Json(spacing_s_).dump();
+  out += ",\"thinned\":" + std::to_string(thinned_);
+  out += ",\"max_points\":" + std::to_string(capacity()) + "}";
+  return out;
+}
+
+Json RunHistory::ToJson() const {
+  return Json::parse(ToText());
 }
 
 std::string HistorySchema() {

@@ -50,6 +50,8 @@ class RunHistory {
   /// "v_mps", "omega_radps", "rho_e_m", "phi_e_rad", "theta_e_rad",
   /// "tau_left_Nm", "tau_right_Nm"}], "spacing_s", "thinned", "max_points"}
   /// (unknown values null; numbers rounded to 1e-4 of their unit).
+  std::string ToText() const;
+  /// The same, parsed (for tests).
   Json ToJson() const;
 
   std::size_t points() const { return t_s_.size(); }
