@@ -25,11 +25,13 @@
 //      t = 0 (and the page received the bridge's history), while the page
 //      was opened at t >= T;
 //   --zoom: the robots drawn to scale: the footprint outline's radius in
-//      pixels (found on the canvas) is footprint x scale, and after a zoom it
-//      changed by the zoom's factor; in fixed-size mode (key G) the dart's
-//      length in pixels stays the same through a zoom.
+//      pixels (found on the canvas) is footprint x scale within 2 px + 5 %,
+//      and after a wheel zoom (x2 by the camera's scale) it changed by the
+//      zoom's factor within 10 %; in fixed-size mode (key G) the dart's
+//      length in pixels stays the same through a zoom (x0.5) within 1.5 px.
 // Always: the page never shows a sim time without robots while connected
-// (checked every 10 ms from the page's first script on).
+// (checked after every WebSocket message the page handled and every 10 ms,
+// from the page's first script on).
 // Prints one JSON line of the final state; exit 0 on success, 1 on failure.
 'use strict';
 const fs = require('fs');
@@ -124,13 +126,21 @@ async function main() {
     // soon as the bridge answers.
     // Watch for a sim time shown without robots (a page that has the time
     // but not the state), from the page's first script on.
+    // After every WebSocket message the page has handled (its onmessage
+    // wrapped), and every 10 ms.
     await page.evaluateOnNewDocument(() => {
       window.__emptyShown = [];
-      setInterval(() => {
+      const check = (what) => {
         const v = window.formationView;
         if (v && v.connected && v.simTime > 0 && v.robots.length === 0 && window.__emptyShown.length < 5)
-          window.__emptyShown.push({ simTime: v.simTime, world: v.world, messages: v.messages });
-      }, 10);
+          window.__emptyShown.push({ what, simTime: v.simTime, world: v.world, messages: v.messages });
+      };
+      class Watched extends window.WebSocket {
+        set onmessage(f) { super.onmessage = (ev) => { f(ev); check('after a message'); }; }
+        get onmessage() { return super.onmessage; }
+      }
+      window.WebSocket = Watched;
+      setInterval(() => check('poll'), 10);
     });
     console.log('browser ready');
     if (opt.late !== null) {
@@ -199,10 +209,10 @@ async function main() {
 
     // The robots' drawn size in canvas pixels, found on the canvas in an
     // animation-frame callback after the page's redraw: to scale, the
-    // outline's radius (the first pixel of the robot's colour after a gap,
-    // scanning out from its centre; median over 32 directions and the
-    // robots); fixed, the dart's extent along the heading (robot's colour
-    // without a gap from the centre).
+    // outline's radius (the middle of the first run of the robot's colour
+    // after a gap, scanning out from its centre; median over 32 directions
+    // and the robots); fixed, the dart's extent along the heading (robot's
+    // colour without a gap from the centre).
     const measure = () => page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => {
       const v = window.formationView;
       const canvas = document.getElementById('view');
@@ -230,12 +240,13 @@ async function main() {
         const found = [];
         for (let k = 0; k < 32; k++) {
           const a = (2 * Math.PI * (k + 0.5)) / 32;
-          let gap = false;
-          for (let d = 4 * dpr; d < 600; d += 0.5) {
+          let gap = false, start = null;
+          for (let d = 4 * dpr; d < 600; d += 0.25) {
             const h = hue(Math.round(cx + d * Math.cos(a)), Math.round(cy - d * Math.sin(a)));
             if (h === 'out') break;
+            if (start !== null && h !== want) { found.push((start + d - 0.25) / 2); break; }  // the run's middle
             if (h !== want) { gap = true; continue; }
-            if (gap) { found.push(d); break; }
+            if (gap && start === null) start = d;
           }
         }
         if (found.length >= 8) radii.push(median(found));
