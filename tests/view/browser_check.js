@@ -5,7 +5,7 @@
 //
 // node browser_check.js URL OUT_DIR [--robots N] [--obstacles M] [--lost ID]
 //                       [--left ID] [--shot-at T] [--timeout S] [--late T]
-//                       [--zoom] [--history]
+//                       [--zoom] [--history] [--law NAME]
 //   1. waits until the page shows N robots (default 4), all active, M
 //      obstacles (default 1), r* > 0, and sim time advancing; then the
 //      pixel at every robot's position, projected with the camera of the
@@ -29,6 +29,7 @@
 //      and after a wheel zoom (x2 by the camera's scale) it changed by the
 //      zoom's factor within 10 %; in fixed-size mode (key G) the dart's
 //      length in pixels stays the same through a zoom (x0.5) within 1.5 px.
+//   --law NAME: the panel shows the mission's centre law by that name;
 // Always: the page never shows a sim time without robots while connected
 // (checked after every WebSocket message the page handled and every 10 ms,
 // from the page's first script on).
@@ -43,7 +44,7 @@ const args = process.argv.slice(2);
 const url = args[0];
 const outDir = args[1];
 const opt = { robots: 4, obstacles: 1, measure: 0, lost: null, left: null, shotAt: null, timeout: 45,
-  late: null, zoom: false, history: false };
+  late: null, zoom: false, history: false, law: null };
 for (let i = 2; i < args.length; i += 2) {
   const v = args[i + 1];
   if (args[i] === '--zoom' || args[i] === '--history') {  // flags
@@ -59,6 +60,7 @@ for (let i = 2; i < args.length; i += 2) {
   else if (args[i] === '--shot-at') opt.shotAt = Number(v);
   else if (args[i] === '--timeout') opt.timeout = Number(v);
   else if (args[i] === '--late') opt.late = Number(v);
+  else if (args[i] === '--law') opt.law = v;
   else { console.error(`unknown option ${args[i]}`); process.exit(2); }
 }
 
@@ -183,7 +185,8 @@ async function main() {
         messages: v.messages, lastDrawMs: v.lastDrawMs,
         robots: v.robots.map((r) => ({ id: r.id, status: r.status, mode: r.mode })),
         data: { ...document.body.dataset },
-        series: v.series, plots: v.plots, glyph: v.glyph, footprint: v.footprint,
+        series: v.series, plots: v.plots, glyph: v.glyph, footprint: v.footprint, centreLaw: v.centreLaw,
+        lawShown: document.getElementById('s-law').textContent,
         emptyShown: window.__emptyShown || [],
       };
     });
@@ -385,6 +388,10 @@ async function main() {
       }
       log(`history: page opened at t = ${openedAt} s; series from t = ${sr.t0} s (${sr.points} samples, ` +
         `${sr.fromHistory} from the bridge's history), every trail from t <= 1 s, plots from ${h.plots.rho_e.t0} s`);
+    }
+    if (opt.law !== null) {
+      const l = await until(`centre law '${opt.law}' by name`, (s) => s.centreLaw === opt.law && s.lawShown === opt.law);
+      log(`centre law shown by name: ${l.lawShown}`);
     }
     if (opt.zoom) await zoomChecks();
 

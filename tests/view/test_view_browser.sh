@@ -12,7 +12,7 @@
 #      opened only once the run is at t >= 15 s: it shows the 4 robots and
 #      the obstacle, its trails and plots reach back to t = 0 (the bridge's
 #      history), the footprints are drawn to scale and change by the zoom's
-#      factor, fixed-size glyphs do not.
+#      factor, fixed-size glyphs do not; the centre law is shown by name.
 # In every run the page never shows a sim time without robots.
 # Screenshots (artefacts): the build tree's tests/view/screenshots/.
 # MAKE_DOC_SHOT=1: instead, a full integrated_alpha3_obstacle run at --pace 20
@@ -110,7 +110,9 @@ grep -q "view: stopped" "$WORK/leave.run.out" || fail "the bridge did not stop w
 ok "the bridge stopped with the run"
 
 check "a page opened late (t >= 15 s): robots, obstacles, the whole run's trails and plots; footprints to scale"
-view_run late "$short" 4 --late 15 --history --zoom --timeout 60
+law=$(sed -n 's/^ *law: {kind: \([a-z]*\).*/\1/p' "$short")
+[ -n "$law" ] || fail "no centre law kind in $short"
+view_run late "$short" 4 --late 15 --history --zoom --law "$law" --timeout 60
 finish_browser late
 ok "the late page showed robots and obstacles, the history from t = 0 and footprints that scale with the zoom"
 wait_pid "$RUN_PID" 60

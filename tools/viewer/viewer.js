@@ -12,6 +12,7 @@
   const TOPICS = ['view/state', 'view/centre_path', 'formation/obstacles', 'formation/mission',
     'view/history'];
   const MODES = ['forward', 'reverse', 'heading'];
+  const LAW_KINDS = ['none', 'constant', 'sinusoidal', 'waypoints'];  // Mission.law_kind
   const COLOUR = {
     forward: '#2e7d32', reverse: '#ef6c00', heading: '#1565c0', left: '#9e9e9e',
     lost: '#d32f2f', agent: '#6a1b9a', centre: '#000000', rstar: '#00897b',
@@ -47,6 +48,7 @@
     contactsNow: 0,      // overlapping bodies in the latest tick
     obstacles: [],
     waypoints: [],
+    centreLaw: null,     // the mission's centre law by name (law_kind)
     centrePath: [],
     messages: 0,         // message-data frames received
     framesDrawn: 0,      // canvas redraws
@@ -148,6 +150,9 @@
     else if (topic === 'formation/obstacles') view.obstacles = msg.obstacles || [];
     else if (topic === 'formation/mission') {
       view.waypoints = (msg.waypoints || []).map((w) => [w.x_m, w.y_m]);
+      // by name (the bridge writes enums by name; a number is read too)
+      view.centreLaw = typeof msg.law_kind === 'string' ? msg.law_kind :
+        (LAW_KINDS[msg.law_kind] || String(msg.law_kind));
     } else if (topic === 'view/history') onHistory(msg);
     dirty = true;
   }
@@ -685,6 +690,7 @@
     document.getElementById('s-step').textContent = view.step >= 0 ? String(view.step) : '–';
     document.getElementById('s-rtf').textContent = view.realTimeFactor > 0 ? fmt(view.realTimeFactor, 2) : '–';
     document.getElementById('s-world').textContent = view.world;
+    document.getElementById('s-law').textContent = view.centreLaw === null ? '–' : view.centreLaw;
     document.getElementById('s-radius').textContent = `${fmt(view.alpha, 3)} m / ${view.rStar > 0 ? fmt(view.rStar, 3) + ' m' : '–'}`;
     const c = view.counts;
     document.getElementById('s-counts').textContent = `${c.active} active, ${c.left} left, ${c.lost} lost`;
