@@ -10,7 +10,11 @@
 // subscriptions, the instances that changed since that client last got
 // them, in time order: a client's messages on one channel never go back in
 // time (one stamped before the last sent on its channel is not sent; a sim
-// time that goes back, a new run, starts a new timeline). A client whose
+// time that goes back, a new run, starts a new timeline). A subscribe is
+// answered at once with what its channels hold; time frames go to a client
+// only once it has a subscription. A payload is kept once however many
+// clients' queues hold it (each frame's 13-byte header is the client's).
+// A client whose
 // send queue holds more than client_queue_bytes is skipped (it gets the
 // latest state once it has drained); one that stays over the limit for
 // stall_timeout_s is disconnected. Publish() never waits for a client, so a
