@@ -27,7 +27,7 @@ window.formationPlots = (() => {
     if (!Number.isFinite(lo)) return null;
     if (hi - lo < 1e-9) { const m = Math.max(Math.abs(hi) * 0.1, 1e-3); lo -= m; hi += m; }
     const pad = 0.05 * (hi - lo);
-    return [lo - pad, hi + pad];
+    return [lo >= 0 ? Math.max(0, lo - pad) : lo - pad, hi + pad];  // non-negative data: from 0 at most
   }
 
   // spec: {title, unit, t: [...], series: [{y: [...], colour, dash}], t0, t1}
