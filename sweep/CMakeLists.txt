@@ -1,5 +1,5 @@
 # formation_sweep: parameter sweeps over the simulator core (docs/benchmarks.md).
-add_executable(formation_sweep formation_sweep.cpp)
+add_executable(formation_sweep formation_sweep.cpp ensemble.cpp)
 target_link_libraries(formation_sweep PRIVATE formation_io formation_core yaml-cpp CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(formation_sweep PRIVATE FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -35,6 +35,7 @@
 #include <thread>
 #include <vector>
 
+#include "ensemble.hpp"
 #include "formation/contacts.hpp"
 #include "formation/metrics.hpp"
 #include "formation/team.hpp"
@@ -816,6 +817,9 @@ int Sweep(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Perturbation ensembles of a robot scenario (ensemble.cpp).
+  if (argc >= 2 && std::string(argv[1]) == "ensemble")
+    return formation::sweep::EnsembleMain(argc - 1, argv + 1);
   if (argc >= 2 && std::string(argv[1]) == "merge") {
     try {
       return Merge(argc, argv);

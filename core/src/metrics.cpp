@@ -88,6 +88,8 @@ const char* EndStateName(EndStateKind kind) {
       return "other_equilibrium";
     case EndStateKind::kNotConverged:
       return "not_converged";
+    case EndStateKind::kStraggler:
+      return "straggler";
   }
   return "?";
 }
@@ -194,6 +196,39 @@ EndState ClassifyEndState(const FormationParams& formation, double charge_C,
     state.kind = EndStateKind::kOtherEquilibrium;
   } else {
     state.kind = EndStateKind::kNotConverged;
+  }
+  return state;
+}
+
+EndState ClassifyTeamEndState(const FormationParams& formation, double charge_C,
+                              std::span<const Obstacle> obstacles, std::span<const PeerState> team,
+                              const Vec2& c_m, const Vec2& v_c_mps,
+                              const EndStateTolerance& tolerance) {
+  EndState state = ClassifyEndState(formation, charge_C, team, c_m, v_c_mps, tolerance);
+  if (state.kind == EndStateKind::kPolygon || state.kind == EndStateKind::kCentreTrapped ||
+      !std::isfinite(state.max_relative_speed_mps) || team.size() < 3) {
+    return state;
+  }
+  const double r_star = EquilibriumRadius(formation, charge_C, static_cast<int>(team.size()));
+  int detached = 0, straggler = -1;
+  for (size_t k = 0; k < team.size(); ++k) {
+    double nearest_m = std::numeric_limits<double>::infinity();
+    for (size_t j = 0; j < team.size(); ++j) {
+      if (j != k) nearest_m = std::min(nearest_m, (team[j].p_m - team[k].p_m).norm());
+    }
+    if (nearest_m > tolerance.detach_factor * r_star) {
+      ++detached;
+      straggler = static_cast<int>(k);
+    }
+  }
+  if (detached != 1) return state;
+  for (const Obstacle& o : obstacles) {
+    const double d = DistanceToBoundary(o, team[static_cast<size_t>(straggler)].p_m).distance_m;
+    if (std::abs(d - o.influence_m) <= tolerance.zone_edge_fraction * o.influence_m) {
+      state.kind = EndStateKind::kStraggler;
+      state.straggler_robots.push_back(team[static_cast<size_t>(straggler)].robot_id);
+      return state;
+    }
   }
   return state;
 }

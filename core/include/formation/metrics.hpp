@@ -92,9 +92,12 @@ enum class EndStateKind : std::uint8_t {
   kCentreTrapped = 1,     ///< one agent at the centre, a regular (N-1)-gon around it
   kOtherEquilibrium = 2,  ///< at rest about the centre, but neither of the above
   kNotConverged = 3,      ///< still moving relative to the centre
+  /// one agent off the ring at the outer edge of an obstacle's influence zone
+  /// (ClassifyTeamEndState only: it needs the obstacles)
+  kStraggler = 4,
 };
 
-/// "polygon", "centre_trapped", "other_equilibrium", "not_converged".
+/// "polygon", "centre_trapped", "other_equilibrium", "not_converged", "straggler".
 const char* EndStateName(EndStateKind kind);
 
 /// Thresholds of ClassifyEndState.
@@ -103,12 +106,17 @@ struct EndStateTolerance {
   double gap_rad = 0.17453292519943295;  ///< angular gaps within this of 2 pi / ring size [rad]
   double centre_fraction = 0.1;          ///< an agent nearer the centre than this * alpha is at it
   double rest_speed_fraction = 0.01;     ///< at rest: |v_k - v_c| <= this * alpha per second
+  /// at a zone's edge: | boundary distance - r_a | <= this * r_a (kStraggler) [1]
+  double zone_edge_fraction = 0.25;
+  /// detached: the nearest team mate farther than this * r* (kStraggler) [1]
+  double detach_factor = 2.0;
 };
 
 /// The end state of a team and the measures it was decided on.
 struct EndState {
   EndStateKind kind = EndStateKind::kNotConverged;
   std::vector<int> trapped_robots;       ///< ids of the agents at the centre (kCentreTrapped)
+  std::vector<int> straggler_robots;     ///< id of the agent at a zone's edge (kStraggler)
   int ring_size = 0;                     ///< agents on the ring (N, or N-1 when trapped)
   double predicted_ring_radius_m = 0.0;  ///< force-balance radius of that ring [m]
   double max_ring_radius_error_m = 0.0;  ///< max | |p_k - c| - predicted | over the ring [m]
@@ -130,6 +138,20 @@ double RingEquilibriumRadius(const FormationParams& formation, double charge_C, 
 EndState ClassifyEndState(const FormationParams& formation, double charge_C,
                           std::span<const PeerState> team, const Vec2& c_m, const Vec2& v_c_mps,
                           const EndStateTolerance& tolerance = {});
+
+/// The end state of a team among obstacles, e.g. the robots of an integrated
+/// run about their centroid. First ClassifyEndState; a team of three or more
+/// that it does not call a polygon or centre-trapped is a straggler
+/// (kStraggler) when exactly one agent is detached, its nearest team mate
+/// farther than detach_factor r* (in a regular N-gon the nearest is
+/// 2 r* sin(pi / N) <= sqrt(3) r* away), and that agent lies at the outer
+/// edge of an influence zone (its boundary distance within
+/// zone_edge_fraction r_a of r_a), where the avoidance field that deflected
+/// it fades out; moving or not (a straggler creeps).
+EndState ClassifyTeamEndState(const FormationParams& formation, double charge_C,
+                              std::span<const Obstacle> obstacles, std::span<const PeerState> team,
+                              const Vec2& c_m, const Vec2& v_c_mps,
+                              const EndStateTolerance& tolerance = {});
 
 /// Tracking statistics of one robot in one mode.
 struct ModeErrorStats {
