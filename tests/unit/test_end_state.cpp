@@ -339,5 +339,128 @@ TEST(TrackingMetrics, ANonFiniteSampleMakesEveryMaximumInfinite) {
   EXPECT_EQ(r.by_mode[static_cast<size_t>(out.mode)].max_abs[0], inf);
 }
 
+// ClassifyTeamEndState: the straggler at an influence zone's edge. A circular
+// obstacle of radius 1 and r_a = 2 placed so that the detached agent's
+// boundary distance is exactly `d` (DistanceToBoundary of a circle is
+// |p - centre| - radius, so the obstacle centre lies d + 1 beyond it).
+Obstacle CircleAt(const Vec2& p, const Vec2& away, double d) {
+  Obstacle o;
+  o.id = 9;
+  o.shape = ObstacleShape::kCircle;
+  o.radius_m = 1.0;
+  o.influence_m = 2.0;
+  o.centre_m = p + (d + o.radius_m) * away.normalized();
+  return o;
+}
+
+TEST(ClassifyTeamEndState, APolygonIsAPolygonWhateverTheObstacles) {
+  for (double alpha : {1.0, 3.0}) {
+    const FormationParams f = Scaled(alpha);
+    for (int n = 3; n <= 6; ++n) {
+      const Vec2 c(2.0, -1.0);
+      const double r = EquilibriumRadius(f, 1.0, n);
+      const auto team = Ring(n, r, c, 0.3, false);
+      // The zone's outer edge passes through an agent of the ring.
+      const Obstacle o = CircleAt(team[0].p_m, team[0].p_m - c, 2.0);
+      const std::vector<Obstacle> obstacles{o};
+      const EndState e = ClassifyTeamEndState(f, 1.0, obstacles, team, c, Vec2::Zero());
+      EXPECT_EQ(e.kind, EndStateKind::kPolygon) << "N=" << n;
+      EXPECT_TRUE(e.straggler_robots.empty());
+    }
+  }
+}
+
+TEST(ClassifyTeamEndState, OneAgentDetachedAtAZoneEdgeIsAStragglerMovingOrNot) {
+  const EndStateTolerance tol;
+  for (double alpha : {1.0, 3.0}) {
+    const FormationParams f = Scaled(alpha);
+    for (int n = 3; n <= 6; ++n) {
+      const Vec2 c(0.0, 0.0);
+      const double r = EquilibriumRadius(f, 1.0, n);
+      auto team = Ring(n, r, c, 0.0, false);
+      team[1].robot_id = 7;
+      const Vec2 out = (team[1].p_m - c).normalized();
+      team[1].p_m = c + 4.0 * r * out;  // nearest mate > 3 r* away
+      for (double d_over_ra :
+           {1.0, 1.0 - 0.9 * tol.zone_edge_fraction, 1.0 + 0.9 * tol.zone_edge_fraction}) {
+        const std::vector<Obstacle> obstacles{CircleAt(team[1].p_m, out, 2.0 * d_over_ra)};
+        for (const Vec2& v : {Vec2(0, 0), Vec2(0.02, -0.01)}) {
+          team[1].v_mps = v;
+          const EndState e = ClassifyTeamEndState(f, 1.0, obstacles, team, c, Vec2::Zero());
+          EXPECT_EQ(e.kind, EndStateKind::kStraggler) << "N=" << n << " d/r_a=" << d_over_ra;
+          EXPECT_EQ(e.straggler_robots, std::vector<int>{7});
+        }
+      }
+    }
+  }
+}
+
+TEST(ClassifyTeamEndState, NotAStragglerAwayFromTheEdgeOrWithTwoDetachedOrOnTheRing) {
+  const EndStateTolerance tol;
+  const FormationParams f = Scaled(3.0);
+  const Vec2 c(0.0, 0.0);
+  for (int n = 3; n <= 6; ++n) {
+    const double r = EquilibriumRadius(f, 1.0, n);
+    auto team = Ring(n, r, c, 0.0, false);
+    const Vec2 out = (team[1].p_m - c).normalized();
+    team[1].p_m = c + 4.0 * r * out;
+    // Inside the zone, beyond the edge band, outside it, no obstacle at all:
+    // the detached agent at rest leaves another equilibrium.
+    for (double d_over_ra :
+         {0.5, 1.0 - 1.1 * tol.zone_edge_fraction, 1.0 + 1.1 * tol.zone_edge_fraction, 3.0}) {
+      const std::vector<Obstacle> obstacles{CircleAt(team[1].p_m, out, 2.0 * d_over_ra)};
+      EXPECT_EQ(ClassifyTeamEndState(f, 1.0, obstacles, team, c, Vec2::Zero()).kind,
+                EndStateKind::kOtherEquilibrium)
+          << "N=" << n << " d/r_a=" << d_over_ra;
+    }
+    EXPECT_EQ(ClassifyTeamEndState(f, 1.0, {}, team, c, Vec2::Zero()).kind,
+              EndStateKind::kOtherEquilibrium);
+    // A second agent detached the other way: two stragglers are not one.
+    auto two = team;
+    two[0].p_m = c + Vec2(0.0, -4.0 * r);
+    const std::vector<Obstacle> edge{CircleAt(team[1].p_m, out, 2.0)};
+    EXPECT_NE(ClassifyTeamEndState(f, 1.0, edge, two, c, Vec2::Zero()).kind,
+              EndStateKind::kStraggler)
+        << "N=" << n;
+    // Off the ring but not detached (its nearest mate within 2 r*): the
+    // agent 20 % further out at the zone edge is a distorted polygon.
+    auto near = Ring(n, r, c, 0.0, false);
+    near[1].p_m = c + 1.2 * r * (near[1].p_m - c).normalized();
+    const std::vector<Obstacle> near_edge{CircleAt(near[1].p_m, near[1].p_m - c, 2.0)};
+    EXPECT_EQ(ClassifyTeamEndState(f, 1.0, near_edge, near, c, Vec2::Zero()).kind,
+              EndStateKind::kOtherEquilibrium);
+  }
+}
+
+TEST(ClassifyTeamEndState, DetachedMeansTheNearestMateBeyondDetachFactorRStar) {
+  // Three agents: two a distance r* apart, the third on their perpendicular
+  // bisector, its nearest mate just inside / outside detach_factor r*.
+  const EndStateTolerance tol;
+  const FormationParams f = Scaled(1.0);
+  const double r = EquilibriumRadius(f, 1.0, 3);
+  for (double factor : {0.98, 1.02}) {
+    const double h = std::sqrt(std::pow(factor * tol.detach_factor * r, 2) - 0.25 * r * r);
+    std::vector<PeerState> team{{1, Vec2(-0.5 * r, 0.0), Vec2::Zero()},
+                                {2, Vec2(0.5 * r, 0.0), Vec2::Zero()},
+                                {3, Vec2(0.0, h), Vec2::Zero()}};
+    const std::vector<Obstacle> obstacles{CircleAt(team[2].p_m, Vec2(0, 1), 2.0)};
+    const EndState e = ClassifyTeamEndState(f, 1.0, obstacles, team, Vec2::Zero(), Vec2::Zero());
+    EXPECT_EQ(e.kind == EndStateKind::kStraggler, factor > 1.0) << factor;
+  }
+}
+
+TEST(ClassifyTeamEndState, TrappedAndNonFiniteTeamsKeepTheirClass) {
+  const FormationParams f = Scaled(3.0);
+  const Vec2 c(1.0, 1.0);
+  auto team = Ring(4, RingEquilibriumRadius(f, 1.0, 4, 1), c, 0.0, true);
+  const std::vector<Obstacle> obstacles{CircleAt(team[1].p_m, team[1].p_m - c, 2.0)};
+  EXPECT_EQ(ClassifyTeamEndState(f, 1.0, obstacles, team, c, Vec2::Zero()).kind,
+            EndStateKind::kCentreTrapped);
+  team[2].p_m.x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(ClassifyTeamEndState(f, 1.0, obstacles, team, c, Vec2::Zero()).kind,
+            EndStateKind::kNotConverged);
+  EXPECT_STREQ(EndStateName(EndStateKind::kStraggler), "straggler");
+}
+
 }  // namespace
 }  // namespace formation
