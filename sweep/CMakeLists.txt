@@ -17,6 +17,13 @@ if(FORMATION_BUILD_TESTS)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_sweep_shards.py
                    $<TARGET_FILE:formation_sweep> ${PROJECT_SOURCE_DIR})
   set_tests_properties(formation_sweep_shards PROPERTIES TIMEOUT 120 LABELS sweep)
+  # formation_sweep ensemble, reduced (a few short runs): seed
+  # reproducibility, draws within their declared ranges, the emitted
+  # scenario reproduces its run in formation_sim, the report's tables.
+  add_test(NAME formation_sweep_ensemble
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_ensemble.py
+                   $<TARGET_FILE:formation_sweep> ${PROJECT_SOURCE_DIR} $<TARGET_FILE:formation_sim>)
+  set_tests_properties(formation_sweep_ensemble PROPERTIES TIMEOUT 120 LABELS sweep)
   # launch_scripts/slurm_sweep.sh on a real single-node Slurm cluster the
   # test starts on loopback (slurm-wlm, munge; root): the array with sbatch,
   # the merge with a dependency, merged == unsharded (docs/slurm.md).
