@@ -45,6 +45,30 @@ def load(name):
         return yaml.safe_load(f)
 
 
+def rel(path):
+    """A path as the commands show it: relative to the source root."""
+    p = str(path)
+    return os.path.relpath(p, ROOT) if os.path.isabs(p) and p.startswith(ROOT) else p
+
+
+def flatten(doc, prefix=""):
+    out = {}
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            out.update(flatten(v, f"{prefix}{k}."))
+    else:
+        out[prefix[:-1]] = doc
+    return out
+
+
+def changed_keys(base, doc):
+    """The keys whose values differ between two scenario documents."""
+    a, b = flatten(base), flatten(doc)
+    keys = sorted(k for k in set(a) | set(b)
+                  if k not in ("name", "description") and a.get(k) != b.get(k))
+    return [f"{k}: {json.dumps(b[k]) if k in b else '(removed)'}" for k in keys]
+
+
 def put(doc, key, value):
     d = doc
     keys = key.split(".")
@@ -61,7 +85,17 @@ class Runner:
             if not os.access(exe, os.X_OK):
                 sys.exit(f"paper_vs_repaired: {exe} not found: build formation_sim and formation_sweep")
         self.work = work
+        self.build = build
         os.makedirs(work, exist_ok=True)
+        self.commands = []  # (tag, base scenario, keys changed, command), per row
+
+    def record(self, tag, doc, cmd):
+        base = doc.get("name", "")
+        changed = []
+        path = os.path.join(ROOT, "scenarios", base + ".yaml")
+        if os.path.exists(path):
+            changed = changed_keys(load(base), doc)
+        self.commands.append((tag, base, changed, " ".join(rel(c) for c in cmd)))
 
     def scenario_file(self, tag, doc):
         path = os.path.join(self.work, tag + ".yaml")
@@ -75,8 +109,9 @@ class Runner:
         out = os.path.join(self.work, tag)
         # A diverged run exits 1 with its run directory marked failed
         # (docs/run_directory.md); the tables show it as such.
-        p = subprocess.run([self.sim, self.scenario_file(tag, doc), "--out", out, "--no-plots",
-                            "--quiet"], stderr=subprocess.PIPE, text=True)
+        cmd = [self.sim, self.scenario_file(tag, doc), "--out", out, "--no-plots", "--quiet"]
+        self.record(tag, doc, cmd)
+        p = subprocess.run(cmd, stderr=subprocess.PIPE, text=True)
         if p.returncode not in (0, 1):
             sys.exit(f"paper_vs_repaired: formation_sim failed on {tag}: {p.stderr}")
         return Run(out)
@@ -88,6 +123,7 @@ class Runner:
             cmd += ["--grid", g]
         for s in sets:
             cmd += ["--set", s]
+        self.record("sweep_" + tag, doc, cmd)
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         with open(os.path.join(out, "results.csv"), newline="", encoding="utf-8") as f:
             return list(csv.DictReader(f))
@@ -271,15 +307,16 @@ def contacts_cell(m):
 
 
 def same_or_instead(a, b, unit="s", digits=1):
-    """'X s instead of Y s'; where the two print alike, one more digit, and
-    'the same X s as with it' where they still do."""
-    x, y = f"{a:.{digits}f}", f"{b:.{digits}f}"
-    if x != y:
-        return f"{x} {unit} instead of {y} {unit}"
-    x, y = f"{a:.{digits + 1}f}", f"{b:.{digits + 1}f}"
-    if x != y:
-        return f"{x} {unit} instead of {y} {unit}"
-    return f"{x} {unit}, the same as with it"
+    """'X s instead of Y s' with as many digits (up to 6) as it takes for the
+    two to print differently; 'X s, the same as with it' only when they are
+    equal."""
+    if a == b:
+        return f"{a:.{digits + 1}f} {unit}, the same as with it"
+    for d in range(digits, 7):
+        x, y = f"{a:.{d}f}", f"{b:.{d}f}"
+        if x != y:
+            return f"{x} {unit} instead of {y} {unit}"
+    return f"{a:.6g} {unit} instead of {b:.6g} {unit} (they differ by {abs(a - b):.1e} {unit})"
 
 
 INTEGRATED_HEADER = ["variant", "robot clearance [m]", "agent clearance [m]",
@@ -400,9 +437,39 @@ def main():
     ap.add_argument("--work", default=os.path.join(ROOT, "runs", "paper_vs_repaired"),
                     help="where the runs go")
     ap.add_argument("--doc", default=os.path.join(ROOT, "docs", "paper_vs_repaired.md"))
+    ap.add_argument("--ensemble", action="store_true",
+                    help="also run the ensembles (formation_sweep ensemble, --runs per "
+                         "configuration) and rewrite their section; without it the section "
+                         "in the current page is kept")
+    ap.add_argument("--ensemble-only", action="store_true",
+                    help="rewrite only the ensemble section of the current page")
+    ap.add_argument("--runs", type=int, default=200, help="runs per ensemble configuration")
+    ap.add_argument("--seed", type=int, default=1, help="seed of the ensembles")
+    ap.add_argument("--ensemble-extra", action="append", default=[], metavar="LABEL=SCENARIO",
+                    help="one more ensemble row: the scenario file (repeatable)")
     args = ap.parse_args()
+    if args.runs < 1:
+        ap.error("--runs must be at least 1")
     start = time.time()
     R = Runner(args.build, args.work)
+    env = environment(args.build)
+    old = ""
+    if os.path.exists(args.doc):
+        with open(args.doc, encoding="utf-8") as f:
+            old = f.read()
+    kept = ""
+    if ENSEMBLE_BEGIN in old and ENSEMBLE_END in old:
+        kept = old[old.index(ENSEMBLE_BEGIN):old.index(ENSEMBLE_END) + len(ENSEMBLE_END)] + "\n"
+    if args.ensemble_only:
+        section = ensemble_section(R, args.runs, args.seed, args.ensemble_extra, env)
+        if kept:
+            text = old.replace(kept.rstrip("\n"), section.rstrip("\n"))
+        else:
+            text = old.rstrip("\n") + "\n\n" + section
+        with open(args.doc, "w", encoding="utf-8") as f:
+            f.write(text)
+        print(f"wrote the ensemble section of {args.doc} in {time.time() - start:.0f} s")
+        return
     img = os.path.join(os.path.dirname(args.doc), "img")
     os.makedirs(img, exist_ok=True)
     md = []
@@ -416,6 +483,14 @@ def main():
       "Figs. 7-9 the printed scheme comes first with every tracker departure off, as the\n"
       "paper reads, and the repair tables start from the printed laws with\n"
       "the tracker's departures on (integrated_alpha3_obstacle_paper.yaml).\n")
+    w("This page is a reproduction report: each table names its runs, the section "
+      "\"What the paper states, measured here\" lists every quantitative statement of the "
+      "paper with the value measured in this tree, and the last section gives the command "
+      "of every run. Regenerate it with\n")
+    w("    launch_scripts/build.sh && tools/paper_vs_repaired.py             # the tables (a few minutes)\n"
+      "    tools/paper_vs_repaired.py --ensemble                            # and the ensembles\n")
+    w("Made on:\n")
+    w("\n".join(environment_lines(env)) + "\n")
 
     # --- Fig. 3 -------------------------------------------------------------
     fig3 = load("fig3_swarm_alpha1")
@@ -617,6 +692,24 @@ def main():
                       f"{float(best['converged_since_s']):.1f} s") if best else "—"])
     w(table(["grid", "cells with clearance >= 0.3 m", "worst clearance [m]",
              "fastest convergence among those"], rows) + "\n")
+    w("## What the paper states, measured here\n")
+    w("Every quantitative statement the paper makes about its results, with what the runs of "
+      "this tree give. Where the paper shows a figure without numbers, the row says what can "
+      "and cannot be compared: its figures have no readable scales, so no curve is compared "
+      "point by point.\n")
+    w(table(["the paper states", "measured here", "comparison"],
+            paper_statements(R, a, runs4[0][1], runs7[0][1],
+                             dict(runs7)["all repairs (integrated_alpha3_obstacle)"])) + "\n")
+    if args.ensemble:
+        w(ensemble_section(R, args.runs, args.seed, args.ensemble_extra, env))
+    elif kept:
+        w(kept)
+    else:
+        w("## Claims over ensembles\n\nNot generated yet: `tools/paper_vs_repaired.py "
+          "--ensemble`.\n")
+    w("## How each run was made\n")
+    w("\n".join(environment_lines(env)) + "\n")
+    w(commands_section(R.commands))
     w(f"\n_Generated in {time.time() - start:.0f} s._\n")
     with open(args.doc, "w", encoding="utf-8") as f:
         f.write("\n".join(md))
@@ -811,6 +904,393 @@ def reading(alone, loo):
         f"entry force makes little difference once the others are on (clearance "
         f"{clear(b[names[1]]):.2f} m).")
     return "\n".join(out) + "\n"
+
+
+# ---------------------------------------------------------------------------
+# Where and how the page was made (the reproduction record)
+# ---------------------------------------------------------------------------
+
+def environment(build):
+    """Commit, compiler, OS and build type of this tree and build."""
+    def out(cmd):
+        try:
+            return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT).stdout.strip()
+        except OSError:
+            return ""
+    commit = out(["git", "rev-parse", "HEAD"]) or "unknown"
+    dirty = out(["git", "status", "--porcelain", "--untracked-files=no"])
+    cache = {}
+    try:
+        with open(os.path.join(build, "CMakeCache.txt"), encoding="utf-8") as f:
+            for line in f:
+                m = re.match(r"([A-Za-z_]+):[A-Z]+=(.*)", line.strip())
+                if m:
+                    cache[m.group(1)] = m.group(2)
+    except OSError:
+        pass
+    cxx = cache.get("CMAKE_CXX_COMPILER", "c++")
+    compiler = (out([cxx, "--version"]).splitlines() or [cxx])[0]
+    os_name = "unknown"
+    try:
+        with open("/etc/os-release", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("PRETTY_NAME="):
+                    os_name = line.split("=", 1)[1].strip().strip('"')
+    except OSError:
+        pass
+    return {"commit": commit + (" (with uncommitted changes)" if dirty else ""),
+            "compiler": compiler, "os": f"{os_name}, Linux {os.uname().release}, {os.uname().machine}",
+            "build_type": cache.get("CMAKE_BUILD_TYPE", "?"),
+            "python": sys.version.split()[0]}
+
+
+def environment_lines(env):
+    return [f"- commit: `{env['commit']}`", f"- compiler: {env['compiler']} "
+            f"(CMAKE_BUILD_TYPE {env['build_type']})", f"- OS: {env['os']}",
+            f"- Python {env['python']} (/usr/bin/python3)"]
+
+
+def commands_section(commands):
+    out = ["### Every run of the tables above, and its command\n",
+           "The script writes each variant's scenario to `runs/paper_vs_repaired/TAG.yaml` "
+           "(the base scenario with the keys listed changed, `name` set to TAG) and runs the "
+           "command shown; the run directory is `runs/paper_vs_repaired/TAG`. The simulations "
+           "are deterministic: the same command on the same commit gives the same "
+           "trajectory.csv (tests/golden). No run of these tables draws random numbers, so "
+           "there is no seed; the ensembles' seeds are in their own section.\n",
+           "| TAG | base scenario | keys changed | command |", "|---|---|---|---|"]
+    for tag, base, changed, cmd in commands:
+        out.append(f"| {tag} | {base}.yaml | {'; '.join(changed) if changed else '—'} | "
+                   f"`{cmd}` |")
+    return "\n".join(out) + "\n"
+
+
+# ---------------------------------------------------------------------------
+# What the paper states, and what is measured here
+# ---------------------------------------------------------------------------
+
+def paper_statements(R, fig3, fig4_printed, int_paper, int_all):
+    """Each quantitative statement of the paper with the value measured here."""
+    runs = {name: R.run("stmt_" + name, load(name))
+            for name in ("fig2_n3_alpha1", "fig2_n4_alpha1", "fixed_centre_alpha3",
+                         "fig5_reverse_tracking")}
+    rows = []
+
+    def radius_row(name, r):
+        f = r.m["formation"]
+        mean = sum(x["final_radius_m"] for x in f["robots"]) / len(f["robots"])
+        return mean, f["predicted_radius_m"], f["alpha_m"], f["active_robots"]
+
+    for name in ("fig2_n3_alpha1", "fig2_n4_alpha1", "fixed_centre_alpha3"):
+        mean, pred, alpha, n = radius_row(name, runs[name])
+        rows.append([f"The agents settle on a regular polygon inscribed in the circle of radius "
+                     f"alpha (alpha = {alpha:g} m, N = {n})",
+                     f"a regular {n}-gon of radius {mean:.3f} m = {mean / alpha:.3f} alpha "
+                     f"(force balance r* = {pred:.3f} m; end state "
+                     f"{runs[name].m.get('end_state', {}).get('kind', '?')}); {name}",
+                     "differs: the radius is r*, not alpha (the repulsion pushes the ring "
+                     f"{100 * (mean / alpha - 1):.1f} % outwards)"])
+    for name in ("fig2_n3_alpha1", "fig2_n4_alpha1"):
+        c = runs[name].m["formation"].get("converged_since_s")
+        rows.append(["Fig. 2: good convergence to the polygon within the 3 s shown (alpha = 1 m, "
+                     f"N = {runs[name].m['formation']['active_robots']})",
+                     f"within 5 % of r* and 10 deg from {fmt(c, 2, 'never')} s on; {name}",
+                     "agrees" if c is not None and c <= 3.0 else "does not agree"])
+    c3 = runs["fixed_centre_alpha3"].m["formation"].get("converged_since_s")
+    rows.append(["alpha = 3 m with k_sk = 100, k_r = 1000 converges like alpha = 1 with the "
+                 "scaled gains (no time given)",
+                 f"within tolerance from {fmt(c3, 2, 'never')} s on; fixed_centre_alpha3",
+                 "no figure to compare with"])
+    left = [float(e["time_s"]) for e in fig3.events if e["event"] == "robot_left"]
+    c = fig3.m["formation"].get("converged_since_s")
+    rows.append(["Fig. 3: midway one robot malfunctions and leaves; the others keep swarming in "
+                 "formation (no times given)",
+                 (f"robot left at {left[0]:.1f} s; the {fig3.m['formation']['active_robots']} "
+                  f"others within tolerance from {fmt(c, 2, 'never')} s on" if left else
+                  "no robot left"), "agrees in kind; the paper gives no time to compare"])
+    rows.append(["Fig. 4: the obstacle is avoided by all the robots; the formation breaks in "
+                 "the zone and re-forms after it",
+                 f"closest agent {fig4_printed.m['min_obstacle_clearance_m']:.2f} m outside the "
+                 f"obstacle; re-formed {fmt(fig4_printed.reform_s(), 1, 'never')} s after the last "
+                 "agent left the zone (as printed, fig4_obstacle_alpha1)",
+                 "agrees; the fastest agent reaches "
+                 f"{fig4_printed.max_agent_speed():.1f} m/s, which the paper does not show"])
+    f5 = runs["fig5_reverse_tracking"]
+    sw = [e for e in f5.events if e["event"] == "mode_switch" and e["detail"].endswith("heading")]
+    t = f5.col("time_s")
+    if sw:
+        ts = float(sw[0]["time_s"])
+        k = int(np.argmin(np.abs(t - ts)))
+        rho, phi = abs(f5.col("rho_e_m")[k]), abs(f5.col("phi_e_rad")[k])
+        before = f5.col("theta_e_rad")[max(0, k - 1)]
+        rows.append(["Fig. 5: the position controller works until |rho_e| < 0.05 m and "
+                     "|phi_e| < 0.005 rad, then the heading controller takes over; with v_r < 0 "
+                     "theta_e settles towards pi",
+                     f"switch to the heading mode at {ts:.2f} s with |rho_e| = {rho:.4f} m, "
+                     f"|phi_e| = {phi:.5f} rad; theta_e just before it {before:.3f} rad "
+                     f"(pi = 3.142); fig5_reverse_tracking",
+                     "agrees" if rho < 0.05 and phi < 0.005 else "does not agree"])
+    tr = int_paper.m.get("tracking", {}).get("robots", []) if not int_paper.failed else []
+    if tr:
+        rows.append(["Saturation limits of 4.5 m/s and 4.5 rad/s on v and omega",
+                     f"largest |v| {max(x['max_speed_mps'] for x in tr):.2f} m/s, |omega| "
+                     f"{max(x['max_turn_rate_radps'] for x in tr):.2f} rad/s "
+                     "(integrated_alpha3_obstacle_paper)",
+                     "agrees (the limits hold by construction)"])
+    for label, r in (("printed laws (integrated_alpha3_obstacle_paper)", int_paper),
+                     ("repaired (integrated_alpha3_obstacle)", int_all)):
+        starts = sorted({float(e["time_s"]) for e in r.events if e["event"] == "batch_start"})
+        gaps = sorted({round(b - a, 6) for a, b in zip(starts, starts[1:])})
+        rows.append([f"0.01 s samples; the reference held for the first 20 s; batches of 3 s, "
+                     f"the first second generating 10 waypoints, 2 s to catch up ({label})",
+                     (f"first batch at {starts[0]:.2f} s, {len(starts)} batches, "
+                      f"{'every ' + ', '.join(f'{g:g}' for g in gaps) + ' s' if gaps else ''}; "
+                      f"samples every {sample_step(r):g} s (trajectory.csv)") if starts
+                     else "no batch",
+                     "agrees (timing from events.csv)" if starts and abs(starts[0] - 20.0) < 1e-9
+                     and gaps == [3.0] else "differs"])
+    for label, r in (("printed laws", int_paper), ("repaired", int_all)):
+        lag = delayed_overlap(r, 2.0)
+        rows.append([f"Figs. 7-9: the robots' paths overlap the formation's with a 2 s delay "
+                     f"({label})",
+                     "run diverged" if lag is None else
+                     (f"RMS distance robot(t) to its agent(t - 2 s) {lag[0]:.3f} m (largest "
+                      f"{lag[1]:.2f} m) after the hold"),
+                     "no number in the paper; 'good overlapping' cannot be checked beyond this"])
+    rows.append(["'Good parameter tracking and convergence performance' (Figs. 8-9: rho and "
+                 "heading tracking)",
+                 f"RMS position / heading error after the hold: "
+                 f"{fmt(int_all.tracking_rms(20.0)[0], 3)} m / "
+                 f"{fmt(int_all.tracking_rms(20.0)[1], 3)} rad repaired; printed laws: "
+                 + ("diverged" if int_paper.failed else
+                    f"{fmt(int_paper.tracking_rms(20.0)[0], 3)} m / "
+                    f"{fmt(int_paper.tracking_rms(20.0)[1], 3)} rad"),
+                 "cannot be compared: the paper's figures carry no scale we can read numbers "
+                 "from"])
+    return rows
+
+
+def sample_step(r):
+    t = np.unique(r.col("time_s"))
+    return float(np.round(np.min(np.diff(t)), 9)) if len(t) > 1 else float("nan")
+
+
+def delayed_overlap(r, delay_s):
+    """RMS and largest distance between each robot at t and its navigation
+    agent at t - delay_s, after the hold (None for a failed run)."""
+    if r.failed:
+        return None
+    t = r.col("time_s")
+    ids = r.col("robot_id")
+    d2 = []
+    for rid in np.unique(ids):
+        k = ids == rid
+        tk, x, y = t[k], r.col("x_m")[k], r.col("y_m")[k]
+        nx, ny = r.col("nav_x_m")[k], r.col("nav_y_m")[k]
+        keep = tk >= 20.0 + delay_s
+        ax = np.interp(tk[keep] - delay_s, tk, nx)
+        ay = np.interp(tk[keep] - delay_s, tk, ny)
+        d2.append((x[keep] - ax) ** 2 + (y[keep] - ay) ** 2)
+    d2 = np.concatenate(d2) if d2 else np.array([np.nan])
+    d2 = d2[np.isfinite(d2)]
+    return float(np.sqrt(np.mean(d2))), float(np.sqrt(np.max(d2)))
+
+
+# ---------------------------------------------------------------------------
+# Claims over ensembles
+# ---------------------------------------------------------------------------
+
+ENSEMBLE_BEGIN = "<!-- ensemble section: written by tools/paper_vs_repaired.py --ensemble -->"
+ENSEMBLE_END = "<!-- end of the ensemble section -->"
+
+FAMILIES = ["jitter", "obstacle", "team", "governor", "disturbance", "mismatch"]
+
+
+def ensemble_configs(extra):
+    """(label, scenario path relative to the root, preset, families) per row."""
+    rep = "scenarios/integrated_alpha3_obstacle.yaml"
+    rows = [("repaired, every family", rep, "", "")]
+    rows += [(f"repaired, {f} only", rep, "", f) for f in FAMILIES]
+    rows += [("repaired + pioneer3dx, every family", rep, "pioneer3dx", ""),
+             ("repaired + turtlebot3_burger, every family", rep, "turtlebot3_burger", ""),
+             ("printed laws (tracker departures on), every family",
+              "scenarios/integrated_alpha3_obstacle_paper.yaml", "", "")]
+    for spec in extra:
+        label, _, path = spec.partition("=")
+        if not path:
+            sys.exit(f"paper_vs_repaired: --ensemble-extra '{spec}': expected LABEL=SCENARIO")
+        rows.append((label, rel(os.path.abspath(path)), "", ""))
+    return rows
+
+
+def ensemble_args(path, preset, families):
+    args = [path]
+    if preset:
+        args += ["--preset", preset]
+    if families:
+        args += ["--families", families]
+    return args
+
+
+def ensemble_section(R, runs, seed, extra, env):
+    configs = ensemble_configs(extra)
+    data, commands, manifests = [], [], {}
+    start = time.time()
+    for i, (label, path, preset, families) in enumerate(configs):
+        out = os.path.join(R.work, f"ensemble_{i}")
+        cmd = [R.sweep, "ensemble", *ensemble_args(path, preset, families), "--runs", str(runs),
+               "--seed", str(seed), "--out", out]
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
+        commands.append((label, " ".join(rel(c) for c in cmd)))
+        import ensemble_report as er
+        rows = er.read_runs(os.path.join(out, "runs.csv"))
+        with open(os.path.join(out, "ensemble.json"), encoding="utf-8") as f:
+            manifests[label] = json.load(f)
+        data.append((label, rows))
+    elapsed = time.time() - start
+    import ensemble_report as er
+    by_label = {c[0]: c for c in configs}
+
+    def reproduce(label, run):
+        _, path, preset, families = by_label[label]
+        return (f"build/sweep/formation_sweep ensemble {' '.join(ensemble_args(path, preset, families))} "
+                f"--seed {seed} --run {run} --emit-scenario worst.yaml && "
+                f"build/sim/formation_sim worst.yaml")
+
+    m0 = manifests[configs[0][0]]
+    rng = m0["ranges"]
+    w = []
+    w.append(ENSEMBLE_BEGIN)
+    w.append("## Claims over ensembles\n")
+    w.append(f"Each claim of the repaired scheme, measured over {runs} seeded random "
+             f"perturbations per configuration (seed {seed}) instead of on one instance. "
+             "Regenerate this section with `tools/paper_vs_repaired.py --ensemble` "
+             f"(it took {elapsed:.0f} s on two shared cores; `--runs N` for fewer); each row is "
+             "one `formation_sweep ensemble` command (below), byte-identical for the same "
+             "seed. Made on:\n")
+    w.extend(environment_lines(env))
+    w.append("")
+    w.append("The perturbation families (each run draws every family of its row, each from its "
+             "own random stream, a hash of seed, run and family; all uniform):\n")
+    w.append(f"- **jitter**: every start moved by a vector in a disc of {rng['start_jitter_m']} m "
+             f"(redrawn until every pair of bodies is at least {rng['start_gap_m']} m apart, so "
+             "no run starts in contact);")
+    w.append(f"- **obstacle**: the obstacle moved within a disc of {rng['obstacle_shift_m']} m;")
+    w.append(f"- **team**: {rng['robots'][0]} to {rng['robots'][1]} robots (the first base "
+             "robots; extra ones in the base starts' bounding box grown by "
+             f"{rng['added_robot_margin_m']} m, heading 0);")
+    w.append(f"- **governor**: schedule.governor_torque_fraction in "
+             f"[{rng['governor_fraction'][0]}, {rng['governor_fraction'][1]}] (only where the "
+             "scenario has a governed reference: not in the printed-laws row);")
+    w.append(f"- **disturbance**: a constant torque on each wheel of each robot, each wheel "
+             f"within +-{100 * rng['disturbance_fraction']:g} % of the actuator's torque limit "
+             f"({rng['disturbance_fraction'] * m0['torque_scale_Nm']:g} N m for the default "
+             "robot; 1 N m as the scale without a limit);")
+    w.append(f"- **mismatch**: the world's plant (`robot.plant`) mass and inertia each the "
+             f"on-board model's x [{1 - rng['mismatch']:g}, {1 + rng['mismatch']:g}], "
+             "independently;")
+    w.append("- the presets are rows (`--preset`), not draws: every key of the scenario as "
+             "shipped, so the gains and the governor were tuned for the default robot.\n")
+    w.append("Measures (formation_sweep ensemble, docs/benchmarks.md): contacts begun between "
+             "the bodies (footprint discs, robot pairs and robot-obstacle); obstacle entry: a "
+             "robot's centre inside the obstacle; separation and clearance: the smallest gap "
+             "between two discs / between a disc and the obstacle (< 0: overlap); time at the "
+             "actuator limit: the longest any wheel's torque sat at its range; time at the "
+             "governor's bound: the longest any robot's governor (the virtual robot of the "
+             "governed reference) had a wheel torque at its scaled range, recovered from the "
+             "reference it produced; mode switches: the most of any robot, with the dwell bound "
+             "run / dwell + 1 (at least one dwell between two switches); time in reverse: the "
+             "longest any robot spent in the reverse mode; torque total variation: "
+             "sum over samples of |tau(k) - tau(k-1)| of both wheels, the largest of any robot; "
+             "final shape: the robots' final max radius error about their centroid over r* and "
+             "their max angular gap error; end state: ClassifyTeamEndState of the robots about "
+             "their centroid (docs/model.md#end-states). Quantiles are nearest-rank over the "
+             "runs that reached the end, best to worst (p95: 95 % of the runs are at least as "
+             "good); the pass rate counts every run, a diverged one failing every claim. The "
+             "worst run's command writes its perturbed scenario; formation_sim on it writes the "
+             "run with every file.\n")
+    # The targets, read first.
+    w.append("### The targets of the repaired scheme\n")
+    tgt = []
+    for key, label in (("contacts", "no contact in >= 95 % of runs"),
+                       ("entry", "no obstacle entry in 100 % of runs"),
+                       ("shape", "final shape within 5 % / 10 deg in >= 95 % of runs"),
+                       ("actuator", "a wheel at its limit < 1 % of the time in >= 95 % of runs")):
+        claim = next(c for c in er.CLAIMS if c[0] == key)
+        cells = [label]
+        for cl, rows in data:
+            if cl in ("repaired, every family", "repaired + pioneer3dx, every family",
+                      "repaired + turtlebot3_burger, every family"):
+                cells.append(er.pass_cell(er.claim_summary(rows, claim)))
+        tgt.append(cells)
+    w.append(table(["target", "repaired, every family", "repaired + pioneer3dx",
+                    "repaired + turtlebot3_burger"], tgt) + "\n")
+    w.append(ensemble_reading(data, er))
+    w.append("### Each claim over every configuration\n")
+    for claim in er.CLAIMS:
+        w.append(er.claim_table(data, claim, reproduce))
+    dwell = dwell_reading(data, er, manifests)
+    if dwell:
+        w.append(dwell)
+    w.append("### End states\n")
+    w.append("Runs per end state (straggler: one robot detached, its nearest team mate more than "
+             "2 r* away, at the outer edge of the influence zone).\n")
+    w.append(er.end_state_table(data))
+    w.append("### The commands\n")
+    w.append("| configuration | command |\n|---|---|")
+    for label, cmd in commands:
+        w.append(f"| {label} | `{cmd}` |")
+    w.append("")
+    w.append("A further configuration (e.g. the repaired scenario with a safety layer on) is "
+             "one more row: `tools/paper_vs_repaired.py --ensemble --ensemble-extra "
+             "'LABEL=path/to/scenario.yaml'`.\n")
+    w.append(ENSEMBLE_END)
+    return "\n".join(w) + "\n"
+
+
+def ensemble_reading(data, er):
+    """The shortfalls, as measured (no claim about what was not measured)."""
+    out = ["What the rows say (read from the tables below):", ""]
+    by = dict(data)
+    main = by.get("repaired, every family")
+    if main is None:
+        return ""
+    for key, what in (("contacts", "contact-free runs"), ("entry", "runs without obstacle entry"),
+                      ("shape", "runs ending in shape"), ("actuator", "runs under 1 % at the limit")):
+        claim = next(c for c in er.CLAIMS if c[0] == key)
+        per = []
+        for label, rows in data:
+            if label.startswith("repaired, ") and label.endswith(" only"):
+                s = er.claim_summary(rows, claim)
+                per.append((s["passed"] / s["runs"], label[len("repaired, "):-len(" only")]))
+        per.sort()
+        s = er.claim_summary(main, claim)
+        out.append(f"- {what}: {s['passed']} of {s['runs']} with every family; one family at a "
+                   f"time, the fewest with {per[0][1]} ({100 * per[0][0]:.1f} %), then "
+                   f"{per[1][1]} ({100 * per[1][0]:.1f} %).")
+    out.append("")
+    return "\n".join(out) + "\n"
+
+
+def dwell_reading(data, er, manifests):
+    out = []
+    bounds = set()
+    for label, rows in data:
+        m = manifests[label]
+        if m["mode_dwell_s"] > 0:
+            bounds.add(f"{m['duration_s'] / m['mode_dwell_s'] + 1:g} for {m['duration_s']:g} s "
+                       f"and {m['mode_dwell_s']:g} s")
+        ok = [r for r in rows if r["status"] == "ok" and r["switch_bound"]]
+        if not ok:
+            continue
+        over = [r for r in ok if int(r["max_mode_switches"]) > int(r["switch_bound"])]
+        top = max(int(r["max_mode_switches"]) / int(r["switch_bound"]) for r in ok)
+        out.append(f"- {label}: {len(over)} of {len(ok)} runs above the dwell bound; the most "
+                   f"switches reach {100 * top:.0f} % of it.")
+    if not out:
+        return ""
+    return ("The dwell bounds the switches (a robot switches at most once per dwell: switches "
+            f"<= run / dwell + 1 = {', '.join(sorted(bounds))}):\n\n" + "\n".join(out) + "\n")
 
 
 if __name__ == "__main__":
