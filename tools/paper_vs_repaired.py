@@ -1191,7 +1191,7 @@ def ensemble_section(R, runs, seed, extra, env):
              "independently;")
     w.append("- the presets are rows (`--preset`), not draws: every key of the scenario as "
              "shipped, so the gains and the governor were tuned for the default robot.\n")
-    w.append("Measures (formation_sweep ensemble, docs/benchmarks.md): contacts begun between "
+    w.append("Measures ([ensembles.md](ensembles.md)): contacts begun between "
              "the bodies (footprint discs, robot pairs and robot-obstacle); obstacle entry: a "
              "robot's centre inside the obstacle; separation and clearance: the smallest gap "
              "between two discs / between a disc and the obstacle (< 0: overlap); time at the "
