@@ -592,7 +592,9 @@ int Sweep(int argc, char** argv) {
       "matplotlib).\n\n"
       "Sharded (e.g. a Slurm job array; README.md, \"Parameter sweeps\"):\n"
       "  formation_sweep SCENARIO ... --shard K/N --out DIR.K   (K = 1..N, any order, anywhere)\n"
-      "  formation_sweep merge DIR DIR.1 ... DIR.N              (formation_sweep merge --help)"};
+      "  formation_sweep merge DIR DIR.1 ... DIR.N              (formation_sweep merge --help)\n\n"
+      "Perturbation ensembles of a robot scenario (docs/ensembles.md):\n"
+      "  formation_sweep ensemble SCENARIO --runs 200 --seed 1 (formation_sweep ensemble --help)"};
   app.add_option("scenario", scenario_path, "base scenario YAML file")
       ->required()
       ->check(CLI::ExistingFile);

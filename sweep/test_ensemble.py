@@ -146,6 +146,7 @@ with tempfile.TemporaryDirectory() as tmp:
     check(math.isclose(rf["max_radius_error_m"] / rf["predicted_radius_m"],
                        float(row["final_radius_error"]), rel_tol=1e-8),
           (rf, row["final_radius_error"]))
+    check(rf["end_state"]["kind"] == row["end_state"], (rf["end_state"], row["end_state"]))
 
     # 5. The tables count what the rows say.
     for claim in ensemble_report.CLAIMS:

@@ -1022,12 +1022,12 @@ def paper_statements(R, fig3, fig4_printed, int_paper, int_all):
         ts = float(sw[0]["time_s"])
         k = int(np.argmin(np.abs(t - ts)))
         rho, phi = abs(f5.col("rho_e_m")[k]), abs(f5.col("phi_e_rad")[k])
-        before = f5.col("theta_e_rad")[max(0, k - 1)]
+        before = abs(f5.col("theta_e_rad")[max(0, k - 1)])
         rows.append(["Fig. 5: the position controller works until |rho_e| < 0.05 m and "
                      "|phi_e| < 0.005 rad, then the heading controller takes over; with v_r < 0 "
                      "theta_e settles towards pi",
                      f"switch to the heading mode at {ts:.2f} s with |rho_e| = {rho:.4f} m, "
-                     f"|phi_e| = {phi:.5f} rad; theta_e just before it {before:.3f} rad "
+                     f"|phi_e| = {phi:.5f} rad; |theta_e| just before it {before:.3f} rad "
                      f"(pi = 3.142); fig5_reverse_tracking",
                      "agrees" if rho < 0.05 and phi < 0.005 else "does not agree"])
     tr = int_paper.m.get("tracking", {}).get("robots", []) if not int_paper.failed else []
@@ -1045,7 +1045,8 @@ def paper_statements(R, fig3, fig4_printed, int_paper, int_all):
                      f"the first second generating 10 waypoints, 2 s to catch up ({label})",
                      (f"first batch at {starts[0]:.2f} s, {len(starts)} batches, "
                       f"{'every ' + ', '.join(f'{g:g}' for g in gaps) + ' s' if gaps else ''}; "
-                      f"samples every {sample_step(r):g} s (trajectory.csv)") if starts
+                      f"samples every {sample_step(r):g} s (trajectory.csv); 10 waypoints a "
+                      "batch is the scenario's generation_s / waypoint_period_s, not logged") if starts
                      else "no batch",
                      "agrees (timing from events.csv)" if starts and abs(starts[0] - 20.0) < 1e-9
                      and gaps == [3.0] else "differs"])

@@ -259,6 +259,12 @@ void RunRecorder::RecordRobotSample(long long step, std::span<const MemberSample
                   batch_end);
   }
   tracking_.AddTeam(positions_, scenario_.navigation.obstacles);
+  last_robots_.clear();
+  for (const MemberSample& s : samples) {
+    last_robots_.push_back(
+        {s.robot_id, Vec2(s.pose.x_m, s.pose.y_m),
+         s.pose.v_mps * Vec2(std::cos(s.pose.theta_rad), std::sin(s.pose.theta_rad))});
+  }
   AddSample(step, rows_, team_);
   // The bodies: contacts of this sample, after its other events.
   contact_events_.clear();
@@ -392,6 +398,21 @@ nlohmann::json RunRecorder::TrackingJson() const {
         {"predicted_radius_m", shape.predicted_radius_m},
         {"max_radius_error_m", shape.max_radius_error_m},
         {"max_gap_error_deg", shape.max_gap_error_rad * 180.0 / std::numbers::pi}};
+    // What the robots settled into (docs/model.md#end-states), about
+    // their centroid moving at their mean velocity.
+    if (last_robots_.size() == final_positions.size()) {
+      Vec2 centroid_v = Vec2::Zero();
+      for (const PeerState& p : last_robots_) centroid_v += p.v_mps;
+      centroid_v /= static_cast<double>(last_robots_.size());
+      const EndState end =
+          ClassifyTeamEndState(scenario_.navigation.formation, scenario_.navigation.agent.charge_C,
+                               scenario_.navigation.obstacles, last_robots_, centroid, centroid_v);
+      doc["robot_formation"]["end_state"] = {
+          {"kind", EndStateName(end.kind)},
+          {"straggler_robots", end.straggler_robots},
+          {"trapped_robots", end.trapped_robots},
+          {"max_relative_speed_mps", end.max_relative_speed_mps}};
+    }
   }
   return doc;
 }

@@ -169,6 +169,9 @@ class RunRecorder {
   std::vector<Vec2> positions_;
   std::vector<std::pair<std::string, nlohmann::json>> extra_metrics_;
   std::vector<PeerState> last_team_;
+  /// Robot teams: the true robots at the last sample (position, velocity
+  /// v (cos theta, sin theta)), for their end state
+  std::vector<PeerState> last_robots_;
   Vec2 last_centre_m_ = Vec2::Zero();
   Vec2 last_centre_v_mps_ = Vec2::Zero();  ///< centre's velocity over the last sample
   double last_time_s_ = 0.0;
