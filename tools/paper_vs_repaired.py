@@ -3,6 +3,8 @@
 repaired one, from real runs of formation_sim and formation_sweep.
 
     tools/paper_vs_repaired.py [--build build] [--work runs/paper_vs_repaired]
+    tools/paper_vs_repaired.py --ensemble [--runs 200] [--seed 1]   (and the ensembles)
+    tools/paper_vs_repaired.py --ensemble-only [--ensemble-extra LABEL=SCENARIO]
 
 For Fig. 3 (swarming), Fig. 4 (obstacle, alpha = 1) and Figs. 7-9 (the
 integrated system, alpha = 3) it runs the scenario as printed, then the
@@ -11,8 +13,13 @@ all repairs; one metrics table per figure; then formation_sweep grids over
 k_OA and tau (and k_p) at alpha = 1 and alpha = 3. Plots go to
 docs/img/pvr_*.png and are embedded. Every number in the page is read from
 the runs' metrics.json, trajectory.csv, events.csv and results.csv.
-Needs python3-yaml, python3-numpy, python3-matplotlib. A few minutes on two
-cores.
+With --ensemble it also runs formation_sweep ensemble for every configuration
+(docs/ensembles.md; about 15 minutes for 200 runs each on two shared cores)
+and writes the "Claims over ensembles" section; without it that section of
+the current page is kept. Then the paper's quantitative statements with the
+values measured here, and the reproduction record (commit, compiler, OS,
+every run's command). Needs python3-yaml, python3-numpy, python3-matplotlib.
+A few minutes on two cores.
 """
 
 import argparse
