@@ -35,6 +35,7 @@
 #include <thread>
 #include <vector>
 
+#include "ensemble.hpp"
 #include "formation/contacts.hpp"
 #include "formation/metrics.hpp"
 #include "formation/team.hpp"
@@ -591,7 +592,9 @@ int Sweep(int argc, char** argv) {
       "matplotlib).\n\n"
       "Sharded (e.g. a Slurm job array; README.md, \"Parameter sweeps\"):\n"
       "  formation_sweep SCENARIO ... --shard K/N --out DIR.K   (K = 1..N, any order, anywhere)\n"
-      "  formation_sweep merge DIR DIR.1 ... DIR.N              (formation_sweep merge --help)"};
+      "  formation_sweep merge DIR DIR.1 ... DIR.N              (formation_sweep merge --help)\n\n"
+      "Perturbation ensembles of a robot scenario (docs/ensembles.md):\n"
+      "  formation_sweep ensemble SCENARIO --runs 200 --seed 1 (formation_sweep ensemble --help)"};
   app.add_option("scenario", scenario_path, "base scenario YAML file")
       ->required()
       ->check(CLI::ExistingFile);
@@ -816,6 +819,9 @@ int Sweep(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Perturbation ensembles of a robot scenario (ensemble.cpp).
+  if (argc >= 2 && std::string(argv[1]) == "ensemble")
+    return formation::sweep::EnsembleMain(argc - 1, argv + 1);
   if (argc >= 2 && std::string(argv[1]) == "merge") {
     try {
       return Merge(argc, argv);
