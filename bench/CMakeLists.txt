@@ -1,6 +1,7 @@
 # Benchmarks and the tests that the speed-ups change no bit (docs/benchmarks.md).
-#   formation_bench_tests  the formatter is snprintf's %.10g, the team step is
-#                          the single-agent step bit for bit, far-field error
+#   formation_bench_tests  the team step is the single-agent step bit for bit,
+#                          far-field error (the formatter's bit-exactness
+#                          test is a unit test: tests/unit/test_number_format.cpp)
 #   formation_alloc_tests  no operator new per step (core and recorder)
 #   formation_sim_bench    throughput of the simulator core for N robots
 #   formation_dds_floor    the DDS part of a lockstep step alone (needs DDS),
@@ -28,9 +29,9 @@ if(NOT FORMATION_BUILD_TESTS)
 endif()
 
 add_executable(formation_bench_tests core_equivalence_test.cpp)
-target_link_libraries(formation_bench_tests PRIVATE formation_io formation_core GTest::gtest_main)
 # It also tests the core's internal lane functions (core/src/repulsion.hpp).
-target_include_directories(formation_bench_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+target_link_libraries(formation_bench_tests PRIVATE formation_io formation_core_internals
+                      GTest::gtest_main)
 
 add_executable(formation_alloc_tests alloc_test.cpp)
 target_link_libraries(formation_alloc_tests PRIVATE formation_io formation_core GTest::gtest_main)
@@ -39,8 +40,8 @@ target_compile_definitions(formation_alloc_tests PRIVATE FORMATION_SOURCE_DIR="$
 # This directory is added before the top level enables testing.
 enable_testing()
 include(GoogleTest)
-gtest_discover_tests(formation_bench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
-gtest_discover_tests(formation_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+gtest_discover_tests(formation_bench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS bench)
+gtest_discover_tests(formation_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS bench)
 
 if(TARGET formation_dds_floor)
   add_test(NAME bench.dds_floor_exchanges

@@ -5,6 +5,12 @@ add_library(formation_core STATIC ${FORMATION_CORE_SOURCES})
 target_include_directories(formation_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(formation_core PUBLIC Eigen3::Eigen)
 
+# White-box tests of the core's internal headers (src/repulsion.hpp: the SIMD
+# lane functions): link this instead of adding core/src to an include path.
+add_library(formation_core_internals INTERFACE)
+target_include_directories(formation_core_internals INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(formation_core_internals INTERFACE formation_core)
+
 # The same library compiled position-independent, for installation
 # (find_package(formation CONFIG) -> formation::core): a law plugin is a
 # shared library and links it. The programs keep the library above, so

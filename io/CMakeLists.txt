@@ -7,3 +7,6 @@ find_package(Threads REQUIRED)
 # Threads: trajectory.csv is formatted on a writer thread (trajectory_writer.hpp).
 target_link_libraries(formation_io PUBLIC formation_core Threads::Threads
                       PRIVATE yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+# run_recorder.cpp: DefaultPlotter() names the source tree's tools/plot_run.py.
+get_filename_component(FORMATION_IO_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
+target_compile_definitions(formation_io PRIVATE FORMATION_SOURCE_DIR="${FORMATION_IO_SOURCE_ROOT}")

@@ -26,7 +26,8 @@ set_target_properties(formation_python_laws PROPERTIES CXX_VISIBILITY_PRESET hid
 # position-independent, and links the position-independent core
 # (formation::core), so that the programs' own libraries stay as they are.
 set(FORMATION_PY_DIR ${CMAKE_BINARY_DIR}/python/formation)
-file(GLOB FORMATION_PY_IO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/src/*.cpp)
+# formation_io's own source list, so that a file added to io is here too.
+get_target_property(FORMATION_PY_IO_SOURCES formation_io SOURCES)
 pybind11_add_module(formation_python_module src/module.cpp src/python_law.cpp
                     ${PROJECT_SOURCE_DIR}/sim/simulation.cpp ${PROJECT_SOURCE_DIR}/sim/worker_pool.cpp
                     ${FORMATION_PY_IO_SOURCES})
@@ -34,6 +35,9 @@ set_target_properties(formation_python_module PROPERTIES OUTPUT_NAME _formation
                       LIBRARY_OUTPUT_DIRECTORY ${FORMATION_PY_DIR})
 target_include_directories(formation_python_module PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
                            ${PROJECT_SOURCE_DIR}/io/include ${PROJECT_SOURCE_DIR}/sim)
+# As formation_io's (io/CMakeLists.txt): io::DefaultPlotter names tools/plot_run.py.
+target_compile_definitions(formation_python_module PRIVATE
+                           FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 find_package(Threads REQUIRED)
 target_link_libraries(formation_python_module PRIVATE formation::core yaml-cpp
                       nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})

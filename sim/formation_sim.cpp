@@ -28,14 +28,6 @@ struct SimOptions {
   std::string simd = "best";  ///< instruction set of the team step's peer sums (same bits)
 };
 
-std::string DefaultPlotter() {
-  if (const char* env = std::getenv("FORMATION_PLOTTER")) return env;
-  const std::filesystem::path script =
-      std::filesystem::path(FORMATION_SOURCE_DIR) / "tools/plot_run.py";
-  if (std::filesystem::exists(script)) return "/usr/bin/python3 '" + script.string() + "'";
-  return "";
-}
-
 /// Prints a coarse progress line on a terminal.
 class Progress {
  public:
@@ -77,7 +69,7 @@ int Run(const SimOptions& options) {
 
   recorder.AddTiming(wall_s);
   recorder.Finish(
-      options.no_plots ? "" : (options.plotter.empty() ? DefaultPlotter() : options.plotter));
+      options.no_plots ? "" : (options.plotter.empty() ? io::DefaultPlotter() : options.plotter));
   if (!options.quiet) {
     std::cout << "run complete: " << out << " (" << scenario.StepCount() << " samples, " << wall_s
               << " s wall)\n";

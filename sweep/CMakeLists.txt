@@ -10,7 +10,7 @@ if(FORMATION_BUILD_TESTS)
   add_test(NAME formation_sweep_grid
            COMMAND ${CMAKE_COMMAND} -E env /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_sweep.py
                    $<TARGET_FILE:formation_sweep> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(formation_sweep_grid PROPERTIES TIMEOUT 60)
+  set_tests_properties(formation_sweep_grid PROPERTIES TIMEOUT 60 LABELS sweep)
   # --shard K/N and merge: the merged results.csv (and heat map) byte for byte
   # the unsharded run's; the usage errors.
   add_test(NAME formation_sweep_shards

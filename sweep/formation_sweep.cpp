@@ -40,6 +40,7 @@
 #include "formation/team.hpp"
 #include "formation_io/command_line.hpp"
 #include "formation_io/printable.hpp"
+#include "formation_io/run_directory.hpp"
 #include "formation_io/scenario_file.hpp"
 
 namespace {
@@ -404,18 +405,7 @@ std::string ReadText(const fs::path& p) {
   return s.str();
 }
 
-/// Writes `text` to `path` through a temporary file and a rename, so that an
-/// interrupted sweep never leaves a truncated results.csv.
-void WriteFileAtomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
-}
+using io::WriteFileAtomically;  // results.csv is never left truncated by an interrupted sweep
 
 std::vector<std::string> SplitLines(const std::string& text) {
   std::vector<std::string> lines;

@@ -38,11 +38,6 @@ using nodes::Clock;
 using nodes::Source;
 using nodes::Verdict;
 
-std::string DefaultPlotter() {
-  if (const char* env = std::getenv("FORMATION_PLOTTER")) return env;
-  return "/usr/bin/python3 '" FORMATION_SOURCE_DIR "/tools/plot_run.py'";
-}
-
 std::string Join(const std::vector<std::string>& names) {
   std::string out;
   for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
@@ -131,7 +126,7 @@ class World {
     if (radio_.enabled()) {
       recorder.AddMetrics("radio", io::RadioMetricsJson(radio_.counts(), radio_.params()));
     }
-    recorder.Finish(options_.no_plots ? "" : DefaultPlotter());
+    recorder.Finish(options_.no_plots ? "" : io::DefaultPlotter());
     spdlog::info("run complete: {}", out);
     return 0;
   }

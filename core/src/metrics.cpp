@@ -92,28 +92,6 @@ const char* EndStateName(EndStateKind kind) {
   return "?";
 }
 
-double RingEquilibriumRadius(const FormationParams& formation, double charge_C, int ring_size,
-                             int centre_agents) {
-  // Radial balance on one agent of a regular M-ring of radius r: the ring's
-  // other agents at chords 2 r sin(pi j / M) push it outwards with
-  // k_r q^2 / (4 r^2) sum_j csc(pi j / M), an agent at the centre with
-  // k_r q^2 / r^2; the attraction of Eq. 2 pulls it in with k_sk r (r^2 - alpha^2).
-  const double a = formation.alpha_m;
-  double csc_sum = 0.0;
-  for (int j = 1; j < ring_size; ++j) csc_sum += 1.0 / std::sin(std::numbers::pi * j / ring_size);
-  const double push = formation.k_r * charge_C * charge_C * (csc_sum / 4.0 + centre_agents);
-  if (ring_size < 1 || push <= 0.0 || formation.k_sk <= 0.0) return a;
-  // g(r) = k_sk r^3 (r^2 - alpha^2) - push: negative at alpha, increasing above it.
-  auto g = [&](double r) { return formation.k_sk * r * r * r * (r * r - a * a) - push; };
-  double lo = a, hi = std::max(2.0 * a, 1.0);
-  while (g(hi) < 0.0) hi *= 2.0;
-  for (int it = 0; it < 200 && hi - lo > 1e-14 * hi; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (g(mid) < 0.0 ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
 namespace {
 
 /// Radius and angular-gap errors of the agents `ring` (indices into team)

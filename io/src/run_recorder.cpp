@@ -166,6 +166,13 @@ RunRecorder::RunRecorder(const Scenario& scenario, const std::string& scenario_p
   obstacles.Close();
 }
 
+std::string DefaultPlotter() {
+  if (const char* env = std::getenv("FORMATION_PLOTTER")) return env;
+  const fs::path script = fs::path(FORMATION_SOURCE_DIR) / "tools/plot_run.py";
+  if (fs::exists(script)) return "/usr/bin/python3 '" + script.string() + "'";
+  return "";
+}
+
 std::string FindDivergence(long long step, std::span<const TrajectoryRow> rows) {
   for (const TrajectoryRow& r : rows) {
     const std::pair<const char*, double> nav[] = {

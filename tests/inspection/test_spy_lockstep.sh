@@ -234,8 +234,8 @@ ok "the new robot_2 answered all $steps ticks with the recorded outputs, bit for
 
 check "replay --clock reception --lockstep when the recorder took the set-up samples after tick 0"
 # A recorder that joins late takes the mission, the obstacles and the
-# announcements as historical data, possibly after its first ticks (seen:
-# 45 ms after tick 0): the replay must still hand them out before tick 0.
+# announcements as historical data, possibly after its first ticks: the
+# replay must still hand them out before tick 0.
 mkdir -p "$WORK/rec_late"
 py "
 import json, os, shutil

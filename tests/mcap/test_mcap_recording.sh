@@ -41,8 +41,7 @@ jsonl_pid=$BG
 sleep 0.3  # both recorders are on the domain before the run (they record from tick 0)
 # --pace 4 (5 s instead of ~0.7 s): the recorders are ordinary readers that
 # the world does not wait for; on a loaded 2-core machine a fast run can
-# outrun them (at --pace 10 one recorder once missed 24 of 8000 outputs in
-# CI; a lost sample makes the rebuild fail). The output is the same.
+# outrun them, and a lost sample makes the rebuild fail. The output is the same.
 "$RUN_SCENARIO" "$scenario" --out "$WORK/run" --no-plots --domain "$domain" --pace 4 >"$WORK/run.out" 2>&1 ||
   { tail -n 20 "$WORK/run.out" >&2; fail "run_scenario.sh exited $?"; }
 run_complete "$WORK/run"

@@ -168,7 +168,7 @@ TEST(CrossProcess, LockstepOverLoopbackThenKillIsDetectedWithinTheLease) {
   EXPECT_EQ(state, DDS_IST_NOT_ALIVE_DISPOSED);
   // The instance state and the liveliness status follow the same lease
   // expiry but are not updated at once: give the status a moment to follow
-  // (seen once on a loaded machine: disposed, yet still counted alive).
+  // (on a loaded machine the instance can be disposed, yet still counted alive).
   dds_liveliness_changed_status_t live = outputs.Liveliness();
   for (int i = 0; i < 100 && live.alive_count != 0; ++i) {
     std::this_thread::sleep_for(10ms);

@@ -42,13 +42,6 @@ void AddRebuildOptions(CLI::App& app, RebuildOptions& o) {
 
 namespace {
 
-std::string DefaultPlotter() {
-  if (const char* env = std::getenv("FORMATION_PLOTTER")) return env;
-  const fs::path script = fs::path(FORMATION_SOURCE_DIR) / "tools/plot_run.py";
-  if (fs::exists(script)) return "/usr/bin/python3 '" + script.string() + "'";
-  return "";
-}
-
 struct Tick {
   double time_s = 0;
   std::map<int, formation_msgs_RobotPose> robots;
@@ -127,7 +120,7 @@ class Rebuilder {
       recorder.Fail(e.what());
       throw;
     }
-    recorder.Finish(o_.no_plots ? "" : DefaultPlotter());
+    recorder.Finish(o_.no_plots ? "" : io::DefaultPlotter());
   }
 
  private:

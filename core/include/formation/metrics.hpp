@@ -116,13 +116,6 @@ struct EndState {
   double max_relative_speed_mps = 0.0;   ///< max_k |v_k - v_c| over the whole team [m/s]
 };
 
-/// Radius of a regular ring of `ring_size` agents about the centre with
-/// `centre_agents` (0 or 1) agents at the centre: the root r > alpha of
-/// k_sk r^3 (r^2 - alpha^2) = k_r q^2 (1/4 sum_j csc(pi j / M) + centre_agents).
-/// With no agent at the centre this is the r* of EquilibriumRadius.
-double RingEquilibriumRadius(const FormationParams& formation, double charge_C, int ring_size,
-                             int centre_agents);
-
 /// Classifies the team's state about the centre c_m moving at v_c_mps
 /// (free of obstacles' influence: the avoidance forces are not modelled).
 /// A non-finite position or velocity (a diverged run) gives kNotConverged

@@ -285,6 +285,14 @@ AgentState MakeAgentState(const Vec2& p_m, const Vec2& v_mps = Vec2::Zero());
 /// afresh at every call: a caller that needs it often keeps the value.
 double EquilibriumRadius(const FormationParams& formation, double charge_C, int n_agents);
 
+/// Radius of a regular ring of `ring_size` agents about the centre with
+/// `centre_agents` (0 or 1) agents at the centre: the root r > alpha of
+/// k_sk r^3 (r^2 - alpha^2) = k_r q^2 (1/4 sum_j csc(pi j / M) + centre_agents),
+/// by the same bisection. With no agent at the centre this is EquilibriumRadius;
+/// alpha when nothing pushes outwards (k_r = 0, one agent) or k_sk = 0.
+double RingEquilibriumRadius(const FormationParams& formation, double charge_C, int ring_size,
+                             int centre_agents);
+
 /// Stiffness [N/m] with which the regular N-gon of radius r*(N) couples one
 /// agent to its peers through Eq. 3: k_r q^2 sum_j 2 / d_j^3 over the peers
 /// at d_j = 2 r* sin(pi j / N), the sum of the pair stiffnesses along the

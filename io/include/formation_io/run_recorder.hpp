@@ -178,4 +178,10 @@ class RunRecorder {
   std::function<void(const TrajectoryRow&)> row_observer_;
 };
 
+/// The plotting command RunRecorder::Finish is given by default: the value of
+/// the environment variable FORMATION_PLOTTER if set, else the project's
+/// tools/plot_run.py under /usr/bin/python3, or "" (no plots) when the source
+/// tree that holds the script is gone.
+std::string DefaultPlotter();
+
 }  // namespace formation::io

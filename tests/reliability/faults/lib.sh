@@ -3,7 +3,6 @@
 # pid_of, same_file, check_formation, clean-up of every node process).
 # shellcheck source=../../integration/lib.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../../integration/lib.sh"
-FAULT_SCENARIOS=$SRC/tests/reliability/faults/scenarios
 SPY=$BUILD_DIR/tools/formation_spy/formation_spy
 
 # skip WHAT: a missing prerequisite (tests/prerequisites.sh): exit 77, or a
