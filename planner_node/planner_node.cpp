@@ -39,7 +39,7 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   // (withdrawn when the world exits) and from the world's obstacle set,
   // whose writer offers the run's liveliness lease: its instance goes not
   // alive within about a lease of a world that exits or crashes.
-  // Hostile input (README, "Hostile input"): only the participant that
+  // Hostile input (docs/multiprocess.md, "Hostile input"): only the participant that
   // announced "world" counts; anyone else's obstacle samples are counted.
   tp::RejectionLog rejections;
   // Only the world's obstacle set counts; nothing of it is used but its

@@ -1,4 +1,4 @@
-// The world's DDS wiring. Lockstep protocol, per sample k (README.md, "Clocks"):
+// The world's DDS wiring. Lockstep protocol, per sample k (docs/multiprocess.md, "Clocks"):
 //   world  -> WorldTick{k, poses at t_k, active flags; exchange relay: every
 //             active robot's navigation state of step k-1}
 //   robots -> RobotOutput{k} (navigation state after the step, torques)

@@ -157,7 +157,7 @@ idx = json.load(open('$WORK/rec/recording.json'))
 assert idx['complete'] and idx['stopped_by'] == 'world_finished', idx
 c = {t['name']: t['samples'] for t in idx['topics']}
 # A stalled step makes the world repeat its tick and the robots their last
-# outputs (README, hostile input): repeats are on the wire, so the recording
+# outputs (docs/multiprocess.md, "Hostile input"): repeats are on the wire, so the recording
 # may hold more samples than steps, but every step exactly once or more.
 def distinct(name, key):
     lines = [json.loads(l) for l in open('$WORK/rec/' + name)]

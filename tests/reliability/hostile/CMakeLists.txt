@@ -1,4 +1,4 @@
-# Hostile-input tests (README.md, "Hostile input"): a rogue participant on a run's domain.
+# Hostile-input tests (docs/multiprocess.md, "Hostile input"): a rogue participant on a run's domain.
 #   hostile.rogue: rogue_publisher publishes every kind of bad sample during
 #     a lockstep run; the trajectory is formation_sim's byte for byte and the
 #     nodes' counters show each kind rejected.

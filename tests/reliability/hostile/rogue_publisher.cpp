@@ -1,7 +1,7 @@
 // rogue_publisher: a hostile participant for the hostile-input tests
-// (README.md, "Hostile input"). It joins a run's DDS domain (the same loopback configuration as
-// the nodes) and publishes, on every topic of the run, samples that no node
-// may use:
+// (docs/multiprocess.md, "Hostile input"). It joins a run's DDS domain (the same loopback
+// configuration as the nodes) and publishes, on every topic of the run, samples that no node may
+// use:
 //
 //   category      topics                               what
 //   nan           tick, output, obstacles, mission     a NaN in a real field

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Hostile input on a run's DDS domain (README.md, "Hostile input"; docs/security.md), with rogue_publisher.
+# Hostile input on a run's DDS domain (docs/multiprocess.md, "Hostile input"; docs/security.md), with rogue_publisher.
 #
 #   test_hostile.sh rogue [direct|relay]: during a lockstep run (in that
 #     exchange; default direct) the rogue publishes every kind of bad sample
