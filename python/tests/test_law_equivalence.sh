@@ -10,6 +10,7 @@
 # examples/laws/look_ahead.py (the paper's navigation law).
 # Usage: test_law_equivalence.sh navigation|integrated|controller [direct|relay]
 source "$(dirname "${BASH_SOURCE[0]}")/../../tests/integration/lib.sh"
+source "$(dirname "${BASH_SOURCE[0]}")/law_scenarios.sh"
 kind=${1:?usage: test_law_equivalence.sh navigation|integrated|controller [direct|relay]}
 exchange=${2:-direct}
 TEST_ARGS="$kind ($exchange)"
@@ -20,25 +21,8 @@ cp "$SRC/examples/laws/look_ahead.py" "$WORK/elsewhere/my_look_ahead.py"
 scenario=$WORK/python_law_$kind.yaml
 case "$kind" in
   navigation)
-    # Fig. 2's four robots (scenarios/fig2_n4_alpha1.yaml) with the Python law.
-    cat >"$scenario" <<YAML
-name: python_law_navigation
-kind: navigation
-duration_s: 3.0
-sample_time_s: 0.01
-substeps: 5
-navigation:
-  law: python:elsewhere/my_ring_law.py:RingLaw
-  params: {radius_m: 1.2, gain_Npm: 5.0}
-centre:
-  position_m: [0.0, 0.0]
-  law: {kind: none}
-robots:
-  - {id: 1, position_m: [0.0, 2.0]}
-  - {id: 2, position_m: [1.0, 2.0]}
-  - {id: 3, position_m: [2.0, 0.0]}
-  - {id: 4, position_m: [0.0, 1.0]}
-YAML
+    navigation_law_scenario "$scenario" python_law_navigation python:elsewhere/my_ring_law.py:RingLaw \
+      "{radius_m: 1.2, gain_Npm: 5.0}"
     ;;
   integrated)
     # The integrated short scenario of the equivalence tests, its navigation
@@ -54,18 +38,9 @@ yaml.safe_dump(s, open('$scenario', 'w'), sort_keys=False)
 "
     ;;
   controller)
-    # integrated_backstepping_short.yaml with the Python controller, cut to
-    # a 2 s hold and two batches.
-    py "
-import yaml
-s = yaml.safe_load(open('$IT_SCENARIOS/integrated_backstepping_short.yaml'))
-s['name'] = 'python_controller_integrated'
-s['duration_s'] = 8.0
-s['schedule']['hold_s'] = 2.0
-s['tracking'] = {'controller': 'python:elsewhere/my_look_ahead.py:LookAhead',
-                 'params': {'look_ahead_m': 0.3, 'omega_n_radps': 2.0}}
-yaml.safe_dump(s, open('$scenario', 'w'), sort_keys=False)
-"
+    # With the Python controller, cut to a 2 s hold and two batches.
+    controller_scenario "$scenario" python_controller_integrated 8.0 2.0 \
+      python:elsewhere/my_look_ahead.py:LookAhead "{'look_ahead_m': 0.3, 'omega_n_radps': 2.0}"
     ;;
   *) fail "kind must be navigation, integrated or controller" ;;
 esac

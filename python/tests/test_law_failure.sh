@@ -10,6 +10,7 @@
 # RaisingController: a tracking controller that raises, in an integrated run.
 # Usage: test_law_failure.sh RaisingLaw|WrongTypeLaw|NanLaw|RaisingController [direct|relay]
 source "$(dirname "${BASH_SOURCE[0]}")/../../tests/integration/lib.sh"
+source "$(dirname "${BASH_SOURCE[0]}")/law_scenarios.sh"
 law=${1:?usage: test_law_failure.sh RaisingLaw|WrongTypeLaw|NanLaw|RaisingController [direct|relay]}
 exchange=${2:-direct}
 TEST_ARGS="$law ($exchange)"
@@ -22,34 +23,11 @@ scenario=$WORK/failing_$law.yaml
 samples=51
 if [[ $law == *Controller ]]; then
   samples=50
-  py "
-import yaml
-s = yaml.safe_load(open('$IT_SCENARIOS/integrated_backstepping_short.yaml'))
-s['name'] = 'failing_$law'
-s['duration_s'] = 3.0
-s['schedule']['hold_s'] = 1.0
-s['tracking'] = {'controller': 'python:faulty_controller.py:$law',
-                 'params': {'fail_robot': 2, 'fail_step': 50}}
-yaml.safe_dump(s, open('$scenario', 'w'), sort_keys=False)
-"
-else cat >"$scenario" <<YAML
-name: failing_$law
-kind: navigation
-duration_s: 3.0
-sample_time_s: 0.01
-substeps: 5
-navigation:
-  law: python:faulty_law.py:$law
-  params: {fail_robot: 2, fail_step: 50}
-centre:
-  position_m: [0.0, 0.0]
-  law: {kind: none}
-robots:
-  - {id: 1, position_m: [0.0, 2.0]}
-  - {id: 2, position_m: [1.0, 2.0]}
-  - {id: 3, position_m: [2.0, 0.0]}
-  - {id: 4, position_m: [0.0, 1.0]}
-YAML
+  controller_scenario "$scenario" "failing_$law" 3.0 1.0 "python:faulty_controller.py:$law" \
+    "{'fail_robot': 2, 'fail_step': 50}"
+else
+  navigation_law_scenario "$scenario" "failing_$law" "python:faulty_law.py:$law" \
+    "{fail_robot: 2, fail_step: 50}"
 fi
 
 check "formation_sim: the run fails, naming robot 2"

@@ -81,21 +81,19 @@ for f in trajectory.csv events.csv; do
   same_file "$WORK/sim/$f" "$WORK/mp/$f" "$f"
 done
 
+# refused NAME SED_SCRIPT PATTERN: the scenario edited by SED_SCRIPT is
+# refused by formation_sim with exit 2 and a message matching PATTERN.
+refused() {
+  local name=$1 rc=0
+  sed "$2" "$scenario" >"$WORK/$name.yaml"
+  "$SIM" "$WORK/$name.yaml" --out "$WORK/$name" --no-plots -q >"$WORK/$name.out" 2>&1 || rc=$?
+  [ "$rc" -eq 2 ] || { cat "$WORK/$name.out" >&2; fail "exit $rc, expected 2"; }
+  grep -q "$3" "$WORK/$name.out" || { cat "$WORK/$name.out" >&2; fail "no FILE:LINE:COL message matching: $3"; }
+  ok "$(grep -m1 "$3" "$WORK/$name.out")"
+}
 check "a missing required parameter of the plugin's schema: FILE:LINE:COL, exit 2"
-sed '/params:/d' "$scenario" >"$WORK/missing.yaml"
-rc=0
-"$SIM" "$WORK/missing.yaml" --out "$WORK/missing" --no-plots -q >"$WORK/missing.out" 2>&1 || rc=$?
-[ "$rc" -eq 2 ] || { cat "$WORK/missing.out" >&2; fail "exit $rc, expected 2"; }
-grep -q "missing.yaml:6:8: navigation.params.stiffness_Npm: missing" "$WORK/missing.out" ||
-  { cat "$WORK/missing.out" >&2; fail "no FILE:LINE:COL message naming navigation.params.stiffness_Npm"; }
-ok "$(grep -m1 stiffness "$WORK/missing.out")"
-
+refused missing '/params:/d' "missing.yaml:6:8: navigation.params.stiffness_Npm: missing"
 check "a law the library does not have: FILE:LINE:COL, exit 2"
-sed "s/:slot_spring\"/:nosuch\"/" "$scenario" >"$WORK/unknown.yaml"
-rc=0
-"$SIM" "$WORK/unknown.yaml" --out "$WORK/unknown" --no-plots -q >"$WORK/unknown.out" 2>&1 || rc=$?
-[ "$rc" -eq 2 ] || { cat "$WORK/unknown.out" >&2; fail "exit $rc, expected 2"; }
-grep -q "unknown.yaml:6:[0-9]*: navigation.law: .*has no navigation law 'nosuch' (it has: slot_spring)" "$WORK/unknown.out" ||
-  { cat "$WORK/unknown.out" >&2; fail "no FILE:LINE:COL message naming the missing law"; }
-ok "$(grep -m1 nosuch "$WORK/unknown.out")"
+refused unknown 's/:slot_spring"/:nosuch"/' \
+  "unknown.yaml:6:[0-9]*: navigation.law: .*has no navigation law 'nosuch' (it has: slot_spring)"
 echo "PASS: $TEST_ARGS"

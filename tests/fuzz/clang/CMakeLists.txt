@@ -1,7 +1,7 @@
 # The fuzzers: a CMake project of its own, configured by
-# tests/fuzz/run_fuzzers.sh with clang (the main build uses g++). It compiles
-# the code under test from the source tree (core, io, the message
-# conversions and validators, the generated message types) with
+# tests/fuzz/run_fuzzers.sh with clang (the main build uses g++). It builds
+# the libraries under test (formation_core, formation_io, formation_msgs,
+# formation_transport with formation_dds) from their own CMakeLists.txt with
 # -fsanitize=fuzzer-no-link,address,undefined, and links every target of
 # tests/fuzz with -fsanitize=fuzzer,address,undefined. Cyclone itself
 # (Debian's libddsc) is not instrumented: a memory error inside it shows up
@@ -24,6 +24,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CycloneDDS REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
 
 set(SANITIZERS address,undefined)
 # Same floating-point code as the main build (-ffp-contract=off); UB aborts.
@@ -31,30 +32,21 @@ add_compile_options(-gline-tables-only -O1 -fno-omit-frame-pointer -ffp-contract
                     -fsanitize=fuzzer-no-link,${SANITIZERS} -fno-sanitize-recover=undefined)
 add_link_options(-fsanitize=${SANITIZERS})
 
-idlc_generate(TARGET fuzz_msgs_idl FILES ${FORMATION_ROOT}/idl/formation.idl
-  WARNINGS no-implicit-extensibility)
-get_target_property(FUZZ_MSGS_SOURCES fuzz_msgs_idl INTERFACE_SOURCES)
-add_library(fuzz_msgs STATIC ${FUZZ_MSGS_SOURCES})
-add_dependencies(fuzz_msgs fuzz_msgs_idl_generate)
-target_include_directories(fuzz_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(fuzz_msgs PUBLIC CycloneDDS::ddsc)
-
-file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${FORMATION_ROOT}/core/src/*.cpp)
-file(GLOB IO_SOURCES CONFIGURE_DEPENDS ${FORMATION_ROOT}/io/src/*.cpp)
-add_library(fuzz_under_test STATIC
-  ${CORE_SOURCES} ${IO_SOURCES}
-  ${FORMATION_ROOT}/transport/protocol/src/convert.cpp
-  ${FORMATION_ROOT}/transport/protocol/src/hostile.cpp  # WorldTickCheck (relayed states)
-  ${FORMATION_ROOT}/transport/protocol/src/rejection_log.cpp
-  ${FORMATION_ROOT}/transport/dds/src/error.cpp
-  ${FUZZ_DIR}/fuzz_support.cpp)
-# One translation unit per directory: the Eigen and yaml-cpp headers are
-# parsed once instead of once per file (the instrumented build is slow).
-set_target_properties(fuzz_under_test PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH UNITY_BUILD_BATCH_SIZE 8)
-target_include_directories(fuzz_under_test PUBLIC
-  ${FORMATION_ROOT}/core/include ${FORMATION_ROOT}/io/include ${FORMATION_ROOT}/transport/dds/include ${FORMATION_ROOT}/transport/protocol/include ${FUZZ_DIR})
-target_link_libraries(fuzz_under_test PUBLIC fuzz_msgs Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog
-  CycloneDDS::ddsc)
+# The code under test is the project's own libraries, built here from their
+# own CMakeLists.txt (so with their own source lists: a file added to or
+# moved between them is fuzzed without a change here), instrumented by the
+# options above. EXCLUDE_FROM_ALL: only what the targets link is built.
+# One translation unit per batch of files: the Eigen and yaml-cpp headers are
+# parsed once per batch instead of once per file (the instrumented build is slow).
+set(CMAKE_UNITY_BUILD ON)
+set(CMAKE_UNITY_BUILD_MODE BATCH)
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+foreach(dir core io idl transport)
+  add_subdirectory(${FORMATION_ROOT}/${dir} ${CMAKE_CURRENT_BINARY_DIR}/${dir} EXCLUDE_FROM_ALL)
+endforeach()
+add_library(fuzz_under_test STATIC ${FUZZ_DIR}/fuzz_support.cpp)
+target_include_directories(fuzz_under_test PUBLIC ${FUZZ_DIR})
+target_link_libraries(fuzz_under_test PUBLIC formation_transport formation_io formation_core)
 
 # The corpus regression runner of the main build (regress_main.cpp), here
 # with ASan and UBSan: run_fuzzers.sh runs fuzz_<target>_regress over the
