@@ -5,7 +5,9 @@ Prints how many tests ran, passed, failed and skipped, and every skipped test
 with its reason. With --strict (FORMATION_REQUIRE_ALL=1, as in CI) it also
 fails the run when
   - a test skipped that tests/allowed_skips.txt does not list, or
-  - a label of tests/expected_groups.txt has no test in the build tree.
+  - a label of tests/expected_groups.txt has no test in the build tree, or
+  - a test of the build tree carries no label (docs/testing.md: every test
+    carries its group's label).
 Exit status: 0 when nothing of the above is wrong (failed tests are ctest's
 own exit status, which run_tests.sh keeps), 1 otherwise, 2 on bad input.
 """
@@ -61,15 +63,19 @@ def skip_reason(output, message):
 
 
 def labels_in_build(build_dir):
+    """(tests per label, the names of the tests without a label) of a build tree."""
     out = subprocess.run(["ctest", "--show-only=json-v1"], cwd=build_dir, check=True,
                          capture_output=True, text=True).stdout
     counts = {}
+    unlabelled = []
     for test in json.loads(out).get("tests", []):
-        for prop in test.get("properties", []):
-            if prop.get("name") == "LABELS":
-                for label in prop.get("value", []):
-                    counts[label] = counts.get(label, 0) + 1
-    return counts
+        labels = [label for prop in test.get("properties", []) if prop.get("name") == "LABELS"
+                  for label in prop.get("value", [])]
+        for label in labels:
+            counts[label] = counts.get(label, 0) + 1
+        if not labels:
+            unlabelled.append(test.get("name", "?"))
+    return counts, unlabelled
 
 
 def main():
@@ -117,7 +123,12 @@ def main():
             if a.strict:
                 problems.append(f"{name} skipped ({reason})")
 
-    counts = labels_in_build(a.build_dir)
+    counts, unlabelled = labels_in_build(a.build_dir)
+    for name in unlabelled:
+        msg = f"test {name} has no label"
+        print(f"  NO LABEL {name}")
+        if a.strict:
+            problems.append(msg)
     for label, directory in read_groups(a.groups):
         if label != "-" and counts.get(label, 0) == 0:
             msg = f"test group '{label}' ({directory}) has no test in {a.build_dir}"

@@ -7,7 +7,8 @@ failed and skipped tests; a skip's reason (a script's last 'SKIP:' line,
 GoogleTest's message); a skip that tests/allowed_skips.txt lists passes, one it
 does not list fails with --strict only; a label of tests/expected_groups.txt
 with no test in the build tree fails with --strict only; unreadable input and
-a malformed allowed list are errors, not passes.
+a malformed allowed list are errors, not passes; a test without a label
+fails with --strict only.
 
 Usage: test_ctest_summary.py SOURCE_DIR
 """
@@ -104,6 +105,17 @@ def main():
                            "--build-dir", build)
         expect(rc == 0 and "MISSING  test group 'view'" in out,
                "not strict: a missing group is shown, not failed")
+
+        print("CHECK: a test without a label")
+        bare = os.path.join(tmp, "bare")
+        os.mkdir(bare)
+        path("bare/CTestTestfile.cmake", CTEST_FILE + 'add_test(sweep_grid "true")\n')
+        rc, out, err = run(junit, "--allowed", allow_both, "--groups", groups, "--build-dir", bare,
+                           "--strict")
+        expect(rc == 1 and "test sweep_grid has no label" in err and "unit.a" not in err,
+               f"--strict: the unlabelled test fails the run, named (exit {rc}: {err.strip()})")
+        rc, out, err = run(junit, "--allowed", allow_both, "--groups", groups, "--build-dir", bare)
+        expect(rc == 0 and "NO LABEL sweep_grid" in out, f"not strict: shown, not failed (exit {rc})")
 
         print("CHECK: bad input is an error")
         rc, out, err = run(os.path.join(tmp, "none.xml"), "--allowed", allow_isa, "--groups",
