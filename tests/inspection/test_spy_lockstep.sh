@@ -220,6 +220,10 @@ rec = [json.loads(l)['sample'] for l in open('$WORK/rec/formation_robot_output.j
 rec = [s for s in rec if s['robot_id'] == 2]
 got = [json.loads(l) for l in open('$WORK/robot2_echo.jsonl')]
 for g in got: g.pop('source_timestamp_ns')
+# Repeats (a stalled step makes a robot resend its last outputs) are the
+# same sample again: one per step.
+rec = list({s['step']: s for s in rec}.values())
+got = list({s['step']: s for s in got}.values())
 for name, samples in (('recorded', rec), ('replayed', got)):
     with open('$WORK/robot2_' + name + '.txt', 'w') as f:
         for s in sorted(samples, key=lambda s: s['step']): f.write(json.dumps(s, sort_keys=True) + '\n')
