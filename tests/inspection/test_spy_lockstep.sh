@@ -201,10 +201,12 @@ ok "replay reproduces the recorded ticks"
 check "a fresh robot_node --id 2 against the recorded traffic: replay --lockstep --skip-robot 2"
 # What the new robot_2 publishes, read by an echo of our own (not the
 # replay's summary): compared with the recording below, file against file.
+# No --count: a robot repeats its last outputs when a step stalls, so the
+# echo reads until robot_2's writer leaves (it exits after the replay).
 # A domain of its own (nothing left of the replay above on it), and the
 # robot probes the same participant indices as formation_spy (101).
 take_domain lockstep_domain
-bg "$WORK/robot2_echo.err" sh -c "'$SPY' echo formation/robot_output --robot 2 --count $steps --domain $lockstep_domain --timeout 30 >'$WORK/robot2_echo.jsonl'"
+bg "$WORK/robot2_echo.err" sh -c "'$SPY' echo formation/robot_output --robot 2 --domain $lockstep_domain --timeout 30 >'$WORK/robot2_echo.jsonl'"
 robot_echo_pid=$BG
 bg "$WORK/robot2.log" "$BUILD_DIR/robot_node/robot_node" "${ROBOT2_SCENARIO:-$scenario}" --id 2 --domain "$lockstep_domain" --startup-timeout 30 --max-participants 101
 robot_pid=$BG
