@@ -157,7 +157,7 @@ idx = json.load(open('$WORK/rec/recording.json'))
 assert idx['complete'] and idx['stopped_by'] == 'world_finished', idx
 c = {t['name']: t['samples'] for t in idx['topics']}
 # A stalled step makes the world repeat its tick and the robots their last
-# outputs (README, hostile input): repeats are on the wire, so the recording
+# outputs (docs/multiprocess.md, "Hostile input"): repeats are on the wire, so the recording
 # may hold more samples than steps, but every step exactly once or more.
 def distinct(name, key):
     lines = [json.loads(l) for l in open('$WORK/rec/' + name)]
@@ -201,10 +201,12 @@ ok "replay reproduces the recorded ticks"
 check "a fresh robot_node --id 2 against the recorded traffic: replay --lockstep --skip-robot 2"
 # What the new robot_2 publishes, read by an echo of our own (not the
 # replay's summary): compared with the recording below, file against file.
+# No --count: a robot repeats its last outputs when a step stalls, so the
+# echo reads until robot_2's writer leaves (it exits after the replay).
 # A domain of its own (nothing left of the replay above on it), and the
 # robot probes the same participant indices as formation_spy (101).
 take_domain lockstep_domain
-bg "$WORK/robot2_echo.err" sh -c "'$SPY' echo formation/robot_output --robot 2 --count $steps --domain $lockstep_domain --timeout 30 >'$WORK/robot2_echo.jsonl'"
+bg "$WORK/robot2_echo.err" sh -c "'$SPY' echo formation/robot_output --robot 2 --domain $lockstep_domain --timeout 30 >'$WORK/robot2_echo.jsonl'"
 robot_echo_pid=$BG
 bg "$WORK/robot2.log" "$BUILD_DIR/robot_node/robot_node" "${ROBOT2_SCENARIO:-$scenario}" --id 2 --domain "$lockstep_domain" --startup-timeout 30 --max-participants 101
 robot_pid=$BG
@@ -220,6 +222,10 @@ rec = [json.loads(l)['sample'] for l in open('$WORK/rec/formation_robot_output.j
 rec = [s for s in rec if s['robot_id'] == 2]
 got = [json.loads(l) for l in open('$WORK/robot2_echo.jsonl')]
 for g in got: g.pop('source_timestamp_ns')
+# Repeats (a stalled step makes a robot resend its last outputs) are the
+# same sample again: one per step.
+rec = list({s['step']: s for s in rec}.values())
+got = list({s['step']: s for s in got}.values())
 for name, samples in (('recorded', rec), ('replayed', got)):
     with open('$WORK/robot2_' + name + '.txt', 'w') as f:
         for s in sorted(samples, key=lambda s: s['step']): f.write(json.dumps(s, sort_keys=True) + '\n')
@@ -234,8 +240,8 @@ ok "the new robot_2 answered all $steps ticks with the recorded outputs, bit for
 
 check "replay --clock reception --lockstep when the recorder took the set-up samples after tick 0"
 # A recorder that joins late takes the mission, the obstacles and the
-# announcements as historical data, possibly after its first ticks (seen:
-# 45 ms after tick 0): the replay must still hand them out before tick 0.
+# announcements as historical data, possibly after its first ticks: the
+# replay must still hand them out before tick 0.
 mkdir -p "$WORK/rec_late"
 py "
 import json, os, shutil
