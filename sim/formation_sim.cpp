@@ -9,6 +9,7 @@
 #include <string>
 
 #include "formation_io/command_line.hpp"
+#include "formation_io/run_directory.hpp"
 #include "formation_io/run_recorder.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "simulation.hpp"
@@ -19,13 +20,15 @@
 namespace {
 
 struct SimOptions {
-  std::string scenario_path;  ///< scenario YAML file
-  std::string out_dir;        ///< run directory; default runs/<scenario name>
-  bool no_plots = false;      ///< skip the plots even if the scenario asks for them
-  bool quiet = false;         ///< no progress or summary on stderr/stdout
-  std::string plotter;        ///< plotting command; default: the project's tools/plot_run.py
-  int threads = 0;            ///< threads for large navigation teams (0: one per core)
-  std::string simd = "best";  ///< instruction set of the team step's peer sums (same bits)
+  std::string scenario_path;    ///< scenario YAML file
+  std::string out_dir;          ///< run directory; default runs/<scenario file stem>
+  bool force = false;           ///< replace an existing run directory
+  bool print_scenario = false;  ///< print the merged scenario (extends: resolved) and exit
+  bool no_plots = false;        ///< skip the plots even if the scenario asks for them
+  bool quiet = false;           ///< no progress or summary on stderr/stdout
+  std::string plotter;          ///< plotting command; default: the project's tools/plot_run.py
+  int threads = 0;              ///< threads for large navigation teams (0: one per core)
+  std::string simd = "best";    ///< instruction set of the team step's peer sums (same bits)
 };
 
 std::string DefaultPlotter() {
@@ -58,12 +61,20 @@ class Progress {
 
 int Run(const SimOptions& options) {
   using namespace formation;
+  if (options.print_scenario) {
+    std::cout << io::MergedScenarioText(options.scenario_path) << std::flush;
+    io::LoadScenario(options.scenario_path);  // the merged result's errors, on stderr
+    return 0;
+  }
   Scenario scenario = io::LoadScenario(options.scenario_path);
   // The code path of the team step's peer sums, chosen here once (main has
   // checked the name); every choice gives the same bits.
   scenario.navigation.repulsion.instruction_set =
       ParseInstructionSet(options.simd).value_or(InstructionSet::kScalar);
-  const std::string out = options.out_dir.empty() ? "runs/" + scenario.name : options.out_dir;
+  const std::string out = options.out_dir.empty()
+                              ? io::DefaultRunDirectory(options.scenario_path).string()
+                              : options.out_dir;
+  io::PrepareOutputDirectory(out, options.force);
   io::RunRecorder recorder(scenario, options.scenario_path, out);
 
   double wall_s = 0.0;
@@ -101,7 +112,13 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("-o,--out", options.out_dir,
-                 "run directory to write (default: runs/<scenario name>)");
+                 "run directory to write (default: runs/<scenario file stem>); an existing one\n"
+                 "is refused (exit 2) unless --force");
+  app.add_flag("--force", options.force,
+               "replace an existing run directory (when the new run ends)");
+  app.add_flag("--print-scenario", options.print_scenario,
+               "print the scenario with extends: resolved (the merged YAML) and exit: 0 if it\n"
+               "is valid, 2 with its errors on stderr if not");
   app.add_flag("--no-plots", options.no_plots, "do not make the PNG plots");
   app.add_flag("-q,--quiet", options.quiet, "print nothing but errors");
   app.add_option("--plotter", options.plotter,
@@ -124,6 +141,9 @@ int main(int argc, char** argv) {
   try {
     return Run(options);
   } catch (const formation::io::ScenarioError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const formation::io::OutputExists& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {

@@ -40,6 +40,7 @@
 #include "formation/team.hpp"
 #include "formation_io/command_line.hpp"
 #include "formation_io/printable.hpp"
+#include "formation_io/run_directory.hpp"
 #include "formation_io/scenario_file.hpp"
 
 namespace {
@@ -104,10 +105,13 @@ std::string FormatNumber(double x) {
   return buf;
 }
 
-/// Sets the scalar at `path` in `root` (creating missing mappings). Throws
-/// UsageError when the path runs through something that is not a mapping or
-/// a long enough list, or ends on something that is not a number.
-void SetNumber(YAML::Node root, const std::string& path, double value) {
+/// Sets the scalar at `path` in `root` to `text` (creating missing
+/// mappings). Throws UsageError when the path runs through something that is
+/// not a mapping or a long enough list, or ends on a mapping or a list; a
+/// number (`numeric`) may only replace a number (or "auto"), a text any
+/// scalar (an enum, a string, a boolean; the scenario validation says which
+/// are valid).
+void SetValue(YAML::Node root, const std::string& path, const std::string& text, bool numeric) {
   const std::vector<PathPart> parts = ParsePath(path);
   YAML::Node node = root;
   for (size_t i = 0; i < parts.size(); ++i) {
@@ -134,25 +138,36 @@ void SetNumber(YAML::Node root, const std::string& path, double value) {
   }
   if (node.IsDefined() && !node.IsNull() && !node.IsScalar()) {
     throw UsageError(path + ": is a " + std::string(node.IsMap() ? "mapping" : "list") +
-                     ", not a number");
+                     ", not a " + (numeric ? "number" : "single value"));
   }
-  if (node.IsScalar()) {
+  if (node.IsScalar() && numeric) {
     double current = 0.0;
     if (!YAML::convert<double>::decode(node, current) && node.Scalar() != "auto") {
-      throw UsageError(path + ": is '" + node.Scalar() + "', not a number");
+      throw UsageError(path + ": is '" + node.Scalar() + "', not a number (give its values as " +
+                       path + "=A,B,...)");
     }
   }
-  node = FormatNumber(value);
+  node = text;
+}
+
+void SetNumber(YAML::Node root, const std::string& path, double value) {
+  SetValue(root, path, FormatNumber(value), true);
 }
 
 // ---------------------------------------------------------------------------
 // Parameter ranges.
 // ---------------------------------------------------------------------------
 
+/// One value of an axis: as written into the scenario, and as the CSV shows it.
+struct Cell {
+  std::string yaml, csv;
+};
+
 struct Axis {
   std::string key;
-  double lo = 0, hi = 0, step = 0;  ///< grid: step > 0; random: step = 0
-  std::vector<double> values;       ///< grid values
+  double lo = 0, hi = 0, step = 0;  ///< grid range: step > 0; random: step = 0
+  std::vector<Cell> values;         ///< grid values (a range's, or the listed ones)
+  bool numeric = true;              ///< false: a list of values, any of them not a number
 };
 
 double ParseDouble(const std::string& text, const std::string& what) {
@@ -168,12 +183,54 @@ double ParseDouble(const std::string& text, const std::string& what) {
   return x;
 }
 
+std::string Csv(double x);
+
+bool IsNumber(const std::string& text) {
+  size_t used = 0;
+  try {
+    const double x = std::stod(text, &used);
+    return used == text.size() && std::isfinite(x);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 Axis ParseAxis(const std::string& spec, bool grid) {
   const size_t eq = spec.find('=');
-  const std::string form = grid ? "KEY=LO:HI:STEP" : "KEY=LO:HI";
+  const std::string form = grid ? "KEY=LO:HI:STEP or KEY=A,B,..." : "KEY=LO:HI";
   if (eq == std::string::npos || eq == 0) throw UsageError("'" + spec + "': expected " + form);
   Axis a;
   a.key = spec.substr(0, eq);
+  const std::string rest = spec.substr(eq + 1);
+  // LO:HI:STEP when the fields are numbers; otherwise a list A,B,... (a
+  // value may hold a colon: navigation.law=plugin:PATH:NAME).
+  bool range = rest.find(':') != std::string::npos;
+  {
+    std::stringstream in(rest);
+    for (std::string f; std::getline(in, f, ':');) range = range && IsNumber(f);
+  }
+  if (grid && !range) {
+    // A list of values: numbers, enum names, strings, booleans.
+    std::stringstream items(rest);
+    for (std::string item; std::getline(items, item, ',');) {
+      if (item.empty()) throw UsageError("'" + spec + "': an empty value in the list");
+      a.values.push_back({item, item});
+      a.numeric = a.numeric && IsNumber(item);
+    }
+    if (a.values.empty() || rest.back() == ',')
+      throw UsageError("'" + spec + "': an empty value in the list");
+    for (size_t i = 0; i < a.values.size(); ++i) {
+      for (size_t j = 0; j < i; ++j) {
+        if (a.values[i].yaml == a.values[j].yaml)
+          throw UsageError("'" + spec + "': " + a.values[i].yaml + " is listed twice");
+      }
+    }
+    if (a.numeric) {
+      for (Cell& c : a.values) c.csv = Csv(ParseDouble(c.yaml, a.key));
+    }
+    ParsePath(a.key);
+    return a;
+  }
   std::vector<std::string> fields;
   std::stringstream in(spec.substr(eq + 1));
   std::string f;
@@ -188,7 +245,10 @@ Axis ParseAxis(const std::string& spec, bool grid) {
     if (!(a.step > 0)) throw UsageError("'" + spec + "': STEP must be > 0");
     const double n = std::floor((a.hi - a.lo) / a.step + 1e-9) + 1;
     if (n > 100000) throw UsageError("'" + spec + "': more than 100000 values");
-    for (int i = 0; i < static_cast<int>(n); ++i) a.values.push_back(a.lo + i * a.step);
+    for (int i = 0; i < static_cast<int>(n); ++i) {
+      const double x = a.lo + i * a.step;
+      a.values.push_back({FormatNumber(x), Csv(x)});
+    }
   }
   ParsePath(a.key);  // syntax check now
   return a;
@@ -356,6 +416,86 @@ std::string Quote(const std::string& s) {
   return out + "\"";
 }
 
+/// The metric columns of results.csv, in order (docs/benchmarks.md): a
+/// --metric must be one of them.
+const std::vector<std::string>& MetricNames() {
+  static const std::vector<std::string> names = {"converged_since_s",
+                                                 "active_robots",
+                                                 "predicted_radius_m",
+                                                 "final_mean_radius_m",
+                                                 "radius_over_alpha",
+                                                 "max_radius_error_m",
+                                                 "relative_radius_error",
+                                                 "max_gap_error_deg",
+                                                 "min_inter_robot_distance_m",
+                                                 "min_obstacle_clearance_m",
+                                                 "rms_rho_e_m",
+                                                 "rms_phi_e_rad",
+                                                 "rms_theta_e_rad",
+                                                 "max_rho_e_m",
+                                                 "min_robot_distance_m",
+                                                 "min_robot_clearance_m",
+                                                 "contacts",
+                                                 "time_in_contact_s",
+                                                 "min_separation_m",
+                                                 "min_body_clearance_m",
+                                                 "end_state",
+                                                 "delivered_fraction"};
+  return names;
+}
+
+/// The metric fields of one valid run, in MetricNames order.
+std::vector<std::string> MetricFields(const Result& x) {
+  std::vector<std::string> f = {
+      Csv(x.converged_since_s),
+      std::to_string(x.active_robots),
+      Csv(x.predicted_radius_m),
+      Csv(x.final_mean_radius_m),
+      Csv(x.final_mean_radius_m / x.alpha_m),
+      Csv(x.max_radius_error_m),
+      Csv(x.predicted_radius_m > 0 ? x.max_radius_error_m / x.predicted_radius_m : NAN),
+      Csv(x.max_gap_error_deg),
+      Csv(x.min_pair_distance_m),
+      Csv(x.min_obstacle_clearance_m)};
+  if (x.tracking) {
+    for (const std::string& v :
+         {Csv(x.rms_rho_e_m), Csv(x.rms_phi_e_rad), Csv(x.rms_theta_e_rad), Csv(x.max_rho_e_m),
+          Csv(x.min_robot_distance_m), Csv(x.min_robot_clearance_m), std::to_string(x.contacts),
+          Csv(x.time_in_contact_s), Csv(x.min_separation_m), Csv(x.min_body_clearance_m)}) {
+      f.push_back(v);
+    }
+  } else {
+    f.resize(f.size() + 10);
+  }
+  f.push_back(x.end_state);
+  f.push_back(Csv(x.delivered_fraction));
+  return f;
+}
+
+/// The columns (indices into MetricNames) of `chosen` (all when empty);
+/// throws UsageError naming the valid ones for an unknown metric.
+std::vector<size_t> MetricColumns(const std::vector<std::string>& chosen) {
+  const std::vector<std::string>& names = MetricNames();
+  std::vector<size_t> columns;
+  if (chosen.empty()) {
+    for (size_t i = 0; i < names.size(); ++i) columns.push_back(i);
+    return columns;
+  }
+  for (const std::string& m : chosen) {
+    const auto it = std::find(names.begin(), names.end(), m);
+    if (it == names.end()) {
+      std::string valid;
+      for (const std::string& n : names) valid += (valid.empty() ? "" : ", ") + n;
+      throw UsageError("--metric " + m + ": not a metric (one of " + valid + ")");
+    }
+    const size_t i = static_cast<size_t>(it - names.begin());
+    if (std::find(columns.begin(), columns.end(), i) != columns.end())
+      throw UsageError("--metric " + m + " is given twice");
+    columns.push_back(i);
+  }
+  return columns;
+}
+
 // ---------------------------------------------------------------------------
 // Shards and sweep.json.
 // ---------------------------------------------------------------------------
@@ -425,11 +565,11 @@ std::vector<std::string> SplitLines(const std::string& text) {
 }
 
 void HeatMap(const fs::path& csv_path, const std::string& key_x, const std::string& key_y,
-             const fs::path& out_dir) {
+             const fs::path& out_dir, const std::vector<std::string>& metrics) {
   const fs::path script = fs::path(FORMATION_SOURCE_DIR) / "sweep" / "heatmap.py";
-  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + csv_path.string() +
-                          "' '" + key_x + "' '" + key_y + "' '" +
-                          (out_dir / "heatmap.png").string() + "'";
+  std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + csv_path.string() + "' '" +
+                    key_x + "' '" + key_y + "' '" + (out_dir / "heatmap.png").string() + "'";
+  for (const std::string& m : metrics) cmd += " '" + m + "'";  // checked names: no quotes
   if (std::system(cmd.c_str()) != 0)
     std::cerr << "formation_sweep: warning: heat map failed (" << io::Printable(cmd) << ")\n";
 }
@@ -448,6 +588,8 @@ int Merge(int argc, char** argv) {
   app.add_option("out", out_dir, "output directory of the merged sweep")->required();
   app.add_option("shards", dirs, "the shards' output directories")->required();
   app.add_flag("--no-plot", no_plot, "skip the heat map");
+  bool force = false;
+  app.add_flag("--force", force, "replace an existing OUT");
   if (const auto exit_code = formation::io::ParseCommandLine(app, argc - 1, argv + 1))
     return *exit_code;
 
@@ -533,6 +675,7 @@ int Merge(int argc, char** argv) {
     if (fs::exists(out_dir) && fs::equivalent(out_dir, dir))
       throw UsageError(out_dir + ": is shard " + std::to_string(k) + "'s directory");
   }
+  io::PrepareOutputDirectory(out_dir, force);
 
   fs::create_directories(out_dir);
   std::string csv = header + "\n";
@@ -564,14 +707,17 @@ int Merge(int argc, char** argv) {
       const std::string s = spec.get<std::string>();
       return s.substr(0, s.find('='));
     };
-    HeatMap(csv_path, key(grid[0]), key(grid[1]), out_dir);
+    std::vector<std::string> metrics;
+    if (sweep.contains("metrics")) metrics = sweep["metrics"].get<std::vector<std::string>>();
+    HeatMap(csv_path, key(grid[0]), key(grid[1]), out_dir, metrics);
   }
   return 0;
 }
 
 int Sweep(int argc, char** argv) {
   std::string scenario_path, out_dir = "sweep_out";
-  std::vector<std::string> grid_specs, random_specs, set_specs;
+  std::vector<std::string> grid_specs, random_specs, set_specs, metric_names;
+  bool force = false;
   int samples = 0, jobs = 0;
   unsigned long long seed = 1;
   bool no_plot = false;
@@ -596,16 +742,25 @@ int Sweep(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--grid", grid_specs,
-                 "KEY=LO:HI:STEP: every value LO, LO+STEP, ... <= HI (repeatable)");
+                 "KEY=LO:HI:STEP: every value LO, LO+STEP, ... <= HI; or KEY=A,B,...: the\n"
+                 "values listed (enum names, strings, numbers: schedule.join=paper,continuous)\n"
+                 "(repeatable)");
   app.add_option("--random", random_specs,
                  "KEY=LO:HI: uniform random values (repeatable; needs --samples)");
   app.add_option("--samples", samples, "number of random samples")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "seed of the random samples (default 1)");
-  app.add_option("--set", set_specs,
-                 "KEY=VALUE fixed for every run (repeatable), e.g. duration_s=5");
+  app.add_option(
+      "--set", set_specs,
+      "KEY=VALUE fixed for every run (repeatable), e.g. duration_s=5, schedule.join=paper");
+  app.add_option("--metric", metric_names,
+                 "a metric column of results.csv (repeatable): results.csv holds these (in this\n"
+                 "order) and the heat map draws one panel each (default: every metric)");
+  app.add_flag("--force", force, "replace an existing output directory");
   app.add_option("--jobs,-j", jobs, "parallel runs (default: all cores)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--out,-o", out_dir, "output directory (default sweep_out)");
+  app.add_option("--out,-o", out_dir,
+                 "output directory (default sweep_out); an existing one is refused (exit 2)\n"
+                 "unless --force");
   app.add_flag("--no-plot", no_plot, "skip the heat map");
   CLI::Option* shard_option =
       app.add_option("--shard", shard_spec,
@@ -631,13 +786,16 @@ int Sweep(int argc, char** argv) {
     }
 
     const Shard shard = shard_option->count() > 0 ? ParseShard(shard_spec) : Shard{};
+    const std::vector<size_t> columns = MetricColumns(metric_names);
+    io::PrepareOutputDirectory(out_dir, force);
     const std::string text = ReadText(scenario_path);
     YAML::Node base;
     // The base itself must be valid (and, like every YAML file read, free of
-    // duplicate keys) before yaml-cpp loads it for editing.
+    // duplicate keys) before yaml-cpp loads it for editing; extends: is
+    // resolved here, so every run reads the merged scenario.
     io::ParseScenario(text, scenario_path);
     try {
-      base = YAML::Load(text);
+      base = YAML::Load(io::MergedScenarioText(scenario_path));
     } catch (const YAML::Exception& e) {
       throw io::ScenarioError(scenario_path + ": " + e.what());
     }
@@ -645,17 +803,22 @@ int Sweep(int argc, char** argv) {
       const size_t eq = spec.find('=');
       if (eq == std::string::npos || eq == 0)
         throw UsageError("--set '" + spec + "': expected KEY=VALUE");
-      SetNumber(base, spec.substr(0, eq), ParseDouble(spec.substr(eq + 1), spec.substr(0, eq)));
+      const std::string value = spec.substr(eq + 1);
+      if (IsNumber(value)) {
+        SetNumber(base, spec.substr(0, eq), ParseDouble(value, spec.substr(0, eq)));
+      } else {
+        SetValue(base, spec.substr(0, eq), value, false);
+      }
     }
 
     // The runs: a full grid, or `samples` random points.
-    std::vector<std::vector<double>> points;
+    std::vector<std::vector<Cell>> points;
     if (!grid_specs.empty()) {
       size_t total = 1;
       for (const Axis& a : axes) total *= a.values.size();
       if (total > 1000000) throw UsageError("more than 1e6 runs in the grid");
       for (size_t r = 0; r < total; ++r) {
-        std::vector<double> p(axes.size());
+        std::vector<Cell> p(axes.size());
         size_t rest = r;
         for (size_t i = axes.size(); i-- > 0;) {
           p[i] = axes[i].values[rest % axes[i].values.size()];
@@ -666,28 +829,42 @@ int Sweep(int argc, char** argv) {
     } else {
       std::mt19937_64 rng(seed);
       for (int r = 0; r < samples; ++r) {
-        std::vector<double> p;
-        for (const Axis& a : axes)
-          p.push_back(std::uniform_real_distribution<double>(a.lo, a.hi)(rng));
+        std::vector<Cell> p;
+        for (const Axis& a : axes) {
+          const double x = std::uniform_real_distribution<double>(a.lo, a.hi)(rng);
+          p.push_back({FormatNumber(x), Csv(x)});
+        }
         points.push_back(p);
       }
     }
 
     // Every key must be a scenario key: check each with its first value, so
-    // that a typo stops the sweep before it runs.
+    // that a typo stops the sweep before it runs; every value of a listed
+    // axis must be one the key takes (an enum's names).
     for (size_t i = 0; i < axes.size(); ++i) {
-      YAML::Node probe = YAML::Clone(base);
-      SetNumber(probe, axes[i].key, points.front()[i]);
-      try {
-        io::ParseScenario(
-            YAML::Dump(probe),
-            "--" + std::string(grid_specs.empty() ? "random " : "grid ") + axes[i].key);
-      } catch (const io::ScenarioError& e) {
-        const std::string what = e.what();
-        if (what.find("unknown key") != std::string::npos) {
-          throw UsageError(axes[i].key + ": not a scenario key (" + what + ")");
+      std::vector<Cell> probes{points.front()[i]};
+      if (!axes[i].numeric) probes = axes[i].values;
+      for (const Cell& value : probes) {
+        YAML::Node probe = YAML::Clone(base);
+        SetValue(probe, axes[i].key, value.yaml, axes[i].numeric);
+        try {
+          io::ParseScenario(
+              YAML::Dump(probe),
+              "--" + std::string(grid_specs.empty() ? "random " : "grid ") + axes[i].key);
+        } catch (const io::ScenarioError& e) {
+          const std::string what = e.what();
+          if (what.find("unknown key") != std::string::npos) {
+            throw UsageError(axes[i].key + ": not a scenario key (" + what + ")");
+          }
+          std::istringstream lines(what);
+          for (std::string line; std::getline(lines, line);) {
+            if (line.find(" " + axes[i].key + ": expected") != std::string::npos) {
+              throw UsageError(axes[i].key + "=" + value.yaml + ": not a value of " + axes[i].key +
+                               " (" + line.substr(line.find(": expected") + 2) + ")");
+            }
+          }
+          // Other errors are range errors of that value: reported per run.
         }
-        // Other errors are range errors of that value: reported per run.
       }
     }
 
@@ -710,7 +887,8 @@ int Sweep(int argc, char** argv) {
         Result& out = results[r];
         try {
           YAML::Node doc = YAML::Clone(base);
-          for (size_t i = 0; i < axes.size(); ++i) SetNumber(doc, axes[i].key, points[r][i]);
+          for (size_t i = 0; i < axes.size(); ++i)
+            SetValue(doc, axes[i].key, points[r][i].yaml, axes[i].numeric);
           Scenario s = io::ParseScenario(YAML::Dump(doc), "run " + std::to_string(r));
           s.navigation.repulsion.instruction_set = isa;
           out = RunOne(s);
@@ -733,42 +911,27 @@ int Sweep(int argc, char** argv) {
     timings << "run,wall_s\n";
     csv << "run";
     for (const Axis& a : axes) csv << "," << a.key;
-    csv << ",status,converged_since_s,active_robots,predicted_radius_m,final_mean_radius_m,"
-           "radius_over_alpha,max_radius_error_m,relative_radius_error,max_gap_error_deg,min_inter_"
-           "robot_distance_m,"
-           "min_obstacle_clearance_m,rms_rho_e_m,rms_phi_e_rad,rms_theta_e_rad,max_rho_e_m,"
-           "min_robot_distance_m,min_robot_clearance_m,contacts,time_in_contact_s,"
-           "min_separation_m,min_body_clearance_m,end_state,delivered_fraction,error\n";
+    csv << ",status";
+    for (const size_t c : columns) csv << "," << MetricNames()[c];
+    csv << ",error\n";
     size_t failed = 0;
     for (const size_t r : mine) {
       const Result& x = results[r];
       csv << r;
-      for (double v : points[r]) csv << "," << Csv(v);
+      for (size_t i = 0; i < axes.size(); ++i)
+        csv << "," << (axes[i].numeric ? points[r][i].csv : Quote(points[r][i].csv));
       if (!x.ok) {
         ++failed;
-        csv << ",invalid" << std::string(22, ',') << "," << Quote(x.error) << "\n";
+        csv << ",invalid" << std::string(columns.size(), ',') << "," << Quote(x.error) << "\n";
         continue;
       }
       timings << r << "," << Csv(x.wall_s) << "\n";
       const bool finite =
           std::isfinite(x.max_radius_error_m) && std::isfinite(x.final_mean_radius_m);
-      csv << "," << (finite ? "ok" : "diverged") << "," << Csv(x.converged_since_s) << ","
-          << x.active_robots << "," << Csv(x.predicted_radius_m) << ","
-          << Csv(x.final_mean_radius_m) << "," << Csv(x.final_mean_radius_m / x.alpha_m) << ","
-          << Csv(x.max_radius_error_m) << ","
-          << Csv(x.predicted_radius_m > 0 ? x.max_radius_error_m / x.predicted_radius_m : NAN)
-          << "," << Csv(x.max_gap_error_deg) << "," << Csv(x.min_pair_distance_m) << ","
-          << Csv(x.min_obstacle_clearance_m);
-      if (x.tracking) {
-        csv << "," << Csv(x.rms_rho_e_m) << "," << Csv(x.rms_phi_e_rad) << ","
-            << Csv(x.rms_theta_e_rad) << "," << Csv(x.max_rho_e_m) << ","
-            << Csv(x.min_robot_distance_m) << "," << Csv(x.min_robot_clearance_m) << ","
-            << x.contacts << "," << Csv(x.time_in_contact_s) << "," << Csv(x.min_separation_m)
-            << "," << Csv(x.min_body_clearance_m);
-      } else {
-        csv << ",,,,,,,,,,";
-      }
-      csv << "," << x.end_state << "," << Csv(x.delivered_fraction) << ",\n";
+      csv << "," << (finite ? "ok" : "diverged");
+      const std::vector<std::string> fields = MetricFields(x);
+      for (const size_t c : columns) csv << "," << fields[c];
+      csv << ",\n";
     }
     WriteFileAtomically(csv_path, csv.str());
     WriteFileAtomically(fs::path(out_dir) / "timings.csv", timings.str());
@@ -780,6 +943,7 @@ int Sweep(int argc, char** argv) {
                               {"samples", samples},
                               {"seed", random_specs.empty() ? 0ull : seed},
                               {"set", set_specs},
+                              {"metrics", metric_names},
                               {"runs", points.size()}}},
                             {"shard", {shard.k, shard.n}}};
     WriteFileAtomically(fs::path(out_dir) / kManifest, manifest.dump(2) + "\n");
@@ -799,13 +963,16 @@ int Sweep(int argc, char** argv) {
 
     // A shard's heat map would show a part of the grid: merge draws it.
     if (grid_specs.size() == 2 && !no_plot && shard.n == 1)
-      HeatMap(csv_path, axes[0].key, axes[1].key, out_dir);
+      HeatMap(csv_path, axes[0].key, axes[1].key, out_dir, metric_names);
     return 0;
   } catch (const UsageError& e) {
     std::cerr << "formation_sweep: " << io::Printable(e.what()) << "\n";
     return 2;
   } catch (const io::ScenarioError& e) {
     std::cerr << "formation_sweep: " << e.what() << "\n";
+    return 2;
+  } catch (const io::OutputExists& e) {
+    std::cerr << "formation_sweep: " << io::Printable(e.what()) << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "formation_sweep: " << io::Printable(e.what()) << "\n";
@@ -820,6 +987,9 @@ int main(int argc, char** argv) {
     try {
       return Merge(argc, argv);
     } catch (const UsageError& e) {
+      std::cerr << "formation_sweep merge: " << io::Printable(e.what()) << "\n";
+      return 2;
+    } catch (const io::OutputExists& e) {
       std::cerr << "formation_sweep merge: " << io::Printable(e.what()) << "\n";
       return 2;
     } catch (const std::exception& e) {

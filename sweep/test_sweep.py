@@ -4,8 +4,8 @@
 Checks the row count, that every run is valid, that the values vary as the
 physics says (at fixed k_r, a larger k_sk pulls the predicted and the
 simulated radius closer to alpha; at fixed k_sk a larger k_r pushes them
-out), that --jobs does not change the results, the radio keys, and the
-usage errors.
+out), that --jobs does not change the results, the radio keys, the usage errors,
+--force, a grid over an enum's values and --metric.
 """
 import csv
 import os
@@ -23,9 +23,10 @@ def main():
     scenario = os.path.join(root, "scenarios", "fig2_n4_alpha1.yaml")
     with tempfile.TemporaryDirectory() as tmp:
         out1, out2 = os.path.join(tmp, "a"), os.path.join(tmp, "b")
+        d3 = os.path.join(tmp, "never_written")
         base = [sweep, scenario, "--grid", "formation.k_sk=10:50:10", "--grid", "formation.k_r=50:150:50",
                 "--no-plot"]
-        r = run(base + ["--out", out1])
+        r = run(base + ["--out", out1, "--force"])
         assert r.returncode == 0, r.stderr
         rows = list(csv.DictReader(open(os.path.join(out1, "results.csv"))))
         assert len(rows) == 5 * 3, len(rows)
@@ -44,24 +45,24 @@ def main():
             pred = [float(by[(k_sk, k)]["predicted_radius_m"]) for k in (50.0, 100.0, 150.0)]
             assert pred == sorted(pred), ("larger k_r, larger radius", pred)
         # Same results with one job as with all cores (runs are independent).
-        r = run(base + ["--out", out2, "--jobs", "1"])
+        r = run(base + ["--out", out2, "--jobs", "1", "--force"])
         assert r.returncode == 0, r.stderr
         strip = lambda path: [line.rsplit(",", 2)[0] for line in open(path)]  # drop wall_s, error
         assert strip(os.path.join(out1, "results.csv")) == strip(os.path.join(out2, "results.csv"))
         # Random samples: seeded, reproducible.
         rnd = [sweep, scenario, "--random", "formation.k_sk=5:50", "--samples", "6", "--seed", "4", "--no-plot"]
-        a = run(rnd + ["--out", out1])
-        b = run(rnd + ["--out", out2])
+        a = run(rnd + ["--out", out1, "--force"])
+        b = run(rnd + ["--out", out2, "--force"])
         assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
         assert strip(os.path.join(out1, "results.csv")) == strip(os.path.join(out2, "results.csv"))
         # Usage errors: unknown key, bad range, a value the scenario rejects.
-        r = run([sweep, scenario, "--grid", "formation.k_sx=1:2:1", "--out", out1])
+        r = run([sweep, scenario, "--grid", "formation.k_sx=1:2:1", "--out", out1, "--force"])
         assert r.returncode == 2 and "not a scenario key" in r.stderr, r.stderr
-        r = run([sweep, scenario, "--grid", "formation.k_sk=5:1:1", "--out", out1])
+        r = run([sweep, scenario, "--grid", "formation.k_sk=5:1:1", "--out", out1, "--force"])
         assert r.returncode == 2 and "below LO" in r.stderr, r.stderr
-        r = run([sweep, scenario, "--grid", "formation.k_sk=1:2:0", "--out", out1])
+        r = run([sweep, scenario, "--grid", "formation.k_sk=1:2:0", "--out", out1, "--force"])
         assert r.returncode == 2 and "STEP must be > 0" in r.stderr, r.stderr
-        r = run([sweep, scenario, "--grid", "formation.k_sk=-1:1:1", "--no-plot", "--out", out1])
+        r = run([sweep, scenario, "--grid", "formation.k_sk=-1:1:1", "--no-plot", "--out", out1, "--force"])
         assert r.returncode == 0, r.stderr
         rows = list(csv.DictReader(open(os.path.join(out1, "results.csv"))))
         assert [x["status"] for x in rows] == ["invalid", "invalid", "ok"], [x["status"] for x in rows]
@@ -71,7 +72,7 @@ def main():
         # forms the polygon; loss 0.5 delivers about half the messages
         # (3600 per run: 5 sigma = 0.042); a loss above 1 is rejected.
         r = run([sweep, scenario, "--grid", "network.radio.range_m=0:4:4", "--grid",
-                 "network.radio.loss_probability=0:1.5:0.5", "--no-plot", "--out", out1])
+                 "network.radio.loss_probability=0:1.5:0.5", "--no-plot", "--out", out1, "--force"])
         assert r.returncode == 0, r.stderr
         rows = {(float(x["network.radio.range_m"]), float(x["network.radio.loss_probability"])): x
                 for x in csv.DictReader(open(os.path.join(out1, "results.csv")))}
@@ -89,14 +90,14 @@ def main():
         # (the scenario's) converges: the panel colours that one.
         fig4 = os.path.join(root, "scenarios", "fig4_obstacle_alpha1.yaml")
         r = run([sweep, fig4, "--grid", "avoidance.k_oa=1000:1000000:333000", "--no-plot",
-                 "--out", out1])
+                 "--out", out1, "--force"])
         assert r.returncode == 0, r.stderr
         rows = list(csv.DictReader(open(os.path.join(out1, "results.csv"))))
         assert [(x["status"], x["end_state"]) for x in rows] == [("diverged", "not_converged")] * 4, \
             [(x["avoidance.k_oa"], x["status"], x["end_state"]) for x in rows]
         assert all(x["converged_since_s"] == "" for x in rows), rows
         r = run([sweep, fig4, "--grid", "avoidance.k_oa=1:1000000:333333", "--grid",
-                 "avoidance.tau_per_m=0.05:0.1:0.05", "--no-plot", "--out", out1])
+                 "avoidance.tau_per_m=0.05:0.1:0.05", "--no-plot", "--out", out1, "--force"])
         assert r.returncode == 0, r.stderr
         rows = list(csv.DictReader(open(os.path.join(out1, "results.csv"))))
         assert len(rows) == 8, len(rows)
@@ -117,6 +118,51 @@ def main():
         for x in converged:
             cell = grid[ys.index(float(x[ky])), xs.index(float(x[kx]))]
             assert cell == heatmap.END_STATES.index("polygon"), (x[kx], x[ky], cell)
+        # An existing output is never replaced without --force (exit 2, untouched).
+        before = open(os.path.join(out1, "results.csv")).read()
+        r = run([sweep, scenario, "--grid", "formation.k_sk=10:20:10", "--no-plot", "--out", out1])
+        assert r.returncode == 2 and "already exists (use --force" in r.stderr, r.stderr
+        assert open(os.path.join(out1, "results.csv")).read() == before
+        # A grid over an enum (any key: strings too): each value reaches the
+        # scenario, so each row equals the run with that value --set, and the
+        # two schemes (join paper: stop at each batch; continuous: no stop)
+        # give different trajectories, hence different metrics.
+        integ = os.path.join(root, "scenarios", "integrated_alpha3_malfunction.yaml")
+        short = ["--set", "duration_s=24", "--no-plot", "--force"]
+        r = run([sweep, integ, "--grid", "schedule.join=paper,continuous", "--out", out1] + short)
+        assert r.returncode == 0, r.stderr
+        rows = list(csv.DictReader(open(os.path.join(out1, "results.csv"))))
+        assert [x["schedule.join"] for x in rows] == ["paper", "continuous"], rows
+        assert all(x["status"] == "ok" for x in rows), rows
+        metric = "rms_rho_e_m"
+        for x in rows:
+            one = run([sweep, integ, "--grid", "duration_s=24", "--set",
+                       "schedule.join=" + x["schedule.join"], "--out", out2] + short)
+            assert one.returncode == 0, one.stderr
+            ref = next(csv.DictReader(open(os.path.join(out2, "results.csv"))))
+            assert ref[metric] == x[metric], (x["schedule.join"], ref[metric], x[metric])
+        assert rows[0][metric] != rows[1][metric], rows
+        # An unknown value of an enum: refused before any run, naming the valid ones.
+        r = run([sweep, integ, "--grid", "schedule.join=paper,contnuous", "--out", d3] + short)
+        assert r.returncode == 2, r.stderr
+        assert "schedule.join=contnuous: not a value of schedule.join" in r.stderr, r.stderr
+        assert "expected one of paper, continuous" in r.stderr, r.stderr
+        assert not os.path.exists(d3), "a refused sweep wrote its output"
+        # --metric: results.csv holds the chosen metrics in the order given,
+        # with the values of the full table; the heat map draws an enum axis.
+        r = run([sweep, integ, "--grid", "schedule.join=paper,continuous", "--grid",
+                 "tracking.k0=1:2:1", "--metric", "rms_rho_e_m", "--metric", "end_state",
+                 "--out", out2, "--set", "duration_s=24", "--force"])
+        assert r.returncode == 0, r.stderr
+        with open(os.path.join(out2, "results.csv")) as f:
+            header = f.readline().strip()
+        assert header == "run,schedule.join,tracking.k0,status,rms_rho_e_m,end_state,error", header
+        chosen = list(csv.DictReader(open(os.path.join(out2, "results.csv"))))
+        assert len(chosen) == 4 and chosen[0]["rms_rho_e_m"] == rows[0]["rms_rho_e_m"], chosen
+        assert os.path.getsize(os.path.join(out2, "heatmap.png")) > 0
+        r = run([sweep, integ, "--grid", "schedule.join=paper", "--metric", "rms_rho", "--out", d3])
+        assert r.returncode == 2 and "--metric rms_rho: not a metric (one of converged_since_s," in \
+            r.stderr, r.stderr
         r = run([sweep, "--help"])
         assert r.returncode == 0 and "--grid" in r.stdout
     print("formation_sweep test: ok")

@@ -365,6 +365,19 @@ void WriteFileAtomically(const fs::path& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
+OutputExists::OutputExists(const fs::path& path)
+    : std::runtime_error(path.string() + " already exists (use --force to replace it)") {}
+
+void PrepareOutputDirectory(const fs::path& path, bool force) {
+  std::error_code ec;
+  const bool exists = fs::symlink_status(path, ec).type() != fs::file_type::not_found && !ec;
+  if (exists && !force) throw OutputExists(path);
+}
+
+fs::path DefaultRunDirectory(const fs::path& scenario_path) {
+  return fs::path("runs") / scenario_path.stem();
+}
+
 RunDirectory::RunDirectory(fs::path final_dir) : final_(std::move(final_dir)) {
   if (final_.empty()) throw std::runtime_error("empty output directory name");
   if (fs::exists(final_) && !fs::exists(final_ / "status.json")) {

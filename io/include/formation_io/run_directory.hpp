@@ -10,6 +10,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -100,5 +101,25 @@ class RunDirectory {
 
 /// Writes text to path atomically (temporary file in the same directory, then rename).
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& text);
+
+/// An output (run directory, sweep directory, recording) that exists and
+/// may not be replaced: the program's --force was not given. Programs exit
+/// with code 2 (a usage error) on it.
+class OutputExists : public std::runtime_error {
+ public:
+  explicit OutputExists(const std::filesystem::path& path);
+};
+
+/// The rule every program that writes a run or an output directory follows:
+/// an existing `path` (file or directory, even empty) is refused with
+/// OutputExists unless `force`; with `force` it is left for the writer to
+/// replace (RunDirectory replaces a run directory only when the new run
+/// ends). Nothing is created here.
+void PrepareOutputDirectory(const std::filesystem::path& path, bool force);
+
+/// The default output of a run of `scenario_path`: runs/<file stem>
+/// (scenarios/fig2_n4_alpha1.yaml -> runs/fig2_n4_alpha1), whatever the
+/// scenario's name: says. launch_scripts/run_scenario.sh uses the same rule.
+std::filesystem::path DefaultRunDirectory(const std::filesystem::path& scenario_path);
 
 }  // namespace formation::io

@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "formation/scenario.hpp"
 #include "formation_io/printable.hpp"
@@ -16,6 +17,8 @@ namespace formation::io {
 class ScenarioError : public std::runtime_error {
  public:
   explicit ScenarioError(const std::string& message);
+  /// Several errors, one per line (each made printable on its own).
+  explicit ScenarioError(const std::vector<std::string>& messages);
 };
 
 /// Robots must start at least this far apart [m]: the repulsion of Eq. 3 is
@@ -23,11 +26,32 @@ class ScenarioError : public std::runtime_error {
 /// would never separate).
 inline constexpr double kMinStartSeparation_m = 0.02;
 
-/// Reads and validates a scenario file. Throws ScenarioError.
+/// At most this many errors of one file are reported (one per line of
+/// ScenarioError::what(), in file order); a note says how many more there were.
+inline constexpr size_t kMaxScenarioErrors = 20;
+
+/// Reads and validates a scenario file. Throws ScenarioError with every
+/// error found (up to kMaxScenarioErrors): unknown keys (with the closest
+/// valid key: "unknown key center_m (did you mean centre_m?)"), missing keys,
+/// values of the wrong type or out of range. Checks that combine sections
+/// (robots against obstacles, the held exchange, the laws' roster checks)
+/// run once the values they read are valid.
+///
+/// A top-level `extends: PATH` (relative to the file that names it) starts
+/// from another scenario: its keys are merged under this file's, mappings
+/// key by key, lists and scalars replaced; `name` and `description` are
+/// never inherited. Chains are followed, a cycle is an error. Every error
+/// names the file its key came from.
 Scenario LoadScenario(const std::string& path);
 
-/// Parses and validates scenario text; `source` names it in messages.
+/// Parses and validates scenario text; `source` names it in messages (and
+/// is the file an `extends:` path is relative to).
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source);
+
+/// The scenario file after `extends:` is resolved: the merged YAML
+/// (formation_sim --print-scenario). Throws ScenarioError for a file that
+/// cannot be read or merged (the merged result is not validated).
+std::string MergedScenarioText(const std::string& path);
 
 /// Rejects what a YAML loader would otherwise accept silently: the same key
 /// twice in one mapping, at any depth ("FILE:LINE:COL: KEY: duplicate key,
