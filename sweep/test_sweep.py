@@ -127,7 +127,7 @@ def main():
         # scenario, so each row equals the run with that value --set, and the
         # two schemes (join paper: stop at each batch; continuous: no stop)
         # give different trajectories, hence different metrics.
-        integ = os.path.join(root, "scenarios", "integrated_alpha3_malfunction.yaml")
+        integ = os.path.join(root, "scenarios", "integrated_alpha3_obstacle_paper.yaml")
         short = ["--set", "duration_s=24", "--no-plot", "--force"]
         r = run([sweep, integ, "--grid", "schedule.join=paper,continuous", "--out", out1] + short)
         assert r.returncode == 0, r.stderr
@@ -150,15 +150,20 @@ def main():
         assert not os.path.exists(d3), "a refused sweep wrote its output"
         # --metric: results.csv holds the chosen metrics in the order given,
         # with the values of the full table; the heat map draws an enum axis.
-        r = run([sweep, integ, "--grid", "schedule.join=paper,continuous", "--grid",
-                 "tracking.k0=1:2:1", "--metric", "rms_rho_e_m", "--metric", "end_state",
-                 "--out", out2, "--set", "duration_s=24", "--force"])
+        grid2 = [sweep, integ, "--grid", "schedule.join=paper,continuous", "--grid",
+                 "tracking.k0=1:2:1", "--set", "duration_s=24", "--force"]
+        r = run(grid2 + ["--no-plot", "--out", out1])
+        assert r.returncode == 0, r.stderr
+        full = list(csv.DictReader(open(os.path.join(out1, "results.csv"))))
+        r = run(grid2 + ["--metric", "rms_rho_e_m", "--metric", "end_state", "--out", out2])
         assert r.returncode == 0, r.stderr
         with open(os.path.join(out2, "results.csv")) as f:
             header = f.readline().strip()
         assert header == "run,schedule.join,tracking.k0,status,rms_rho_e_m,end_state,error", header
         chosen = list(csv.DictReader(open(os.path.join(out2, "results.csv"))))
-        assert len(chosen) == 4 and chosen[0]["rms_rho_e_m"] == rows[0]["rms_rho_e_m"], chosen
+        assert len(chosen) == 4 and len(full) == 4, chosen
+        for a, b in zip(chosen, full):
+            assert {k: a[k] for k in a} == {k: b[k] for k in a}, (a, b)
         assert os.path.getsize(os.path.join(out2, "heatmap.png")) > 0
         r = run([sweep, integ, "--grid", "schedule.join=paper", "--metric", "rms_rho", "--out", d3])
         assert r.returncode == 2 and "--metric rms_rho: not a metric (one of converged_since_s," in \

@@ -58,6 +58,11 @@ if(FORMATION_BUILD_DDS)
   set_tests_properties(cli_no_prompt PROPERTIES TIMEOUT 120 LABELS cli SKIP_RETURN_CODE 77
     ENVIRONMENT "SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
+# docs/scenarios.md's walk-through: examples/scenarios/first_scenario.yaml
+# (extends:, --print-scenario, --force).
+add_test(NAME first_scenario COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_first_scenario.sh)
+set_tests_properties(first_scenario PROPERTIES TIMEOUT 120 LABELS cli
+  ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # tests/ctest_summary.py, the summary that decides CI, on JUnit files and
 # build trees made by the test (counts, skip reasons, --strict verdicts).
 add_test(NAME ctest_summary

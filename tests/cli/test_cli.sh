@@ -125,14 +125,29 @@ grep -q '"complete"' "$tmp/run/status.json" || fail "run not marked complete"
 for f in trajectory.csv events.csv metrics.json obstacles.csv scenario.yaml; do
   [ -s "$tmp/run/$f" ] || [ "$f" = events.csv ] || fail "missing $f"
 done
-mkdir -p "$tmp/precious" && echo keep >"$tmp/precious/notes.txt"
+# An existing output is never replaced without --force (exit 2, untouched);
+# with --force a run directory is replaced, a foreign directory still not.
+sum_before=$(sha256sum <"$tmp/run/trajectory.csv")
 set +e
-"$build/sim/formation_sim" "$src/scenarios/fig2_n3_alpha1.yaml" --out "$tmp/precious" --no-plots --quiet 2>"$tmp/err"
+"$build/sim/formation_sim" "$src/scenarios/fig2_n4_alpha1.yaml" --out "$tmp/run" --no-plots --quiet 2>"$tmp/err"
 rc=$?
 set -e
-[ $rc -ne 0 ] && grep -q "not a run directory" "$tmp/err" && [ -f "$tmp/precious/notes.txt" ] ||
-  fail "overwrote a directory that is not a run directory"
-echo "ok: run directory complete; foreign directories are never replaced"
+[ $rc -eq 2 ] && grep -q "$tmp/run already exists (use --force to replace it)" "$tmp/err" ||
+  { cat "$tmp/err"; fail "rerun into an existing run directory: exit $rc"; }
+[ "$(sha256sum <"$tmp/run/trajectory.csv")" = "$sum_before" ] || fail "refused rerun changed the run"
+"$build/sim/formation_sim" "$src/scenarios/fig2_n4_alpha1.yaml" --out "$tmp/run" --no-plots --quiet --force
+[ "$(sha256sum <"$tmp/run/trajectory.csv")" != "$sum_before" ] || fail "--force did not replace the run"
+mkdir -p "$tmp/precious" && echo keep >"$tmp/precious/notes.txt"
+for force in "" --force; do
+  set +e
+  "$build/sim/formation_sim" "$src/scenarios/fig2_n3_alpha1.yaml" --out "$tmp/precious" --no-plots --quiet $force 2>"$tmp/err"
+  rc=$?
+  set -e
+  [ $rc -ne 0 ] && [ -f "$tmp/precious/notes.txt" ] || fail "overwrote a directory that is not a run directory"
+  if [ -z "$force" ]; then grep -q "already exists" "$tmp/err"; else grep -q "not a run directory" "$tmp/err"; fi ||
+    { cat "$tmp/err"; fail "no clear message for an existing foreign directory ($force)"; }
+done
+echo "ok: run directory complete; no rerun replaces it without --force; foreign directories are never replaced"
 
 # A diverged run fails loudly: integrated_alpha3_obstacle without the agent
 # speed limit (the navigation state stops being finite about 65 s in) exits
