@@ -111,7 +111,7 @@ def run_one(build_dir, scenario, steps, label, workdir, extra=()):
     })
     # Same bytes as the single-process simulator?
     sim_out = out + ".sim"
-    subprocess.run([os.path.join(build_dir, "sim", "formation_sim"), scenario, "--out", sim_out, "--no-plots",
+    subprocess.run([os.path.join(build_dir, "sim", "formation_sim"), scenario, "--out", sim_out, "--force", "--no-plots",
                     "-q"], check=True)
     result["identical_to_formation_sim"] = filecmp.cmp(os.path.join(out, "trajectory.csv"),
                                                        os.path.join(sim_out, "trajectory.csv"), shallow=False)

@@ -68,7 +68,7 @@ trap 'rm -rf "$tmp"' EXIT
 reps=7; [ "$quick" = 1 ] && reps=2
 for r in $(seq 1 $reps); do
   t0=$(date +%s.%N)
-  "$build/sim/formation_sim" "$root/scenarios/integrated_alpha3_obstacle.yaml" --out "$tmp/int" --no-plots -q
+  "$build/sim/formation_sim" "$root/scenarios/integrated_alpha3_obstacle.yaml" --out "$tmp/int" --no-plots -q --force
   t1=$(date +%s.%N)
   "$py" - "$tmp/int/metrics.json" "$t0" "$t1" >>"$results/sim_integrated.jsonl" <<'PY'
 import json, sys
@@ -83,7 +83,7 @@ for spec in 4:60 16:30 64:10 250:2 1000:1; do
   for far in 0 3; do
     [ "$far" = 3 ] && [ "$n" -lt 250 ] && continue
     "$build/bench/formation_sim_bench" --robots "$n" --seconds "$s" --far-field "$far" --write-scenario "$tmp/c.yaml"
-    "$build/sim/formation_sim" "$tmp/c.yaml" --out "$tmp/c" --no-plots -q
+    "$build/sim/formation_sim" "$tmp/c.yaml" --out "$tmp/c" --no-plots -q --force
     "$py" - "$tmp/c/metrics.json" "$n" "$far" "$(stat -c %s "$tmp/c/trajectory.csv")" >>"$results/sim_teams.jsonl" <<'PY'
 import json, sys
 m = json.load(open(sys.argv[1]))
@@ -110,7 +110,7 @@ done
 log "sweep"
 sweep_cmd=("$build/sweep/formation_sweep" "$root/scenarios/fig2_n4_alpha1.yaml"
            --grid formation.k_sk=0.1:50:1 --grid formation.k_r=1:500:10 --set duration_s=5
-           --out "$results/sweep_alpha1")
+           --out "$results/sweep_alpha1" --force)
 t0=$(date +%s.%N)
 "${sweep_cmd[@]}" >"$results/sweep.txt"
 t1=$(date +%s.%N)

@@ -69,7 +69,8 @@ class LawTestBase(unittest.TestCase):
         return path
 
     def sim(self, scenario, out):
-        return subprocess.run([SIM, scenario, "--out", out, "--no-plots", "-q"], text=True,
+        # --force: several runs of a test write the same "out".
+        return subprocess.run([SIM, scenario, "--out", out, "--no-plots", "-q", "--force"], text=True,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=120)
 
     def status(self, out):

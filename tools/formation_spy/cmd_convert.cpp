@@ -49,7 +49,11 @@ std::vector<const TopicSpec*> RecordedTopics(const Json& index) {
 void PrepareOut(const fs::path& out, bool force, bool out_is_mcap) {
   std::error_code ec;
   if (!fs::exists(out, ec)) return;
-  if (!force) throw SpyError(kUsage, out.string() + " already exists (use --force to replace it)");
+  try {
+    io::PrepareOutputDirectory(out, force);  // the rule of every program's output
+  } catch (const io::OutputExists& e) {
+    throw SpyError(kUsage, e.what());
+  }
   if (out_is_mcap) {
     if (!IsMcapFile(out))
       throw SpyError(kUsage, out.string() + " exists and is not an MCAP file: not replaced");

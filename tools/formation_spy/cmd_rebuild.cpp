@@ -12,6 +12,7 @@
 #include "codec.hpp"
 #include "commands.hpp"
 #include "formation/team.hpp"
+#include "formation_io/run_directory.hpp"
 #include "formation_io/run_recorder.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "formation_nodes/lockstep_collector.hpp"
@@ -31,7 +32,11 @@ void AddRebuildOptions(CLI::App& app, RebuildOptions& o) {
   app.add_option("--scenario", o.scenario, "the scenario file of the recorded run")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--out", o.out, "run directory to write (docs/run_directory.md)")->required();
+  app.add_option("--out", o.out,
+                 "run directory to write (docs/run_directory.md); an existing one is refused\n"
+                 "(exit 2) unless --force")
+      ->required();
+  app.add_flag("--force", o.force, "replace an existing run directory (when the rebuild ends)");
   app.add_flag("--no-plots", o.no_plots, "do not make the PNG plots");
   app.add_flag("--realtime", o.realtime,
                "the run was real time: a robot output missing from the recording is held (the "
@@ -244,6 +249,11 @@ class Rebuilder {
 }  // namespace
 
 int RunRebuild(const RebuildOptions& o) {
+  try {
+    io::PrepareOutputDirectory(o.out, o.force);
+  } catch (const io::OutputExists& e) {
+    throw SpyError(kUsage, e.what());
+  }
   Scenario scenario;
   try {
     scenario = io::LoadScenario(o.scenario);

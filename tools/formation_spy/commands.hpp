@@ -94,6 +94,7 @@ struct RebuildOptions {
   std::string out;
   bool no_plots = false;
   bool realtime = false;
+  bool force = false;  ///< replace an existing run directory
 };
 void AddRebuildOptions(CLI::App& app, RebuildOptions& o);
 int RunRebuild(const RebuildOptions& o);
