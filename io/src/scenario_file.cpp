@@ -1333,11 +1333,10 @@ YAML::Node LoadLayer(const std::string& text, const std::string& source, Diagnos
     Throw(diag, ext, "extends",
           "more than " + std::to_string(kMaxExtendsDepth) + " files in one extends chain");
   }
-  bool ok = false;
-  const std::string base_text = ReadTextFile(base_path, ok);
-  if (!ok || fs::is_directory(base_path, ec)) {
-    Throw(diag, ext, "extends", "cannot open scenario file " + base_path.string());
-  }
+  // A regular file only: a device (/dev/zero, /dev/stdin) would never end.
+  bool ok = fs::is_regular_file(base_path, ec);
+  const std::string base_text = ok ? ReadTextFile(base_path, ok) : std::string();
+  if (!ok) Throw(diag, ext, "extends", "cannot open scenario file " + base_path.string());
   chain.canonical.push_back(canonical);
   chain.named.push_back(base_path.string());
   YAML::Node base = LoadLayer(base_text, base_path.string(), diag, chain);
