@@ -143,7 +143,16 @@ RunRecorder::RunRecorder(const Scenario& scenario, const std::string& scenario_p
           scenario.kind == ScenarioKind::kNavigation ? std::vector<int>{} : RobotIds(scenario),
           scenario.navigation.obstacles, scenario.navigation.sample_time_s),
       schedule_(ToSteps(scenario.schedule, scenario.navigation.sample_time_s)) {
-  fs::copy_file(scenario_path, dir_.File("scenario.yaml"), fs::copy_options::overwrite_existing);
+  // A scenario that extends another is written merged, so that the run's
+  // scenario.yaml stands on its own; any other is copied verbatim.
+  if (ScenarioExtends(scenario_path)) {
+    WriteFileAtomically(dir_.File("scenario.yaml"),
+                        "# " + scenario_path +
+                            " with extends: resolved (formation_sim --print-scenario)\n" +
+                            MergedScenarioText(scenario_path));
+  } else {
+    fs::copy_file(scenario_path, dir_.File("scenario.yaml"), fs::copy_options::overwrite_existing);
+  }
   last_team_.reserve(scenario.robots.size());
   rows_.reserve(scenario.robots.size());
   team_.reserve(scenario.robots.size());

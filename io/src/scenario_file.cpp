@@ -1450,6 +1450,18 @@ Scenario LoadScenario(const std::string& path) {
   return ParseScenario(text, path);
 }
 
+bool ScenarioExtends(const std::string& path) {
+  bool ok = false;
+  const std::string text = ReadTextFile(path, ok);
+  if (!ok) return false;
+  try {
+    const YAML::Node root = YAML::Load(text);
+    return root.IsMap() && static_cast<bool>(root["extends"]);
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+}
+
 std::string MergedScenarioText(const std::string& path) {
   bool ok = false;
   const std::string text = ReadTextFile(path, ok);

@@ -39,6 +39,9 @@ printf 'extends: %s\nduration_s: 24.0\n' "$example" >"$tmp/short.yaml"
 cmp "$tmp/a/trajectory.csv" "$tmp/b/trajectory.csv" || fail "the merged file runs differently"
 cmp "$tmp/a/events.csv" "$tmp/b/events.csv" || fail "the merged file's events differ"
 grep -q '"complete"' "$tmp/a/status.json" || fail "run not complete"
+# The run's scenario.yaml stands on its own: the merged scenario, no extends:.
+/usr/bin/python3 -c 'import sys, yaml; a, b = (yaml.safe_load(open(p)) for p in sys.argv[1:]); sys.exit(a != b)' \
+  "$tmp/a/scenario.yaml" "$tmp/short_merged.yaml" || fail "the run's scenario.yaml is not the merged scenario"
 echo "ok: the chain and its merged print give the same trajectory, byte for byte"
 
 # 3. The run starts where the file says: five robots at their positions,

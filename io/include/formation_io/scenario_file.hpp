@@ -53,6 +53,10 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source);
 /// cannot be read or merged (the merged result is not validated).
 std::string MergedScenarioText(const std::string& path);
 
+/// Whether the scenario file at `path` starts from another (a top-level
+/// `extends:`); false for a file that cannot be read or parsed.
+bool ScenarioExtends(const std::string& path);
+
 /// Rejects what a YAML loader would otherwise accept silently: the same key
 /// twice in one mapping, at any depth ("FILE:LINE:COL: KEY: duplicate key,
 /// first at line L"), and a second document in the stream. Syntax errors are
