@@ -1,6 +1,7 @@
 // formation_sweep: runs the single-process simulator core over a grid, or
-// seeded random samples, of numeric scenario parameters addressed by their
-// YAML key path, on all cores, and writes one CSV row per run (plus a heat
+// seeded random samples, of scenario parameters (numbers as ranges, any
+// value, enums and strings included, as a list) addressed by their YAML key
+// path, on all cores, and writes one CSV row per run (plus a heat
 // map for two-parameter grids). See --help and docs/benchmarks.md.
 //
 // Each run edits the parsed YAML of the scenario and re-parses it with
@@ -724,17 +725,21 @@ int Sweep(int argc, char** argv) {
   std::string shard_spec;
   CLI::App app{
       "formation_sweep: runs the simulator core over a grid or random samples of scenario\n"
-      "parameters (any numeric key, by its YAML path) on all cores; one CSV row per run.\n\n"
+      "parameters (any key, by its YAML path: numbers as ranges, any value as a list) on all\n"
+      "cores; one CSV row per run.\n\n"
       "  formation_sweep scenarios/fig2_n4_alpha1.yaml \\\n"
       "      --grid formation.k_sk=0.1:50:2.5 --grid formation.k_r=1:500:25 --out runs/sweep\n"
       "  formation_sweep scenarios/integrated_alpha3_obstacle.yaml \\\n"
-      "      --random tracking.k0=0.5:2 --random avoidance.k_p=1:6 --samples 40 --seed 3\n\n"
+      "      --random tracking.k0=0.5:2 --random avoidance.k_p=1:6 --samples 40 --seed 3\n"
+      "  formation_sweep scenarios/integrated_alpha3_obstacle_paper.yaml \\\n"
+      "      --grid schedule.join=paper,continuous --grid tracking.k0=1:2:0.5 \\\n"
+      "      --metric rms_rho_e_m --metric end_state --out runs/join\n\n"
       "Keys: formation.k_sk, formation.k_r, avoidance.k_p, tracking.k0,\n"
       "centre.law.force_N[0], robots[2].position_m[1], duration_s, ... (docs/scenarios.md).\n"
       "Every value is validated as in a scenario file. Writes DIR/results.csv (one row per\n"
       "run, the same bytes for the same command), DIR/timings.csv (wall time per run),\n"
       "DIR/sweep.json and, for two --grid keys, DIR/heatmap.png (/usr/bin/python3 with\n"
-      "matplotlib).\n\n"
+      "matplotlib). An existing DIR is refused (exit 2) unless --force.\n\n"
       "Sharded (e.g. a Slurm job array; README.md, \"Parameter sweeps\"):\n"
       "  formation_sweep SCENARIO ... --shard K/N --out DIR.K   (K = 1..N, any order, anywhere)\n"
       "  formation_sweep merge DIR DIR.1 ... DIR.N              (formation_sweep merge --help)"};
