@@ -497,6 +497,12 @@ std::vector<size_t> MetricColumns(const std::vector<std::string>& chosen) {
   return columns;
 }
 
+/// A text field: as it is when that is plain printable text without quotes
+/// (a value of a listed axis holds no comma), else quoted.
+std::string Field(const std::string& s) {
+  return s.find('"') == std::string::npos && io::Printable(s) == s ? s : Quote(s);
+}
+
 // ---------------------------------------------------------------------------
 // Shards and sweep.json.
 // ---------------------------------------------------------------------------
@@ -924,7 +930,7 @@ int Sweep(int argc, char** argv) {
       const Result& x = results[r];
       csv << r;
       for (size_t i = 0; i < axes.size(); ++i)
-        csv << "," << (axes[i].numeric ? points[r][i].csv : Quote(points[r][i].csv));
+        csv << "," << (axes[i].numeric ? points[r][i].csv : Field(points[r][i].csv));
       if (!x.ok) {
         ++failed;
         csv << ",invalid" << std::string(columns.size(), ',') << "," << Quote(x.error) << "\n";
