@@ -722,7 +722,7 @@ int Merge(int argc, char** argv) {
 }
 
 int Sweep(int argc, char** argv) {
-  std::string scenario_path, out_dir = "sweep_out";
+  std::string scenario_path, out_dir;  // default: runs/<scenario file stem>.sweep
   std::vector<std::string> grid_specs, random_specs, set_specs, metric_names;
   bool force = false;
   int samples = 0, jobs = 0;
@@ -770,7 +770,8 @@ int Sweep(int argc, char** argv) {
   app.add_option("--jobs,-j", jobs, "parallel runs (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--out,-o", out_dir,
-                 "output directory (default sweep_out); an existing one is refused (exit 2)\n"
+                 "output directory (default runs/<scenario file stem>.sweep, beside the run\n"
+                 "formation_sim makes of it); an existing one is refused (exit 2)\n"
                  "unless --force");
   app.add_flag("--no-plot", no_plot, "skip the heat map");
   CLI::Option* shard_option =
@@ -798,6 +799,7 @@ int Sweep(int argc, char** argv) {
 
     const Shard shard = shard_option->count() > 0 ? ParseShard(shard_spec) : Shard{};
     const std::vector<size_t> columns = MetricColumns(metric_names);
+    if (out_dir.empty()) out_dir = io::DefaultRunDirectory(scenario_path).string() + ".sweep";
     io::PrepareOutputDirectory(out_dir, force);
     const std::string text = ReadText(scenario_path);
     YAML::Node base;
