@@ -20,7 +20,8 @@ if(FORMATION_BUILD_DDS)
     FILES ${CMAKE_CURRENT_SOURCE_DIR}/floor.idl
     WARNINGS no-implicit-extensibility)
   add_executable(formation_dds_floor dds_floor.cpp)
-  target_link_libraries(formation_dds_floor PRIVATE formation_transport formation_io formation_bench_msgs)
+  target_link_libraries(formation_dds_floor PRIVATE formation_transport formation_io formation_bench_msgs
+                        formation_launch_lib)  # the port plan
 endif()
 
 if(NOT FORMATION_BUILD_TESTS)

@@ -48,6 +48,7 @@
 
 #include "floor.h"
 #include "formation_io/command_line.hpp"
+#include "formation_launch/participant_plan.hpp"
 #include "formation_transport/transport.hpp"
 
 namespace formation::transport {
@@ -101,7 +102,8 @@ struct Options {
 ///   - receive buffers of up to 8 MiB (the kernel caps them at
 ///     net.core.rmem_max): the world's discovery socket, which every robot
 ///     talks to at once, overflowed at 96 robots with Cyclone's 1 MiB request.
-/// Cyclone's port plan: discovery unicast port 7400 + 250 domain + 10 + 2 index.
+/// The world's fixed participant index; its discovery port is the launcher's
+/// port plan (formation_launch/participant_plan.hpp).
 constexpr int kHubIndex = tp::kMaxLoopbackParticipants - 1;
 void Replace(std::string& xml, const std::string& what, const std::string& with) {
   const std::size_t at = xml.find(what);
@@ -119,7 +121,7 @@ std::string FloorConfigXml(const Options& o, bool world) {
     Replace(xml, "<ParticipantIndex>auto</ParticipantIndex>",
             "<ParticipantIndex>" + std::to_string(kHubIndex) + "</ParticipantIndex>");
   } else {
-    const int world_port = 7400 + 250 * o.domain + 10 + 2 * kHubIndex;
+    const int world_port = formation::launch::DiscoveryPort(o.domain, kHubIndex);
     Replace(xml, "<Peers><Peer Address=\"127.0.0.1\"/></Peers>",
             "<Peers><Peer Address=\"127.0.0.1:" + std::to_string(world_port) + "\"/></Peers>");
     Replace(xml, "<EnableTopicDiscoveryEndpoints>true</EnableTopicDiscoveryEndpoints>",

@@ -25,15 +25,8 @@ sizes=${1:-1:3000 2:3000 4:2000 8:1000 16:600 32:300 64:120 96:60}
 # each other on a loaded 2-core machine can take minutes.
 timeout=${FLOOR_TIMEOUT:-180}
 # A private DDS domain, locked as run_scenario.sh locks its domains.
-lockdir=${TMPDIR:-/tmp}/formation_dds_domains
-mkdir -p "$lockdir"
-domain=""
-for d in $(seq 230 -1 120); do
-  exec {lockfd}>"$lockdir/$d.lock"
-  if flock -n "$lockfd"; then domain=$d; break; fi
-  exec {lockfd}>&-
-done
-[ -n "$domain" ] || { echo "floor_exchanges: no free DDS domain" >&2; exit 2; }
+exec {lockfd}< <(exec "$build/launcher/formation_launch" lock-domain --first 230 --last 120)
+read -r -u "$lockfd" domain || { echo "floor_exchanges: no free DDS domain" >&2; exit 2; }
 load() { cut -d' ' -f1-3 /proc/loadavg; }
 out=$results/dds_floor_exchanges.jsonl
 : >"$out"

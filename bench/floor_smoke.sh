@@ -7,15 +7,8 @@
 # A smoke test of the benchmark, no figures (about 2-4 s).
 set -euo pipefail
 floor=${1:?usage: floor_smoke.sh FORMATION_DDS_FLOOR}
-lockdir=${TMPDIR:-/tmp}/formation_dds_domains
-mkdir -p "$lockdir"
-domain=""
-for d in $(seq 1 230); do
-  exec {lockfd}>"$lockdir/$d.lock"
-  if flock -n "$lockfd"; then domain=$d; break; fi
-  exec {lockfd}>&-
-done
-[ -n "$domain" ] || { echo "floor_smoke: no free DDS domain" >&2; exit 1; }
+exec {lockfd}< <(exec "$(dirname "$floor")/../launcher/formation_launch" lock-domain --first 1 --last 230)
+read -r -u "$lockfd" domain || { echo "floor_smoke: no free DDS domain" >&2; exit 1; }
 for exchange in direct star relay; do
   for mode in --waitsets --listeners; do
     line=$(timeout 60 "$floor" --robots 3 --steps 50 --warmup 5 --domain "$domain" --exchange "$exchange" "$mode") ||

@@ -40,15 +40,8 @@ log() { echo "[run_all $(( $(date +%s) - start ))s] $*"; }
 
 # A private DDS domain for the floor benchmark: the first free one from 230
 # down, locked as run_scenario.sh locks its domains (held until we exit).
-lockdir=${TMPDIR:-/tmp}/formation_dds_domains
-mkdir -p "$lockdir"
-domain=""
-for d in $(seq 230 -1 120); do
-  exec {lockfd}>"$lockdir/$d.lock"
-  if flock -n "$lockfd"; then domain=$d; break; fi
-  exec {lockfd}>&-
-done
-[ -n "$domain" ] || { echo "run_all: no free DDS domain" >&2; exit 2; }
+exec {lockfd}< <(exec "$build/launcher/formation_launch" lock-domain --first 230 --last 120)
+read -r -u "$lockfd" domain || { echo "run_all: no free DDS domain" >&2; exit 2; }
 
 # The single-process and the 4-robot measurements come first: the 33- and
 # 65-process runs below leave this 2-core machine loaded for minutes.

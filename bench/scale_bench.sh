@@ -36,15 +36,8 @@ sizes=${1:-2:20000 4:10000 8:5000 16:3000 32:1500 64:800 96:400}
 repeat=${REPEAT:-3}
 timeout=${FLOOR_TIMEOUT:-60}
 direct_max=${DIRECT_MAX:-32}
-lockdir=${TMPDIR:-/tmp}/formation_dds_domains
-mkdir -p "$lockdir"
-domain=""
-for d in $(seq 99 -1 40); do  # below 100: explicit participant indices never meet ephemeral ports
-  exec {lockfd}>"$lockdir/$d.lock"
-  if flock -n "$lockfd"; then domain=$d; break; fi
-  exec {lockfd}>&-
-done
-[ -n "$domain" ] || { echo "scale_bench: no free DDS domain" >&2; exit 2; }
+exec {lockfd}< <(exec "$build/launcher/formation_launch" lock-domain --first 99 --last 40)
+read -r -u "$lockfd" domain || { echo "scale_bench: no free DDS domain" >&2; exit 2; }
 load() { cut -d' ' -f1-3 /proc/loadavg; }
 out=$results/scale.jsonl
 : >"$out"

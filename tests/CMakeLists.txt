@@ -42,6 +42,9 @@ foreach(dir integration inspection reliability scale)
   endif()
 endforeach()
 
+# The launcher's supervision, plan and lock (no DDS).
+add_subdirectory(launcher)
+
 # Golden trajectory hashes of the shipped scenarios (formation_sim only).
 add_subdirectory(golden)
 if(FORMATION_BUILD_DDS)

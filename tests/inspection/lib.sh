@@ -8,10 +8,11 @@ export BUILD_DIR=${BUILD_DIR:-$SRC/build}
 RUN_SCENARIO=$SRC/launch_scripts/run_scenario.sh
 SPY=$BUILD_DIR/tools/formation_spy/formation_spy
 SIM=$BUILD_DIR/sim/formation_sim
+LAUNCH=$BUILD_DIR/launcher/formation_launch
 SCENARIOS=$SRC/scenarios
 LOOPBACK_XML=$SRC/transport/config/loopback.xml
 # A test that does not use formation_spy sets LIB_WITHOUT_SPY=1 before sourcing this.
-needed=("$SIM" "$BUILD_DIR/world_node/world_node" "$BUILD_DIR/robot_node/robot_node" \
+needed=("$SIM" "$LAUNCH" "$BUILD_DIR/world_node/world_node" "$BUILD_DIR/robot_node/robot_node" \
         "$BUILD_DIR/planner_node/planner_node")
 [ "${LIB_WITHOUT_SPY:-0}" = 1 ] || needed+=("$SPY")
 for b in "${needed[@]}"; do
@@ -84,20 +85,14 @@ _cleanup() {
 trap _cleanup EXIT
 trap 'echo "interrupted" >&2; exit 143' INT TERM
 
-# take_domain VAR: takes a free DDS domain the way run_scenario.sh does (a
-# flock held until this test exits) and stores its number in VAR.
+# take_domain VAR: a free DDS domain in VAR, locked as every run locks its
+# domain (formation_launch lock-domain holds it while this shell holds the
+# pipe: until this test exits).
 take_domain() {
-  local lockdir=${TMPDIR:-/tmp}/formation_dds_domains d fd
-  mkdir -p "$lockdir"
-  for d in $(seq 1 230); do
-    exec {fd}>"$lockdir/$d.lock"
-    if flock -n "$fd"; then
-      printf -v "$1" '%s' "$d"
-      return 0
-    fi
-    exec {fd}>&-
-  done
-  fail "no free DDS domain"
+  local fd d
+  exec {fd}< <(exec "$LAUNCH" lock-domain)
+  read -r -u "$fd" d || fail "no free DDS domain"
+  printf -v "$1" '%s' "$d"
 }
 
 # wait_pid PID TIMEOUT_S: waits for a background process; sets RC (its exit

@@ -15,7 +15,7 @@ RUN_SCENARIO=$SRC/launch_scripts/run_scenario.sh
 SIM=$BUILD_DIR/sim/formation_sim
 SCENARIOS=$SRC/scenarios
 IT_SCENARIOS=$SRC/tests/integration/scenarios
-for b in sim/formation_sim world_node/world_node robot_node/robot_node planner_node/planner_node; do
+for b in sim/formation_sim launcher/formation_launch world_node/world_node robot_node/robot_node planner_node/planner_node; do
   [ -x "$BUILD_DIR/$b" ] || { echo "FAIL: missing $BUILD_DIR/$b (build with -DFORMATION_BUILD_DDS=ON)" >&2; exit 1; }
 done
 # Cores on for the nodes a test starts itself too (run_scenario.sh enables

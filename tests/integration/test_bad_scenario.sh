@@ -59,7 +59,7 @@ expect_refused "$WORK/run_relay_scenario_rt" "\[world\] error: --realtime with e
 # Discovery hub binds fixed participant indices: a domain whose ports reach
 # the kernel's ephemeral range is refused, naming the highest domain that fits.
 ephemeral_low=$(cut -f1 /proc/sys/net/ipv4/ip_local_port_range)
-if [ $((7400 + 250 * 230 + 10)) -ge "$ephemeral_low" ]; then
+if [ "$("$BUILD_DIR/launcher/formation_launch" port --domain 230 --index 0)" -ge "$ephemeral_low" ]; then
   run_mp "$SCENARIOS/fig2_n4_alpha1.yaml" "$WORK/run_hub_domain" --exchange relay --domain 230
   expect_refused "$WORK/run_hub_domain" "DDS domain 230: .* inside the ephemeral range from $ephemeral_low; use --domain [0-9]+ or lower" \
     "discovery hub on domain 230"

@@ -57,16 +57,12 @@ cleanup() {
 }
 trap cleanup EXIT
 
-# A private DDS domain, as run_scenario.sh picks it (held until we exit).
+# A private DDS domain in $domain, locked as every run locks its domain
+# (formation_launch lock-domain: held until we exit).
 pick_domain() {
-  local lockdir=${TMPDIR:-/tmp}/formation_dds_domains d
-  mkdir -p "$lockdir"
-  for d in $(seq 1 230); do
-    exec {lockfd}>"$lockdir/$d.lock"
-    if flock -n "$lockfd"; then domain=$d; return 0; fi
-    exec {lockfd}>&-
-  done
-  fail "no free DDS domain"
+  local fd
+  exec {fd}< <(exec "$build/launcher/formation_launch" lock-domain)
+  read -r -u "$fd" domain || fail "no free DDS domain"
 }
 
 uri_for() {  # uri_for plain|DIR NODE
