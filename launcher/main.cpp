@@ -66,6 +66,9 @@ int HoldDomain(int first, int last) {
                  "until the pipe's reader is gone)\n";
     return 2;
   }
+  // Descriptors inherited from the shell (e.g. the pipe of another
+  // lock-domain) would keep their other ends alive: close them.
+  ::close_range(3, ~0U, 0);
   auto lock = DomainLock::TakeFree(first, last);
   if (!lock) {
     std::cerr << "formation_launch: no free DDS domain from " << first << " to " << last << "\n";

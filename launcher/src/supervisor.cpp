@@ -93,7 +93,7 @@ void Team::StopAll(double wait_s) {
 
 SupervisionResult Supervise(Team& team, const SupervisionParams& params, const CorePolicy& policy,
                             const std::string& logs_dir, std::ostream& err) {
-  std::vector<Process>& ps = team.processes();
+  std::deque<Process>& ps = team.processes();
   const std::vector<Role>& roles = team.roles();
   const std::size_t n = ps.size();
   SupervisionResult result;
@@ -126,7 +126,8 @@ SupervisionResult Supervise(Team& team, const SupervisionParams& params, const C
   // member), for at most timeout_s.
   if (lead) {
     Process& world = ps[*lead];
-    std::optional<Clock::time_point> stopped_since;
+    bool stopped = false;  // stopped (SIGSTOP) and alone since stopped_since
+    Clock::time_point stopped_since = Clock::now();
     while (world.Running()) {
       if (Interrupted()) return interrupted();
       const auto now = Clock::now();
@@ -137,13 +138,14 @@ SupervisionResult Supervise(Team& team, const SupervisionParams& params, const C
       // A lead stopped by SIGSTOP after every member has gone cannot finish.
       const bool alone = !any_running([&](std::size_t i) { return roles[i] == Role::kMember; });
       if (world.State() == 'T' && alone) {
-        if (!stopped_since) stopped_since = now;
-        if (now - *stopped_since > Seconds(params.grace_s)) {
+        if (!stopped) stopped_since = now;
+        stopped = true;
+        if (now - stopped_since > Seconds(params.grace_s)) {
           result.cause = EndCause::kLeadStopped;
           break;
         }
       } else {
-        stopped_since.reset();
+        stopped = false;
       }
       Sleep(params.poll_s);
     }

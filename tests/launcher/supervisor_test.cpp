@@ -52,6 +52,17 @@ class SupervisorTest : public ::testing::Test {
   Process& Start(Team& team, const std::string& name, const std::string& script, Role role) {
     return team.Start({name, {"sh", "-c", script}, {}, logs_ + "/" + name + ".log", ""}, role);
   }
+  /// A command that ignores SIGTERM (and `more` signals), says so in
+  /// `ready` and then sleeps: WaitReady before any signal can reach it.
+  std::string IgnoringTerm(const std::string& ready, const std::string& more = "") {
+    return "trap '' TERM " + more + "; touch " + logs_ + "/" + ready + "; exec sleep 100";
+  }
+  void WaitReady(const std::string& ready) {
+    for (int i = 0; i < 1000 && !fs::exists(logs_ + "/" + ready); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_TRUE(fs::exists(logs_ + "/" + ready)) << "the child did not start within 10 s";
+  }
   SupervisionResult Run(Team& team) { return Supervise(team, params_, policy_, logs_, err_); }
   std::string Summary(const SupervisionResult& r) {
     std::string s;
@@ -99,7 +110,8 @@ TEST_F(SupervisorTest, AMemberStillRunningAfterTheGraceGetsSigterm) {
 TEST_F(SupervisorTest, AMemberThatIgnoresSigtermGetsSigkillAfterTheTermWait) {
   Team team;
   Start(team, "world", "sleep 0.3", Role::kLead);
-  Start(team, "robot_1", "trap '' TERM; exec sleep 100", Role::kMember);
+  Start(team, "robot_1", IgnoringTerm("ready"), Role::kMember);
+  WaitReady("ready");
   const auto t0 = Clock::now();
   const SupervisionResult r = Run(team);
   const double took = Since(t0);
@@ -109,7 +121,7 @@ TEST_F(SupervisorTest, AMemberThatIgnoresSigtermGetsSigkillAfterTheTermWait) {
                             "later; exit 137"),
             std::string::npos)
       << err_.str();
-  EXPECT_GE(took, 0.3 + params_.grace_s + params_.term_wait_s);
+  EXPECT_GE(took, params_.grace_s + params_.term_wait_s);
   EXPECT_LT(took, 0.3 + params_.grace_s + params_.term_wait_s + 2.0);
 }
 
@@ -232,7 +244,8 @@ TEST_F(SupervisorTest, CtrlCStopsEveryProcessAndGivesExit130) {
   Team team;
   Process& world = Start(team, "world", "exec sleep 100", Role::kLead);
   Start(team, "planner", "exec sleep 100", Role::kMember);
-  Start(team, "robot_1", "trap '' TERM INT; exec sleep 100", Role::kMember);
+  Start(team, "robot_1", IgnoringTerm("ready", "INT"), Role::kMember);
+  WaitReady("ready");
   std::thread ctrl_c([] {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     ::kill(::getpid(), SIGINT);
@@ -261,7 +274,8 @@ TEST_F(SupervisorTest, TheTeamStopsWhatIsLeftWhenItGoes) {
   pid_t pid = 0;
   {
     Team team;
-    pid = Start(team, "world", "trap '' TERM; exec sleep 100", Role::kLead).pid();
+    pid = Start(team, "world", IgnoringTerm("ready"), Role::kLead).pid();
+    WaitReady("ready");
   }
   EXPECT_EQ(::kill(pid, 0), -1);
 }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <csignal>
+#include <deque>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -34,16 +35,17 @@ class Team {
   Team(const Team&) = delete;
   Team& operator=(const Team&) = delete;
   ~Team();
-  /// Starts `spec` (throws as Process does).
+  /// Starts `spec` (throws as Process does). The reference stays valid
+  /// while the Team lives.
   Process& Start(const ProcessSpec& spec, Role role);
-  std::vector<Process>& processes() { return processes_; }
+  std::deque<Process>& processes() { return processes_; }
   std::vector<Role>& roles() { return roles_; }
   /// SIGTERM + SIGCONT to every running process, up to `wait_s` for them
   /// to end, then SIGKILL; reaps them all.
   void StopAll(double wait_s);
 
  private:
-  std::vector<Process> processes_;
+  std::deque<Process> processes_;
   std::vector<Role> roles_;
 };
 
