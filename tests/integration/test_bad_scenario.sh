@@ -73,3 +73,16 @@ run_mp "$WORK/stiff.yaml" "$WORK/run_stiff"
 expect_refused "$WORK/run_stiff" \
   "\[world\] error: .*stiff.yaml:$line_stiff:[0-9]+: sample_time_s: too long for this team: .*K_c dt / \(B \+ k_d\) = 80\.[0-9]+ is beyond 20" \
   "64 robots at alpha = 3 with sample_time_s 0.01"
+# An existing run directory is not replaced without --force: exit 2, the
+# directory untouched, nothing started (no OUT.logs either).
+mkdir -p "$WORK/run_exists"
+echo kept >"$WORK/run_exists/marker"
+run_mp "$SCENARIOS/fig2_n4_alpha1.yaml" "$WORK/run_exists"
+check "an existing --out without --force: refused (exit 2), left as it was, nothing started"
+[ "$RC" -eq 2 ] || { cat "$WORK/run_exists.out" >&2; fail "exit $RC"; }
+grep -q "run directory $WORK/run_exists exists (nothing started; --force replaces it)" "$WORK/run_exists.out" ||
+  { cat "$WORK/run_exists.out" >&2; fail "no 'exists ... --force' message"; }
+[ "$(cat "$WORK/run_exists/marker")" = kept ] && [ "$(ls "$WORK/run_exists")" = marker ] || fail "$WORK/run_exists changed"
+[ ! -e "$WORK/run_exists.logs" ] || fail "$WORK/run_exists.logs made"
+no_match "$WORK/run_exists.out" "on DDS domain" "processes were started"
+ok "refused: $(grep -o 'run directory .* exists.*' "$WORK/run_exists.out")"

@@ -7,8 +7,8 @@
 #           line a well-formed row, none past the kill), and RUN_DIR.logs/
 #           with every process's log and the pids; no RUN_DIR. The robots log
 #           "world_node lost"; run_scenario.sh says "world: exit 137".
-#   over    the same with a completed older run at RUN_DIR: that one is left
-#           exactly as it was (same inode, same files, status complete), the
+#   over    the same with a completed older run at RUN_DIR (run_scenario.sh
+#           --force): that one is left exactly as it was (same inode, same files, status complete), the
 #           crashed run beside it as RUN_DIR.partial/.
 #   term    SIGTERM of the world: it cleans up: RUN_DIR with status.json
 #           {"status": "failed", "reason": "interrupted by a signal"},
@@ -36,7 +36,10 @@ if [ "$mode" = over ]; then
   log "an older complete run at $out (inode $old_inode, $(wc -l <"$WORK/old.sums") files)"
 fi
 
-start_run "$scenario" "$out" --lease "$lease"
+# Mode over runs into the older run's directory: --force (without it
+# run_scenario.sh refuses, exit 2, nothing started).
+force=(); [ "$mode" = over ] && force=(--force)
+start_run "$scenario" "$out" --lease "$lease" "${force[@]}"
 wait_for_rows "$out" "$(rows_at "$scenario" "$stop_time")" 60
 pid=$(pid_of "$out" world)
 signal=KILL
