@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstring>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -56,9 +57,9 @@ std::vector<std::string> ViewDefault(int argc, char** argv) {
   return args;
 }
 
-/// lock-domain: prints the domain, then holds its lock until whoever reads
-/// this program's standard output has closed it (the shell that started it
-/// has ended).
+/// lock-domain: prints the domain, then holds its lock (in a child of its
+/// own) until whoever reads this program's standard output has closed it
+/// (the shell that started it has ended).
 int HoldDomain(int first, int last) {
   struct stat out_stat {};
   if (::fstat(STDOUT_FILENO, &out_stat) != 0 || !S_ISFIFO(out_stat.st_mode)) {
@@ -75,6 +76,16 @@ int HoldDomain(int first, int last) {
     return 1;
   }
   std::cout << lock->domain() << std::endl;
+  // The holder is a child that the shell does not wait for: bash's `wait`
+  // (without arguments) waits for a process substitution, which would then
+  // never end. The lock's descriptor is shared with the child: the lock
+  // stays while it lives.
+  const pid_t holder = ::fork();
+  if (holder < 0) {
+    std::cerr << "formation_launch lock-domain: fork: " << std::strerror(errno) << "\n";
+    return 1;
+  }
+  if (holder > 0) ::_exit(0);
   pollfd out{STDOUT_FILENO, 0, 0};  // POLLERR/POLLHUP: the pipe's reader is gone
   while (::poll(&out, 1, -1) >= 0 || errno == EINTR) {
     if (out.revents & (POLLERR | POLLHUP | POLLNVAL)) break;
