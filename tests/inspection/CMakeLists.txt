@@ -1,7 +1,7 @@
 # Tests of the inspection tool formation_spy (tools/formation_spy,
 # docs/inspection.md): LABELS inspection. The scripts start real runs through
-# launch_scripts/run_scenario.sh on private DDS domains (flock, as
-# run_scenario.sh does) and need formation_spy, formation_sim and the three
+# launch_scripts/run_scenario.sh on private DDS domains (formation_launch
+# lock-domain, the lock every run takes) and need formation_spy, formation_sim and the three
 # nodes built in this tree.
 #
 # RESOURCE_LOCK formation_integration: they run one at a time with each

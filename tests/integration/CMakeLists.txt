@@ -1,6 +1,6 @@
 # Multi-process integration tests: bash scripts that start the real
 # world_node, planner_node and robot_nodes through
-# launch_scripts/run_scenario.sh (a private DDS domain per run, by flock) and
+# launch_scripts/run_scenario.sh (a private DDS domain per run, docs/launcher.md) and
 # check the run directories they leave. They need formation_sim and the
 # three nodes built in this build tree (ctest does not build them).
 #

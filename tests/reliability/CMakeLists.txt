@@ -11,7 +11,7 @@ target_link_libraries(security_probe PRIVATE formation_transport)
 
 # DDS Security (docs/security.md): security_material makes the certificates
 # and signed documents once (fixture), the others use them. Each run picks
-# its own DDS domain (flock, as run_scenario.sh); the lock keeps the timed
+# its own DDS domain (formation_launch lock-domain); the lock keeps the timed
 # runs away from the in-process transport tests.
 set(FORMATION_SECURITY_DIR ${CMAKE_CURRENT_BINARY_DIR}/security)
 foreach(mode material run intruders permissions)

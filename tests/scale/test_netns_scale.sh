@@ -4,8 +4,8 @@
 # addresses 10.78.0.1..M/24 inside the namespaces only (nothing is added to
 # the host's own network namespace). Each namespace has its own participant
 # indices, so the run is not bounded by the indices of one domain on one
-# address (at most 120: 7400 + 250 * domain + 10 + 2 * index stays below the
-# next domain's ports).
+# address (at most 120 indices: higher ones would take the next domain's
+# ports; formation_launch plan / docs/launcher.md).
 #   test_netns_scale.sh [ROBOTS (default 192)] [EXCHANGE (default relay)] [HOSTS (default 3)]
 # N robots on a circle (the benchmark family, formation_sim_bench
 # --write-scenario), lockstep (paced to about 10 s of stepping), STEPS samples
