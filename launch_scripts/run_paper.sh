@@ -11,17 +11,17 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 out=${1:-$root/runs/paper}
-# Builds only the four programs it runs (no tests, fuzzers, benchmarks or
+# Builds only the programs it runs and the launcher (no tests, fuzzers, benchmarks or
 # tools): a few minutes on a fresh 2-core machine.
 "$root/launch_scripts/build.sh" --target formation_sim --target world_node \
-  --target robot_node --target planner_node
+  --target robot_node --target planner_node --target formation_launch
 build_dir=${BUILD_DIR:-$root/build}
 export BUILD_DIR=$build_dir
 mkdir -p "$out"
 
 echo "== Figs. 7-9: integrated system, one process per robot (lockstep over DDS)"
 "$root/launch_scripts/run_scenario.sh" "$root/scenarios/integrated_alpha3_obstacle.yaml" \
-  --out "$out/integrated_alpha3_obstacle"
+  --out "$out/integrated_alpha3_obstacle" --force
 
 echo "== Figs. 2-5 and the printed integrated scheme: single-process simulator"
 for name in fig2_n3_alpha1 fig2_n4_alpha1 fixed_centre_alpha3 fig3_swarm_alpha1 swarm_alpha3 \
