@@ -104,7 +104,10 @@ int main(int argc, char** argv) {
   RunOptions run;
   run.build_dir = FORMATION_BUILD_DIR;
   run.source_dir = FORMATION_SOURCE_DIR;
-  CLI::App* run_cmd = app.add_subcommand("run", kRunHelp);
+  CLI::App* run_cmd = app.add_subcommand(
+      "run",
+      "runs a scenario as a multi-process system (what launch_scripts/run_scenario.sh runs)");
+  run_cmd->footer(kRunHelp);
   run_cmd->add_option("scenario", run.scenario, "scenario YAML file")->required();
   run_cmd->add_option("--out", run.out,
                       "run directory (default runs/<scenario file stem> in the source tree)");

@@ -137,7 +137,7 @@ int RunScenario(const RunOptions& o) {
         "k-1 in tick k, a lockstep exchange (--pace X paces it by the wall clock)");
   }
   const std::string spy = build + "/tools/formation_spy/formation_spy";
-  if (o.view_port != 0) {
+  if (o.view_port != -1) {
     if (o.view_port < 1 || o.view_port > 65535) {
       Die("--view: port must be 1-65535 (got " + std::to_string(o.view_port) + ")");
     }
@@ -227,7 +227,7 @@ int RunScenario(const RunOptions& o) {
   if (!o.netns.empty()) {
     if (!o.only.empty())
       Die("--netns and --only exclude each other (--netns places every process itself)");
-    if (o.view_port != 0) {
+    if (o.view_port != -1) {
       Die("--netns and --view exclude each other (the bridge would listen inside the first "
           "namespace)");
     }
@@ -368,7 +368,7 @@ int RunScenario(const RunOptions& o) {
 
   // --view: the bridge joins the domain first and the run starts only once
   // it listens, so it sees every tick.
-  if (o.view_port != 0) {
+  if (o.view_port != -1) {
     start("view",
           {spy, "serve", "--domain", std::to_string(domain), "--port", std::to_string(o.view_port),
            "--scenario", o.scenario},
