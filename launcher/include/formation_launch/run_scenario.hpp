@@ -29,7 +29,7 @@ struct RunOptions {
   std::string lease_s = "1";       ///< liveliness lease [s]
   std::string startup_s = "30";    ///< how long processes wait for each other [s]
   std::string timeout_s;           ///< the longest the run may take [s] ("": from duration_s)
-  int view_port = 0;               ///< live-view port (0: no live view)
+  int view_port = -1;              ///< live-view port (-1: no live view)
   bool plots = true;               ///< make the plots
   std::string log_level = "info";  ///< the nodes' log level
   std::string discovery = "auto";  ///< mesh, hub or auto
