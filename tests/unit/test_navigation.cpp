@@ -328,6 +328,10 @@ TEST(Formation, RandomTeamsEndInANamedEquilibrium) {
                         .side_fraction,
                     1e-3);
           break;
+        case EndStateKind::kStraggler:
+          // A straggler lies at an obstacle's influence zone: these teams have no obstacle.
+          ADD_FAILURE() << "a straggler in a team without obstacles";
+          break;
         case EndStateKind::kNotConverged:
           ADD_FAILURE() << "still moving after " << s.duration_s << " s: max speed " << max_speed
                         << " m/s";

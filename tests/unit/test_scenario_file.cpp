@@ -156,14 +156,6 @@ TEST(ScenarioFile, MissingFileIsAClearError) {
   }
 }
 
-/// The lines of a message (one error each).
-std::vector<std::string> Lines(const std::string& message) {
-  std::vector<std::string> lines;
-  std::istringstream in(message);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
 TEST(ScenarioFile, MisspeltRequiredKeyIsUnknownWithTheValidKeyNotMissing) {
   const std::string message = ErrorOf(Edit("centre_m: [5, 5]", "center_m: [5, 5]"));
   EXPECT_NE(message.find("bad.yaml:7:28: obstacles[0].center_m: unknown key center_m (did you "
