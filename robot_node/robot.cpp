@@ -508,6 +508,12 @@ class RobotNode {
           tick_admission_.Data(from, t.step, last + 1, options_.realtime ? LLONG_MAX : last + 1);
       if (v == Verdict::kRejectDeny) tick_filter_.Deny(info.publication_handle);
       if (v == Verdict::kAccept) exchange_.OfferTick(t);
+      // The world's repeat of the tick this robot answered: it is alive and
+      // waits (for a peer, or held by the live view's pause), not lost.
+      if (v == Verdict::kAccept && from == Source::kOwner && t.step == last &&
+          !exchange_.accepted()) {
+        progress_at_ = heard_at_;
+      }
     });
   }
 

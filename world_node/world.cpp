@@ -28,6 +28,7 @@
 #include "formation_nodes/lockstep_collector.hpp"
 #include "formation_transport/convert.hpp"
 #include "formation_transport/transport.hpp"
+#include "run_control.hpp"
 
 namespace formation::world {
 namespace {
@@ -249,12 +250,7 @@ class World {
     recorder_->RecordEvents(events_);
     // Stage 2: tick k with the true poses; a paced lockstep run holds it
     // until the wall clock has caught up (t_k <= pace * wall time since tick 0).
-    if (options_.pace > 0) {
-      if (k == 0) pace_start_ = Clock::now();
-      std::this_thread::sleep_until(
-          pace_start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                            k * scenario_.navigation.sample_time_s / options_.pace)));
-    }
+    control_.WaitForPace(k);
     PublishTick(k);
     barrier_.Poll();  // counts announcements under names already bound
     step_started_ = last_repeat_ = Clock::now();
@@ -321,7 +317,14 @@ class World {
     loop_.Run(waitset_, [this] {
       Pump();
       if (loop_.ended()) return;
-      Watchdog();
+      if (!control_.held()) {
+        Watchdog();
+      } else if (const auto k = control_.Released()) {
+        BeginStep(*k);
+        Advance();
+      } else if (control_.RepeatDue()) {
+        tick_writer_.Write(last_tick_);  // the robots see a live world that holds
+      }
       if (signals_->Requested()) throw tp::Interrupted();
     });
   }
@@ -336,13 +339,14 @@ class World {
   }
 
   void Advance() {
-    while (!loop_.ended() && collector_.AllAnswered()) {
+    while (!loop_.ended() && !control_.held() && collector_.AllAnswered()) {
       FinishStep();
       const long long next = collector_.step() + 1;
       if (next == scenario_.StepCount()) {
         loop_.End();
         return;
       }
+      if (control_.Holds(next)) return;  // paused from the live view (run_control.hpp)
       BeginStep(next);
     }
   }
@@ -586,9 +590,11 @@ class World {
   std::vector<TeamEvent> events_;
   long long steady_from_step_ = 0;    ///< first step of the steady part of the timing
   Clock::time_point steady_start_{};  ///< when its tick was about to be published
-  Clock::time_point pace_start_{};    ///< --pace: wall time of tick 0
   Clock::time_point step_started_{}, last_repeat_{};
   Clock::time_point heard_at_{};  ///< when the last output (or loss) was taken
+  RunControl control_{participant_,  barrier_,
+                      rejections_,   scenario_.navigation.sample_time_s,
+                      options_.pace, !options_.realtime};  ///< pause, step, pace (live view)
 };
 
 }  // namespace
