@@ -19,8 +19,9 @@
 #   --startup-timeout S how long processes wait for each other (default 30)
 #   --timeout S         the longest the run may take [s] (default: startup
 #                       timeout + 120 + duration_s x 4 in lockstep, x 1 with
-#                       --realtime, x 1/X with --pace X); then it is stopped
-#                       and the script exits 124
+#                       --realtime, x 1/X with --pace X; none with --view
+#                       in lockstep: the page may pause the run); then it is
+#                       stopped and the script exits 124
 #   --view [PORT]       live view: start formation_spy serve on the run's domain
 #                       (default port 8765) before the run, print the URL to
 #                       open (http://127.0.0.1:PORT/), stop it with the run
@@ -122,6 +123,9 @@ else
   is_number "${duration:-x}" || duration=10
   timeout=$(awk -v s="$startup" -v d="$duration" -v rt=$realtime -v p="${pace:-0}" \
     'BEGIN { f = rt ? 1 : (p > 0 ? 1 / p : 4); printf "%d", s + 120 + d * f + 0.999 }')
+  # --view: the page can pause the run (docs/viewer.md#run-control) for as
+  # long as the user likes; no default time limit then.
+  [ -n "$view_port" ] && [ "$realtime" = 0 ] && timeout=315360000
 fi
 # Grace for the others once the world has ended: three leases and a second.
 grace_us=$(awk -v l="$lease" 'BEGIN { printf "%d", (3 * l + 1) * 1e6 }')

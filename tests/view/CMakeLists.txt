@@ -8,7 +8,9 @@ if(NOT TARGET formation_spy)
   return()
 endif()
 
-add_executable(formation_view_tests scene_view_test.cpp)
+add_executable(formation_view_tests scene_view_test.cpp run_control_test.cpp
+  ${PROJECT_SOURCE_DIR}/world_node/run_control.cpp)
+target_include_directories(formation_view_tests PRIVATE ${PROJECT_SOURCE_DIR}/world_node)
 target_link_libraries(formation_view_tests PRIVATE formation_spy_lib GTest::gtest_main)
 add_test(NAME view.scene COMMAND formation_view_tests)
 set_tests_properties(view.scene PROPERTIES LABELS view TIMEOUT 30)
@@ -43,3 +45,12 @@ set_tests_properties(view.protocol view.browser PROPERTIES COST 3)
 # the advertised and Foxglove's published schemas. About 25 s.
 formation_view_test(foxglove_client 120 test_view_foxglove_client.sh)
 set_tests_properties(view.foxglove_client PROPERTIES COST 3)
+# Pause (12 s), step, a refused remote control, pace and resume of a paced
+# fig4 run through the bridge, with Foxglove's client library; the run
+# equal to formation_sim's. About 45 s.
+formation_view_test(control 150 test_view_control.sh)
+set_tests_properties(view.control PROPERTIES COST 3)
+# The page's Pause / Step / Resume and a recording's seek in headless
+# Chromium, and the MCAP scene channels against Foxglove's schemas.
+formation_view_test(control_browser 300 test_view_control_browser.sh)
+set_tests_properties(view.control_browser PROPERTIES COST 3)

@@ -16,6 +16,7 @@ add_library(formation_spy_lib STATIC
   mcap_writer.cpp
   mcap_reader.cpp
   mcap_recording.cpp
+  mcap_scene.cpp
   cmd_list.cpp
   cmd_echo.cpp
   cmd_wait_for.cpp
@@ -24,6 +25,8 @@ add_library(formation_spy_lib STATIC
   cmd_replay.cpp
   cmd_convert.cpp
   cmd_serve.cpp
+  run_control_service.cpp
+  recording_player.cpp
   foxglove_server.cpp
   scene_view.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/viewer_files.cpp)
@@ -39,7 +42,7 @@ find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 target_link_libraries(formation_spy_lib PRIVATE Boost::headers Threads::Threads)
 set(FORMATION_VIEWER_DIR ${PROJECT_SOURCE_DIR}/tools/viewer)
-set(FORMATION_VIEWER_FILES index.html viewer.js viewer.css)
+set(FORMATION_VIEWER_FILES index.html viewer.js viewer.css run_controls.js)
 list(TRANSFORM FORMATION_VIEWER_FILES PREPEND ${FORMATION_VIEWER_DIR}/ OUTPUT_VARIABLE viewer_paths)
 string(REPLACE ";" "," viewer_list "${FORMATION_VIEWER_FILES}")
 add_custom_command(

@@ -26,6 +26,17 @@ void AddConvertOptions(CLI::App& app, ConvertOptions& o) {
       ->required();
   app.add_flag("--force", o.force,
                "replace an existing OUT (an MCAP file or a recording directory)");
+  app.add_flag("--scene", o.scene,
+               "to MCAP only: write the scene channels too (scene/robots, scene/agents, "
+               "scene/formation, scene/obstacles in foxglove.SceneUpdate, tf in "
+               "foxglove.FrameTransforms), for Foxglove's 3D panel");
+  app.add_option("--scene-rate", o.scene_rate_hz,
+                 "with --scene: scene messages per second of sim time [Hz] (default 10)")
+      ->check(CLI::Range(0.1, 1000.0));
+  app.add_option("--scenario", o.scenario,
+                 "with --scene: the run's scenario file (the agent charge q for r*, the robots' "
+                 "footprint radius: bodies drawn only with it)")
+      ->check(CLI::ExistingFile);
 }
 
 namespace {
@@ -105,6 +116,8 @@ int RunConvert(const ConvertOptions& o) {
   const bool to_mcap = !reader.is_mcap();
   if (fs::weakly_canonical(in) == fs::weakly_canonical(out))
     throw SpyError(kUsage, "IN and OUT are the same path");
+  if (o.scene && !to_mcap) throw SpyError(kUsage, "--scene: only when writing an MCAP file");
+  const SceneChannelParams scene = SceneParamsFromScenario(o.scenario, o.scene_rate_hz);
   PrepareOut(out, o.force, to_mcap);
 
   LoadedRecording rec;
@@ -133,7 +146,7 @@ int RunConvert(const ConvertOptions& o) {
   fs::remove_all(tmp, ec);
   try {
     if (to_mcap) {
-      WriteMcapRecording(rec, tmp);
+      WriteMcapRecording(rec, tmp, o.scene ? &scene : nullptr);
     } else {
       WriteJsonLines(rec, tmp);
     }

@@ -39,6 +39,17 @@ void AddRecordOptions(CLI::App& app, RecordOptions& o) {
       ->delimiter(',');
   app.add_flag("--force", o.force, "replace an existing recording in DIR (or the MCAP file)");
   app.add_flag("-q,--quiet", o.quiet, "no summary on stderr");
+  app.add_flag("--scene", o.scene,
+               "MCAP only: write the scene channels too (scene/robots, scene/agents, "
+               "scene/formation, scene/obstacles in foxglove.SceneUpdate, tf in "
+               "foxglove.FrameTransforms), for Foxglove's 3D panel");
+  app.add_option("--scene-rate", o.scene_rate_hz,
+                 "with --scene: scene messages per second of sim time [Hz] (default 10)")
+      ->check(CLI::Range(0.1, 1000.0));
+  app.add_option("--scenario", o.scenario,
+                 "with --scene: the run's scenario file (the agent charge q for r*, the robots' "
+                 "footprint radius: bodies drawn only with it)")
+      ->check(CLI::ExistingFile);
 }
 
 namespace {
@@ -78,6 +89,8 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
     throw SpyError(kUsage, "--until-done needs formation/world_tick in --topics");
 
   const bool as_mcap = o.format == "mcap";
+  if (o.scene && !as_mcap) throw SpyError(kUsage, "--scene: only with --format mcap");
+  const SceneChannelParams scene_params = SceneParamsFromScenario(o.scenario, o.scene_rate_hz);
   const fs::path dir(o.dir);  // the directory, or the MCAP file
   std::error_code ec;
   if (as_mcap) {
@@ -121,6 +134,7 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
   const Clock::time_point start = Clock::now();
   std::unique_ptr<McapRecordingWriter> mcap;
   if (as_mcap) mcap = std::make_unique<McapRecordingWriter>(dir, specs, start_ns);
+  if (mcap && o.scene) mcap->AddSceneChannels(scene_params);
   auto index = [&](bool complete, const std::string& stopped_by) {
     Json j;
     j["format"] = kRecordingFormat;

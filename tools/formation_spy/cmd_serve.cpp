@@ -1,6 +1,7 @@
 // formation_spy serve: the run's topics and derived scene channels over the
 // Foxglove WebSocket protocol, and the live page over HTTP, on one port
-// (docs/viewer.md). A pure reader of the domain: it writes no topic.
+// (docs/viewer.md). A reader of the domain that writes one topic only:
+// formation/run_control (pause, step, pace; run_control_service.hpp).
 //
 // Threads: this one (DDS: takes samples, keeps the latest state, encodes
 // messages) and the server's I/O thread (clients). They meet only in
@@ -26,6 +27,8 @@
 #include "formation_transport/topic.hpp"
 #include "formation_transport/topics.hpp"
 #include "foxglove_server.hpp"
+#include "recording_player.hpp"
+#include "run_control_service.hpp"
 #include "scene_view.hpp"
 #include "schema.hpp"
 
@@ -76,6 +79,14 @@ void AddServeOptions(CLI::App& app, ServeOptions& o) {
   app.add_flag("--until-done", o.until_done,
                "stop once the world has finished (its world_tick writer was matched and is gone)");
   app.add_flag("-q,--quiet", o.quiet, "no start-up line and summary on stderr");
+  app.add_flag("--allow-remote-control", o.allow_remote_control,
+               "accept pause/step/pace (and playback control) from clients that are not on "
+               "loopback (default: refused with an error status; the bridge has no "
+               "authentication)");
+  app.add_option("--recording", o.recording,
+                 "serve this recording (a run directory's recording or an MCAP file) with play, "
+                 "pause, seek and speed instead of a live domain")
+      ->check(CLI::ExistingPath);
 }
 
 namespace {
@@ -198,6 +209,7 @@ std::uint64_t SimNs(double t_s) {
 }  // namespace
 
 int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
+  if (!o.recording.empty()) return RunServeRecording(o, signals);
   scene::RunView view;
   std::optional<Scenario> scenario;
   if (!o.scenario.empty()) {
@@ -243,6 +255,12 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
   params.stall_timeout_s = o.stall_timeout_s;
   params.name = "formation_spy serve (domain " + std::to_string(o.dds.domain) + ")";
   foxglove::Server server(params, Channels(), foxglove::ViewerFiles());
+  RunControlService control(session.participant(), o.allow_remote_control);
+  server.SetParameterHandler([&](const foxglove::ParameterRequest& request) {
+    foxglove::ParameterReply reply = control.Handle(request);
+    if (request.set && reply.error.empty()) server.PublishParameters(reply.values);
+    return reply;
+  });
   try {
     server.Start();
   } catch (const std::exception& e) {
@@ -352,6 +370,7 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
         if (server.HasSubscribers(kChTf)) publish(kChTf, 0, t, scene::Transforms(view));
       }
     }
+    control.Refresh();
     if (session.Stopped()) break;
     if (now >= until) {
       stopped_by = "duration";

@@ -84,6 +84,9 @@ struct RecordOptions {
   bool force = false;
   bool quiet = false;
   std::string format = "jsonl";  ///< "jsonl" (a directory) or "mcap" (one file)
+  bool scene = false;            ///< mcap: the scene channels too (mcap_scene.hpp)
+  double scene_rate_hz = 10.0;   ///< scene messages per sim second [Hz]
+  std::string scenario;          ///< optional scenario (charge q, footprint) for the scene
 };
 void AddRecordOptions(CLI::App& app, RecordOptions& o);
 int RunRecord(const RecordOptions& o, transport::ShutdownSignals& signals);
@@ -119,6 +122,9 @@ struct ConvertOptions {
   std::string in;
   std::string out;
   bool force = false;
+  bool scene = false;           ///< to MCAP: the scene channels too (mcap_scene.hpp)
+  double scene_rate_hz = 10.0;  ///< scene messages per sim second [Hz]
+  std::string scenario;         ///< optional scenario (charge q, footprint) for the scene
 };
 void AddConvertOptions(CLI::App& app, ConvertOptions& o);
 int RunConvert(const ConvertOptions& o);
@@ -136,6 +142,8 @@ struct ServeOptions {
   double duration_s = 0.0;         ///< stop after this long [s] (0: until a signal)
   bool until_done = false;         ///< stop once the world is gone
   bool quiet = false;
+  bool allow_remote_control = false;  ///< accept run control from non-loopback clients
+  std::string recording;              ///< serve this recording (directory or MCAP) instead
 };
 void AddServeOptions(CLI::App& app, ServeOptions& o);
 int RunServe(const ServeOptions& o, transport::ShutdownSignals& signals);

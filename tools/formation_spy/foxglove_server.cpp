@@ -15,6 +15,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -117,6 +118,7 @@ struct Server::Impl {
   std::vector<std::shared_ptr<WsSession>> sessions;  // I/O thread only
   std::string server_info;                           // the serverInfo message
   std::string advertise;                             // the advertise message
+  ParameterHandler parameters;                       // "parameters" capability, if set
   std::thread thread;
   int bound_port = 0;
 
@@ -129,7 +131,25 @@ struct Server::Impl {
 // One WebSocket client (all its handlers run on the single I/O thread).
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(Server::Impl& server, tcp::socket&& socket) : server_(server), ws_(std::move(socket)) {}
+  WsSession(Server::Impl& server, tcp::socket&& socket) : server_(server), ws_(std::move(socket)) {
+    beast::error_code ec;
+    const tcp::endpoint peer = beast::get_lowest_layer(ws_).socket().remote_endpoint(ec);
+    if (!ec) address_ = peer.address().to_string();
+  }
+
+  /// parameterValues for the parameters of `values` this client subscribed to.
+  void SendParameterUpdate(const Json& values) {
+    if (closed_ || (!all_parameters_ && parameter_names_.empty())) return;
+    Json j;
+    j["op"] = "parameterValues";
+    j["parameters"] = Json::array();
+    for (const Json& v : values) {
+      if (all_parameters_ || parameter_names_.count(v.value("name", ""))) {
+        j["parameters"].push_back(v);
+      }
+    }
+    if (!j["parameters"].empty()) Queue(std::make_shared<const std::string>(j.dump()), false);
+  }
 
   void Run(http::request<http::string_body> req) {
     req_ = std::move(req);                         // must outlive the handshake
@@ -286,8 +306,54 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       Subscribe(j);
     } else if (op == "unsubscribe") {
       Unsubscribe(j);
+    } else if (server_.parameters && (op == "getParameters" || op == "setParameters")) {
+      Parameters(op == "setParameters", j);
+    } else if (server_.parameters &&
+               (op == "subscribeParameterUpdates" || op == "unsubscribeParameterUpdates")) {
+      ParameterUpdates(op == "subscribeParameterUpdates", j);
     } else {
       Bad("unsupported op '" + op.substr(0, 64) + "' (this server takes subscribe, unsubscribe)");
+    }
+  }
+
+  void Parameters(bool set, const Json& j) {
+    const char* field = set ? "parameters" : "parameterNames";
+    if (!j.contains(field) || !j[field].is_array()) {
+      Bad(std::string(j["op"].get<std::string>()) + ": '" + field + "' must be an array");
+      return;
+    }
+    ParameterRequest request{set, j[field].dump(), address_};
+    const ParameterReply reply = server_.parameters(request);
+    if (!reply.error.empty()) {
+      Status(kStatusError, reply.error);
+      return;
+    }
+    if (reply.values.empty()) return;
+    Json out;
+    out["op"] = "parameterValues";
+    out["parameters"] = Json::parse(reply.values);
+    if (j.contains("id") && j["id"].is_string()) out["id"] = j["id"];
+    Queue(std::make_shared<const std::string>(out.dump()), false);
+  }
+
+  void ParameterUpdates(bool subscribe, const Json& j) {
+    if (!j.contains("parameterNames") || !j["parameterNames"].is_array()) {
+      Bad(j["op"].get<std::string>() + ": 'parameterNames' must be an array");
+      return;
+    }
+    const Json& names = j["parameterNames"];
+    if (names.empty()) {
+      all_parameters_ = subscribe;
+      if (!subscribe) parameter_names_.clear();
+      return;
+    }
+    for (const Json& n : names) {
+      if (!n.is_string()) continue;
+      if (subscribe) {
+        if (parameter_names_.size() < 256) parameter_names_.insert(n.get<std::string>());
+      } else {
+        parameter_names_.erase(n.get<std::string>());
+      }
     }
   }
 
@@ -388,6 +454,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::uint64_t timeline_ = 0;  ///< hub.timeline when last looked at
   std::map<std::uint32_t, Subscription> subscriptions_;
   std::vector<Slot> scratch_;
+  std::string address_;                    ///< the client's IP address
+  bool all_parameters_ = false;            ///< subscribed to every parameter's updates
+  std::set<std::string> parameter_names_;  ///< subscribed to these parameters' updates
 };
 
 // One plain HTTP connection: static files, or the upgrade to a WsSession.
@@ -606,6 +675,23 @@ bool Server::HasSubscribers(int channel) const {
 void Server::SetTime(std::uint64_t time_ns) {
   Hub& hub = impl_->hub;
   if (hub.time_ns.exchange(time_ns) > time_ns) ++hub.timeline;
+}
+
+void Server::SetParameterHandler(ParameterHandler handler) {
+  impl_->parameters = std::move(handler);
+  Json info = Json::parse(impl_->server_info);
+  info["capabilities"] = Json::array({"time", "parameters", "parametersSubscribe"});
+  impl_->server_info = info.dump();
+}
+
+void Server::PublishParameters(std::string values) {
+  Impl& m = *impl_;
+  if (!m.thread.joinable()) return;
+  asio::post(m.ioc, [&m, values = std::move(values)] {
+    const Json v = Json::parse(values, nullptr, false);
+    if (!v.is_array()) return;
+    for (const auto& s : m.sessions) s->SendParameterUpdate(v);
+  });
 }
 
 ServerStats Server::Stats() const {

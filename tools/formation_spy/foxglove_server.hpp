@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -65,6 +66,23 @@ struct ServerStats {
   long long behind_channel = 0;   ///< not sent: stamped before the last sent on the channel
 };
 
+/// A client's getParameters or setParameters (capability "parameters";
+/// docs/viewer.md#run-control).
+struct ParameterRequest {
+  bool set = false;            ///< setParameters; false: getParameters
+  std::string body;            ///< JSON array: "parameters" (set) or "parameterNames" (get)
+  std::string client_address;  ///< the client's IP address as the server sees it
+};
+
+/// The answer: parameter values to send back, or a refusal.
+struct ParameterReply {
+  std::string values;  ///< JSON array of {name, value} ("": send none)
+  std::string error;   ///< not empty: sent as a status message, level 2 (error)
+};
+
+/// Called on the server's I/O thread; must not block for long.
+using ParameterHandler = std::function<ParameterReply(const ParameterRequest&)>;
+
 /// The live page (tools/viewer/: index.html, viewer.js, viewer.css),
 /// compiled into the program (ws_embed.cmake), so nothing is read or
 /// fetched at run time.
@@ -94,6 +112,13 @@ class Server {
   bool HasSubscribers(int channel) const;
   /// The current sim time, sent as binary time frames (capability "time").
   void SetTime(std::uint64_t time_ns);
+
+  /// Declares the capabilities "parameters" and "parametersSubscribe" and
+  /// answers getParameters / setParameters with `handler`. Before Start().
+  void SetParameterHandler(ParameterHandler handler);
+  /// Sends parameterValues (`values`: a JSON array of {name, value}) to
+  /// every client subscribed to any of them. Thread-safe.
+  void PublishParameters(std::string values);
 
   ServerStats Stats() const;
 

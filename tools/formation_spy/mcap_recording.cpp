@@ -61,8 +61,13 @@ McapRecordingWriter::McapRecordingWriter(const std::filesystem::path& path,
 
 McapRecordingWriter::~McapRecordingWriter() = default;
 
+void McapRecordingWriter::AddSceneChannels(const SceneChannelParams& params) {
+  scene_ = std::make_unique<McapScene>(*writer_, params);
+}
+
 void McapRecordingWriter::Add(const std::string& topic, const RecordedSample& s) {
   const uint64_t log_ns = LogTime(start_ns_, s.t_s);
+  if (scene_) scene_->Add(topic, s, log_ns);
   if (s.valid) {
     auto it = channels_.find(topic);
     if (it == channels_.end())
@@ -176,7 +181,8 @@ LoadedRecording ReadMcapRecording(const std::filesystem::path& path) {
   return rec;
 }
 
-void WriteMcapRecording(const LoadedRecording& rec, const std::filesystem::path& path) {
+void WriteMcapRecording(const LoadedRecording& rec, const std::filesystem::path& path,
+                        const SceneChannelParams* scene) {
   std::vector<const TopicSpec*> specs;
   for (const TopicSpec& t : ProjectTopics()) {
     if (rec.topics.count(std::string(t.name))) specs.push_back(&t);
@@ -185,6 +191,7 @@ void WriteMcapRecording(const LoadedRecording& rec, const std::filesystem::path&
   if (rec.index.contains("start_time_ns") && rec.index["start_time_ns"].is_number_integer())
     start_ns = rec.index["start_time_ns"].get<long long>();
   McapRecordingWriter w(path, specs, start_ns);
+  if (scene) w.AddSceneChannels(*scene);
   // Merge the topics by reception time; a topic's own order is kept (ties:
   // the earlier topic in ProjectTopics order first).
   struct Head {

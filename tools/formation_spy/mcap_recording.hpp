@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "common.hpp"
+#include "mcap_scene.hpp"
 #include "project_topics.hpp"
 #include "recording.hpp"
 
@@ -47,6 +48,9 @@ class McapRecordingWriter {
   McapRecordingWriter(const McapRecordingWriter&) = delete;
   McapRecordingWriter& operator=(const McapRecordingWriter&) = delete;
 
+  /// Adds the scene channels (mcap_scene.hpp), derived from the samples
+  /// added from now on.
+  void AddSceneChannels(const SceneChannelParams& params);
   /// One sample (valid) or state change of `topic`, received at t_s.
   void Add(const std::string& topic, const RecordedSample& s);
   /// Writes what is buffered (closes the open chunk).
@@ -64,6 +68,7 @@ class McapRecordingWriter {
   std::map<std::string, Channel> channels_;
   bool has_state_channel_ = false;
   Channel state_{0};
+  std::unique_ptr<McapScene> scene_;  ///< the scene channels, if added
 };
 
 /// A whole recording in memory: its index and every topic's records in
@@ -81,6 +86,8 @@ struct LoadedRecording {
 LoadedRecording ReadMcapRecording(const std::filesystem::path& path);
 
 /// Writes `rec` as an MCAP file (convert), messages in reception order.
-void WriteMcapRecording(const LoadedRecording& rec, const std::filesystem::path& path);
+/// With `scene`: the scene channels too (mcap_scene.hpp).
+void WriteMcapRecording(const LoadedRecording& rec, const std::filesystem::path& path,
+                        const SceneChannelParams* scene = nullptr);
 
 }  // namespace formation::spy
