@@ -44,6 +44,7 @@ void LockstepCollector::InitialSample(StepRecord& record) const {
 
 void LockstepCollector::BeginStep(long long k, std::vector<TeamEvent>& events) {
   k_ = k;
+  finished_ = false;
   ApplyScheduledFaults(scenario_, k, std::span(slots_), events);
 }
 
@@ -85,7 +86,7 @@ LockstepCollector::Taken LockstepCollector::Accept(const formation_msgs_RobotOut
   RobotSlot& s = Slot(out.robot_id);
   s.last_heard = now;
   if (out.step == k_) {
-    if (s.has_output) return Taken::kRepeat;  // a robot may repeat its output
+    if (s.has_output || finished_) return Taken::kRepeat;  // a robot may repeat its output
     s.now = out;
     s.has_output = true;
     return Taken::kAnswer;
@@ -216,6 +217,7 @@ void LockstepCollector::FinishStep(StepRecord& record, Clock::time_point now) {
     s.leaves_after_step = false;
   }
   if (record.has_navigation_sample) NavigationSample(k + 1, record);
+  finished_ = true;
 }
 
 }  // namespace formation::nodes

@@ -84,6 +84,26 @@ TEST(LockstepCollector, RepeatsOldAndFutureOutputsAreNotUsed) {
   EXPECT_FALSE(c.Find(other)->has_output);
 }
 
+TEST(LockstepCollector, RepeatBetweenFinishAndNextBeginIsNoAnswer) {
+  // The world holds the run (a pause) after FinishStep(k): the robots'
+  // repeats of step k arrive before BeginStep(k+1) and must not count as
+  // answers of step k+1.
+  const Scenario s = Load("fig2_n4_alpha1.yaml", 1.0);
+  LockstepCollector c(s, {});
+  std::vector<TeamEvent> events;
+  StepRecord record;
+  c.BeginStep(0, events);
+  for (int r : Ids(s)) c.Accept(Output(s, r, 0, 1.0), t1);
+  c.FinishStep(record, t1);
+  for (int r : Ids(s)) EXPECT_EQ(c.Accept(Output(s, r, 0, 2.0), t1), Taken::kRepeat);
+  c.BeginStep(1, events);
+  EXPECT_FALSE(c.AllAnswered());
+  for (int r : Ids(s)) EXPECT_FALSE(c.Find(r)->has_output);
+  for (int r : Ids(s)) EXPECT_EQ(c.Accept(Output(s, r, 1, 3.0), t1), Taken::kAnswer);
+  EXPECT_TRUE(c.AllAnswered());
+  EXPECT_EQ(c.Find(s.robots[0].id)->prev.nav_x_m, 1.0);  // step 0's answer, not the repeat
+}
+
 TEST(LockstepCollector, RealTimeCountsLateAndHoldsTheLastCommand) {
   const Scenario s = Load("fig5_reverse_tracking.yaml", 1.0);
   const int id = s.robots[0].id;

@@ -13,8 +13,9 @@
 //   3. REMOTE_WS_URL (the same server through a non-loopback address):
 //      setting run.paused = false from there gets an error status and
 //      changes nothing (the time stays, run.paused reads back true);
-//   4. run.pace = 10 and run.paused = false: the sim time runs at more than
-//      2.5 sim s per wall s (the run's own --pace 2 allows at most 2).
+//   4. run.pace = 0.5 and run.paused = false: the sim time runs at 0.2 to
+//      0.6 sim s per wall s (before the pause, at the run's own --pace 2, it
+//      ran at more than 1); then run.pace = 0 for the rest.
 // Exit 0 on success, 1 on failure (the reason on stderr).
 'use strict';
 const { FoxgloveClient } = require('@foxglove/ws-protocol');
@@ -74,7 +75,7 @@ async function main() {
   for (const cap of ['parameters', 'parametersSubscribe']) {
     if (!a.info.capabilities.includes(cap)) fail(`serverInfo lacks capability ${cap}`);
   }
-  await until('sim time > 1 s', () => a.time !== null && a.time > 1, 60);
+  await until('sim time > 1.5 s', () => a.time !== null && a.time > 1.5, 60);
   log(`running, t = ${a.time} s`);
 
   if ((await set(a, 'run.paused', true)) !== true) fail('run.paused did not read back true');
@@ -118,14 +119,21 @@ async function main() {
     r.client.close();
   }
 
-  await set(a, 'run.pace', 10);
+  // A pace below the run's own --pace 2 (which this machine keeps up with:
+  // checked before the pause): an upper bound that no load can break.
+  const from = a.timeChanges.find((c) => c.s > 0.5);
+  const runRate = (held - from.s) / ((a.timeChanges[changesBefore - 1].wall - from.wall) / 1000);
+  log(`before the pause: ${runRate.toFixed(2)} sim s per wall s at the own pace 2`);
+  if (!(runRate > 1.0)) fail(`the run went only ${runRate} sim s/s at pace 2: too slow to tell pace 0.5 apart`);
+  await set(a, 'run.pace', 0.5);
   if ((await set(a, 'run.paused', false)) !== false) fail('run.paused did not read back false');
-  await until('the run to move again', () => a.time > held + 4 * dt + 0.2, 20);
+  await until('the run to move again', () => a.time > held + 4 * dt, 20);
   const w0 = Date.now(), s0 = a.time;
-  await sleep(2000);
+  await sleep(3000);
   const rate = (a.time - s0) / ((Date.now() - w0) / 1000);
-  log(`resumed at pace 10: ${rate.toFixed(2)} sim s per wall s`);
-  if (!(rate > 2.5)) fail(`after run.pace = 10 the run went ${rate} sim s/s, not above the own pace 2`);
+  log(`resumed at pace 0.5: ${rate.toFixed(3)} sim s per wall s`);
+  if (!(rate > 0.2 && rate < 0.6)) fail(`after run.pace = 0.5 the run went ${rate} sim s/s`);
+  await set(a, 'run.pace', 0);  // the rest as fast as it goes
   a.client.close();
   console.log(JSON.stringify({ held, dt, holdS, rate }));
   process.exit(0);

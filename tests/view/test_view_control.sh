@@ -12,7 +12,8 @@
 #     status and changes nothing (skipped, and said so, when the host has no
 #     non-loopback IPv4 address; the policy has its own unit test,
 #     view.scene's RunControl tests);
-#   - run.pace 10 and resume: faster than the run's own pace;
+#   - run.pace 0.5 and resume: no faster than 0.6 sim s per wall s (it ran
+#     at more than 1 at its own pace 2 before the pause), then run.pace 0;
 #   - the run, paused, stepped and resumed, has formation_sim's
 #     trajectory.csv and events.csv byte for byte.
 source "$(dirname "${BASH_SOURCE[0]}")/../inspection/lib.sh"
@@ -43,9 +44,9 @@ else
   log "no non-loopback IPv4 address: the refusal of a remote client is not checked here"
 fi
 
-check "pause, hold 12 s, step 1, step 3, a refused remote resume, pace 10 and resume"
+check "pause, hold 12 s, step 1, step 3, a refused remote resume, pace 0.5 and resume"
 node "$HERE/control_check.js" "ws://127.0.0.1:$port/" 0.01 12 $remote || fail "control checks"
-ok "held, stepped by exactly 1 and 3 samples, remote control refused, resumed faster"
+ok "held, stepped by exactly 1 and 3 samples, remote control refused, resumed at the new pace"
 
 check "the run, paused and resumed through the bridge, is unchanged"
 wait_pid "$run_pid" 90

@@ -143,6 +143,10 @@ class LockstepCollector {
   std::unordered_map<int, std::size_t> slot_of_id_;  ///< robot id -> index in slots_
   std::vector<LostRobot> lost_;
   long long k_ = 0;  ///< the step being collected
+  /// FinishStep(k_) done, BeginStep not yet: an output of step k_ taken in
+  /// between (a robot's repeat while the world holds the run) is a repeat,
+  /// not an answer for the next step.
+  bool finished_ = false;
 };
 
 }  // namespace formation::nodes
