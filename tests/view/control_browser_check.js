@@ -40,7 +40,16 @@ async function main() {
     await page.setViewport({ width: 1280, height: 800 });
     page.on('pageerror', (e) => errors.push(String(e)));
     log('browser ready');
-    await page.goto(url, { waitUntil: 'load', timeout: 60000 });
+    // The server may not be up yet (the browser starts first: it is the slow one).
+    for (let tries = 0; ; ++tries) {
+      try {
+        await page.goto(url, { waitUntil: 'load', timeout: 20000 });
+        break;
+      } catch (e) {
+        if (tries >= 300) throw e;
+        await sleep(200);
+      }
+    }
     const state = () => page.evaluate(() => ({
       step: window.formationView.step,
       t: window.formationView.simTime,

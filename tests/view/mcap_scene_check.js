@@ -9,9 +9,10 @@
 //     messages, jsonschema schemas; the project topics' channels as before;
 //   - every scene message valid against Foxglove's schema of its type and
 //     against the schema embedded in the file (draft 2020-12);
-//   - a scene per 1 / RATE_HZ of sim time: consecutive scene/robots publish
-//     times at least 1 / RATE_HZ apart and less than 1 / RATE_HZ + 2 tick
-//     periods apart, the first at the first tick;
+//   - a scene per 1 / RATE_HZ of sim time: the first at the first tick, the
+//     others at the first tick at or past each multiple of 1 / RATE_HZ
+//     (the ticks here fall on them: consecutive scenes exactly 1 / RATE_HZ
+//     apart), one per multiple up to the last tick;
 //   - each scene/robots message shows every robot of the world_tick of the
 //     same sim time at that tick's pose (cube position x, y), and each tf
 //     message the same poses as translations of world -> robot_<id>.
@@ -75,10 +76,14 @@ async function main() {
   const tickTimes = [...ticks.keys()].sort((a, b) => (a < b ? -1 : a > b ? 1 : 0));
   if (scenes.robots[0].t !== tickTimes[0]) fail(`the first scene at ${scenes.robots[0].t}, the first tick at ${tickTimes[0]}`);
   const tickPeriod = Number(tickTimes[1] - tickTimes[0]) / 1e9;
+  const periodNs = BigInt(Math.round(period * 1e9));
   for (let i = 1; i < scenes.robots.length; ++i) {
-    const gap = Number(scenes.robots[i].t - scenes.robots[i - 1].t) / 1e9;
-    if (gap < period - 1e-9 || gap >= period + 2 * tickPeriod) fail(`scene gap ${gap} s (period ${period} s)`);
+    const gap = scenes.robots[i].t - scenes.robots[i - 1].t;
+    if (gap !== periodNs) fail(`scenes ${i - 1} and ${i}: ${gap} ns apart, not ${periodNs} (period ${period} s, ticks every ${tickPeriod} s)`);
   }
+  const last = tickTimes[tickTimes.length - 1];
+  const expected = Number((last - tickTimes[0]) / periodNs) + 1;
+  if (scenes.robots.length !== expected) fail(`${scenes.robots.length} scenes for ticks up to ${last} ns: ${expected} expected`);
   const close = (a, b) => Math.abs(a - b) <= 1e-9 * Math.max(1, Math.abs(b));
   for (const { t, obj } of scenes.robots) {
     const tick = ticks.get(t);

@@ -61,11 +61,23 @@ rec_pid=$BG
 bg "$WORK/mcap.log" "$SPY" record --format mcap "$WORK/run.mcap" --scene --scenario "$short" \
   --domain "$domain" --until-done -q
 mcap_pid=$BG
+# The browser first (slow to start under load), then the run.
+browser live "http://127.0.0.1:$port/" 0.01 "$WORK/shots" >"$WORK/browser.out" 2>&1 &
+browser_pid=$!
+BG_PIDS+=("$browser_pid")
+for _ in $(seq 1 600); do
+  grep -q "browser ready" "$WORK/browser.out" && break
+  kill -0 "$browser_pid" 2>/dev/null || break
+  sleep 0.05
+done
+grep -q "browser ready" "$WORK/browser.out" || fail "the browser did not start: $(cat "$WORK/browser.out")"
 bg "$WORK/run.out" "$RUN_SCENARIO" "$short" --out "$WORK/run" --no-plots --domain "$domain" --pace 2 --view "$port"
 run_pid=$BG
 for _ in $(seq 1 200); do grep -q "live view: open" "$WORK/run.out" && break; sleep 0.05; done
 grep -q "live view: open http://127.0.0.1:$port/" "$WORK/run.out" || fail "no URL printed: $(cat "$WORK/run.out")"
-browser live "http://127.0.0.1:$port/" 0.01 "$WORK/shots" || fail "pause / step / resume in the browser"
+wait_pid "$browser_pid" 120
+cat "$WORK/browser.out"
+expect_rc 0 "$RC" "pause / step / resume in the browser"
 cp "$WORK/shots/paused.png" "$SHOTS/control.paused.png"
 wait_pid "$run_pid" 90
 expect_rc 0 "$RC" "run_scenario"

@@ -63,13 +63,15 @@ void McapScene::Add(const std::string& topic, const RecordedSample& s, std::uint
     FromJson(s.data, t);
     scene::ApplyTick(view_, t.sample);
     scene::ExtendCentrePath(view_, 0.05, 4000);
-    if (!written_ || view_.time_s >= next_s_) Write(log_ns);
+    // 1e-9 s: a tick's k * dt may round just below a multiple of the period.
+    if (!written_ || view_.time_s >= next_s_ - 1e-9) Write(log_ns);
   }
 }
 
 void McapScene::Write(std::uint64_t log_ns) {
   written_ = true;
-  next_s_ = view_.time_s + 1.0 / params_.rate_hz;
+  // The next multiple of the period: scenes on a fixed grid of sim time.
+  next_s_ = (std::floor(view_.time_s * params_.rate_hz + 1e-6) + 1.0) / params_.rate_hz;
   const double t = view_.time_s;
   const std::uint64_t sim_ns =
       (std::isfinite(t) && t > 0) ? static_cast<std::uint64_t>(std::llround(t * 1e9)) : 0;

@@ -30,9 +30,9 @@ struct SceneChannelParams {
 SceneChannelParams SceneParamsFromScenario(const std::string& scenario_path, double rate_hz);
 
 /// Follows the recorded samples and writes the scene channels into an MCAP
-/// writer: after every world_tick whose sim time is at least 1 / rate_hz
-/// past the last scene written (and after the first), one message per
-/// scene channel, log time = that tick's, publish time = its sim time.
+/// writer: after the first world_tick and then after the first tick at or
+/// past each multiple of 1 / rate_hz of sim time, one message per scene
+/// channel, log time = that tick's, publish time = its sim time.
 class McapScene {
  public:
   McapScene(mcap::Writer& writer, const SceneChannelParams& params);
