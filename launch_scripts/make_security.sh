@@ -113,12 +113,12 @@ publishes() {
     world) echo "world_tick obstacles ready" ;;
     planner) echo "mission ready" ;;
     robot) echo "robot_output robot_failure ready" ;;
-    observer) echo "ready" ;;
+    observer) echo "ready run_control" ;;  # run_control: the live view's pause/step/pace
   esac
 }
 subscribes() {
   case "$1" in
-    world) echo "robot_output robot_failure ready" ;;
+    world) echo "robot_output robot_failure ready run_control" ;;
     planner) echo "obstacles ready" ;;
     robot|observer) echo "world_tick robot_output obstacles mission ready" ;;
   esac

@@ -255,9 +255,20 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
   params.stall_timeout_s = o.stall_timeout_s;
   params.name = "formation_spy serve (domain " + std::to_string(o.dds.domain) + ")";
   foxglove::Server server(params, Channels(), foxglove::ViewerFiles());
-  RunControlService control(session.participant(), o.allow_remote_control);
+  // Run control (run_control_service.hpp). Without it (e.g. a secure
+  // domain whose permissions do not let this participant write
+  // formation/run_control) the bridge still shows the run.
+  std::optional<RunControlService> control;
+  std::string no_control;
+  try {
+    control.emplace(session.participant(), o.allow_remote_control);
+  } catch (const std::exception& e) {
+    no_control = std::string("run control unavailable: ") + e.what();
+    std::fprintf(stderr, "formation_spy serve: %s\n", no_control.c_str());
+  }
   server.SetParameterHandler([&](const foxglove::ParameterRequest& request) {
-    foxglove::ParameterReply reply = control.Handle(request);
+    if (!control) return foxglove::ParameterReply{"", no_control};
+    foxglove::ParameterReply reply = control->Handle(request);
     if (request.set && reply.error.empty()) server.PublishParameters(reply.values);
     return reply;
   });
@@ -370,7 +381,7 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
         if (server.HasSubscribers(kChTf)) publish(kChTf, 0, t, scene::Transforms(view));
       }
     }
-    control.Refresh();
+    if (control) control->Refresh();
     if (session.Stopped()) break;
     if (now >= until) {
       stopped_by = "duration";
