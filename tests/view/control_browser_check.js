@@ -79,7 +79,7 @@ async function main() {
     if (mode === 'live') {
       const [dtArg, outDir] = rest;
       const dt = Number(dtArg);
-      await until('live controls and sim time > 1 s', (s) => s.mode === 'live' && s.t > 1, 60);
+      await until('live controls and sim time > 1 s', (s) => s.mode === 'live' && s.t > 1, 90);
       await page.click('#ctl-pause');
       await until('paused', (s) => s.paused === 'true', 10);
       const held = await stillFor(1000);

@@ -2,7 +2,7 @@
 # The page's run controls in a real browser (headless Chromium through
 # puppeteer-core: control_browser_check.js), and recordings that Foxglove's
 # 3D panel shows:
-#   1. `run_scenario.sh --view --pace 2` of fig4 cut to 20 s, recorded as
+#   1. `run_scenario.sh --view --pace 2` of fig4, recorded as
 #      JSON lines and as MCAP with --scene: Pause holds the page's sim time
 #      for 2 s of wall time, Step advances it by exactly one sample
 #      (dt = 0.01 s), Resume goes on; the run is formation_sim's, byte for byte;
@@ -48,9 +48,9 @@ serve_recording() {  # serve_recording NAME FILE SEEK_S
   expect_rc 0 "$RC" "$1: serve --recording after SIGINT"
 }
 
-short=$WORK/fig4_20s.yaml
-sed 's/^duration_s: .*/duration_s: 20.0/' "$SCENARIOS/fig4_obstacle_alpha1.yaml" >"$short"
-grep -q '^duration_s: 20.0$' "$short" || fail "cannot shorten the scenario"
+# The whole fig4 (60 s: 30 s of wall time at --pace 2): the page, opened
+# once the bridge is up, may take 20 s to load on a loaded machine.
+short=$SCENARIOS/fig4_obstacle_alpha1.yaml
 "$SIM" "$short" --out "$WORK/sim" --no-plots -q >"$WORK/sim.out" 2>&1 || fail "formation_sim failed"
 
 check "Pause, Step, Resume in the browser on a --view --pace 2 run"
@@ -75,11 +75,11 @@ bg "$WORK/run.out" "$RUN_SCENARIO" "$short" --out "$WORK/run" --no-plots --domai
 run_pid=$BG
 for _ in $(seq 1 200); do grep -q "live view: open" "$WORK/run.out" && break; sleep 0.05; done
 grep -q "live view: open http://127.0.0.1:$port/" "$WORK/run.out" || fail "no URL printed: $(cat "$WORK/run.out")"
-wait_pid "$browser_pid" 120
+wait_pid "$browser_pid" 150
 cat "$WORK/browser.out"
 expect_rc 0 "$RC" "pause / step / resume in the browser"
 cp "$WORK/shots/paused.png" "$SHOTS/control.paused.png"
-wait_pid "$run_pid" 90
+wait_pid "$run_pid" 120
 expect_rc 0 "$RC" "run_scenario"
 same_file "$WORK/sim/trajectory.csv" "$WORK/run/trajectory.csv" "trajectory.csv (paused, stepped, resumed from the page)"
 same_file "$WORK/sim/events.csv" "$WORK/run/events.csv" "events.csv"
