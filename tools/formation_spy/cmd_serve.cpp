@@ -84,8 +84,8 @@ void AddServeOptions(CLI::App& app, ServeOptions& o) {
                "loopback (default: refused with an error status; the bridge has no "
                "authentication)");
   app.add_option("--recording", o.recording,
-                 "serve this recording (a run directory's recording or an MCAP file) with play, "
-                 "pause, seek and speed instead of a live domain")
+                 "serve this recording (a directory written by formation_spy record, or an MCAP "
+                 "file) with play, pause, seek and speed instead of a live domain")
       ->check(CLI::ExistingPath);
 }
 
