@@ -129,7 +129,8 @@ int main(int argc, char** argv) {
                       "how long processes wait for each other [s] (default 30)");
   run_cmd->add_option("--timeout", run.timeout_s,
                       "the longest the run may take [s] (default: startup timeout + 120 + "
-                      "duration_s x 4 in lockstep, x 1 with --realtime, x 1/X with --pace X); "
+                      "duration_s x 4 in lockstep, x 1 with --realtime, x 1/X with --pace X; none "
+                      "with --view in lockstep: the page may pause the run); "
                       "then it is stopped and the exit code is 124");
   run_cmd->add_option("--view", run.view_port,
                       "[PORT] live view: formation_spy serve on the run's domain (default port "

@@ -201,6 +201,9 @@ int RunScenario(const RunOptions& o) {
     // Lockstep takes up to 4x the simulated time, real time 1x, --pace X 1/X.
     const double factor = o.realtime ? 1.0 : (o.pace.empty() ? 4.0 : 1.0 / *PositiveNumber(o.pace));
     timeout = static_cast<long long>(startup + 120 + scenario.duration_s * factor + 0.999);
+    // --view in lockstep: the page may pause the run (docs/viewer.md, "Run
+    // control") for as long as the user likes, so no default limit then.
+    if (o.view_port != -1 && !o.realtime) timeout = 315360000;
   }
   // Grace for the others once the world has ended: three leases and a second.
   const double grace_s = 3 * *lease + 1;
