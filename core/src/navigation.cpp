@@ -8,7 +8,9 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
 
+#include "formation/safety.hpp"
 #include "repulsion.hpp"
 
 namespace formation {
@@ -312,6 +314,12 @@ Vec2 ApproximatePeerSum(const FarFieldExpansion& e, std::span<const PeerState> t
 
 void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
                     AgentState& agent, CentreState& centre) {
+  SafetyCounts ignored;
+  StepNavigation(model, self_id, team, agent, centre, ignored);
+}
+
+void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
+                    AgentState& agent, CentreState& centre, SafetyCounts& safety) {
   const FormationParams& formation = model.formation;
   const double q = model.agent.charge_C;
   // Eq. 6: mean position x_m and closest approach r_m of the team, from the
@@ -352,8 +360,16 @@ void StepNavigation(const NavigationModel& model, int self_id, std::span<const P
     c.v_mps = y.cv;
     const Vec2 f_cv = CentreForce(model, c, summary);
     // Eq. 1 for the agent and Eq. 4 for the centre: M p'' = f - (B + k_d) p'.
-    return {y.v, PointMassAcceleration(model.agent, f, y.v), y.cv,
-            PointMassAcceleration(model.agent, f_cv, y.cv)};
+    Vec2 a = PointMassAcceleration(model.agent, f, y.v);
+    // Optional safety layer (docs/safety.md): the nearest acceleration that
+    // keeps the barriers of the held peers and the obstacles.
+    if (model.safety.barrier) {
+      const SafeInput safe = SafeAcceleration(model, self_id, y.p, y.v, team, a);
+      safety.stages_modified += safe.status == SafetyStatus::kModified;
+      safety.stages_infeasible += safe.status == SafetyStatus::kInfeasible;
+      a = safe.u;
+    }
+    return {y.v, a, y.cv, PointMassAcceleration(model.agent, f_cv, y.cv)};
   };
 
   const double h = model.sample_time_s / model.substeps;
@@ -547,6 +563,12 @@ void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState>
                         std::span<const AgentSlot> agents, NavigationScratch& scratch,
                         ParallelJobs* parallel) {
   if (agents.empty()) return;
+  if (model.safety.barrier) {
+    // The lanes do not carry the safety layer (docs/safety.md): only the
+    // plain step does, and the scenario loader keeps it to integrated runs.
+    throw std::invalid_argument(
+        "StepNavigationTeam: safety.barrier is applied by StepNavigation only");
+  }
   NavigationScratch::Buffers& buffers = scratch.buffers();
   const TeamObstacleSummary summary = SummariseTeam(model, team);
   const CentreCorrection correction = MakeCentreCorrection(model, summary);

@@ -383,7 +383,10 @@ OnboardOutput StepOnboard(const OnboardModel& model, int self_id, OnboardState& 
                           &model.navigation},
                          state.agent, state.centre);
       } else {
-        StepNavigation(model.navigation, self_id, input.team, state.agent, state.centre);
+        SafetyCounts safety;
+        StepNavigation(model.navigation, self_id, input.team, state.agent, state.centre, safety);
+        state.safety_samples_modified += safety.stages_modified > 0;
+        state.safety_samples_infeasible += safety.stages_infeasible > 0;
       }
       if (at.j % steps.waypoint == 0 && state.waypoint_count <= kMaxWaypointsPerBatch) {
         state.waypoints[state.waypoint_count++] = {state.agent.p_m, state.agent.v_mps};

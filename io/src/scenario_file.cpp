@@ -5,6 +5,7 @@
 
 #include "formation/law_registry.hpp"
 #include "formation/robot_presets.hpp"
+#include "formation/safety.hpp"
 #include "formation_io/law_plugin.hpp"
 
 #include <algorithm>
@@ -521,6 +522,29 @@ void ParseContacts(Fields& top, Scenario& s) {
       {{"record", ContactPolicy::kRecord}, {"fail", ContactPolicy::kFail}});
 }
 
+/// The `safety` section: the barrier-certificate layer on the navigation
+/// agents (docs/safety.md). Needs the robots, their footprint and the law.
+void ParseSafety(Fields f, Scenario& s) {
+  SafetyParams& c = s.navigation.safety;
+  c.barrier = f.Bool("barrier", c.barrier);
+  c.gamma_per_s = f.Double("gamma_per_s", c.gamma_per_s, 0.0, 1e3, true);
+  c.margin_m = f.Double("margin_m", c.margin_m, 0.0, 1e3);
+  c.radius_m = s.FootprintRadius();
+  if (c.barrier && s.kind != ScenarioKind::kIntegrated) {
+    f.Fail(f.node()["barrier"], f.Key("barrier"),
+           "acts on the navigation agents of integrated runs (kind: integrated)");
+  }
+  if (c.barrier && s.navigation_law.name != kPaperLawName) {
+    f.Fail(f.node()["barrier"], f.Key("barrier"),
+           "needs navigation.law paper (another law steps its own agent)");
+  }
+  if (c.barrier && s.robots.size() > static_cast<size_t>(kMaxSafetyTeam)) {
+    f.Fail(f.node()["barrier"], f.Key("barrier"),
+           "supports teams of up to " + std::to_string(kMaxSafetyTeam) + " robots");
+  }
+  f.Finish();
+}
+
 void ParseDisturbance(Fields f, DisturbanceParams& d) {
   d.kind = f.Choice<DisturbanceKind>("kind", d.kind,
                                      {{"none", DisturbanceKind::kNone},
@@ -1021,6 +1045,7 @@ Scenario ParseScenario(const std::string& yaml_text, const std::string& source) 
   }
   ParseSchedule(top.Sub("schedule"), s);
   ParseNavigationLaw(top.Sub("navigation"), root, s);
+  ParseSafety(top.Sub("safety"), s);
   ParseTrackingController(root["tracking"], root, source, s);
   ParseReference(top.Sub("reference"), s.reference);
   {

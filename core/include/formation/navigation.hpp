@@ -112,6 +112,19 @@ struct CentreEscapeParams {
   double radius_fraction = 0.8;  ///< radius of the push over r*(N) [-], in (0, 1)
 };
 
+/// Barrier-certificate safety layer on the agent's acceleration
+/// (docs/safety.md), NOT the paper and off by default: the acceleration of
+/// Eq. 1 is replaced by the nearest one that keeps every pair of agents
+/// 2 radius_m + margin_m apart and every agent radius_m + margin_m off every
+/// obstacle (SafeAcceleration in formation/safety.hpp). Only StepNavigation
+/// applies it (integrated runs with the paper's navigation law).
+struct SafetyParams {
+  bool barrier = false;      ///< the layer is on
+  double gamma_per_s = 2.0;  ///< barrier rate gamma: h' >= -gamma h is kept [1/s]
+  double margin_m = 0.25;    ///< clearance kept beyond the footprints [m]
+  double radius_m = 0.5;     ///< footprint radius of every robot (Scenario::FootprintRadius) [m]
+};
+
 /// Everything the navigation layer of one robot needs; identical on every robot.
 struct NavigationModel {
   AgentParams agent;
@@ -123,6 +136,7 @@ struct NavigationModel {
   double sample_time_s = 0.01;      ///< exchange period between agents [s]
   int substeps = 5;                 ///< RK4 substeps per sample time
   RepulsionEvaluation repulsion;    ///< exact unless a scenario asks otherwise
+  SafetyParams safety;              ///< off unless a scenario asks for it
 };
 
 // ---------------------------------------------------------------------------
@@ -219,6 +233,16 @@ inline Vec2 PointMassAcceleration(const AgentParams& agent, const Vec2& force_N,
 /// position.
 void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
                     AgentState& agent, CentreState& centre);
+
+/// What the safety layer (SafetyParams) did during one StepNavigation.
+struct SafetyCounts {
+  int stages_modified = 0;    ///< RK4 stages whose acceleration it changed
+  int stages_infeasible = 0;  ///< RK4 stages it braked because its constraints contradicted
+};
+
+/// StepNavigation that also reports what the safety layer did (zeros when it is off).
+void StepNavigation(const NavigationModel& model, int self_id, std::span<const PeerState> team,
+                    AgentState& agent, CentreState& centre, SafetyCounts& safety);
 
 /// One agent stepped by StepNavigationTeam.
 struct AgentSlot {

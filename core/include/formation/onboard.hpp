@@ -125,6 +125,9 @@ struct OnboardState {
   Reference curve;                ///< the curve through the waypoints at the last sample
   RobotState governor;            ///< the virtual robot's state at this sample
   TrackerState governor_tracker;  ///< the virtual robot's tracker memory
+  // Safety layer only (NavigationModel::safety; docs/safety.md).
+  long long safety_samples_modified = 0;    ///< generation samples it changed the agent's input
+  long long safety_samples_infeasible = 0;  ///< generation samples it had to brake
 };
 
 /// Inputs of one sample: the robot's own pose (from the world) and the
