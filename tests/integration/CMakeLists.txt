@@ -64,6 +64,10 @@ formation_integration_test(equivalence.relay.integrated_alpha3_malfunction_short
 # The simulated radio (docs/radio.md) in relay: each robot applies the channel
 # to the relayed states, the world counts every link; the same seed gives
 # formation_sim's trajectory and metrics.json (radio block included).
+# The barrier-certificate safety layer (docs/safety.md) acting from the
+# first batch: each robot_node filters its own agent on what it receives.
+formation_integration_test(equivalence.relay.integrated_safe_short 90 test_equivalence.sh
+                           ${FORMATION_IT_DIR}/scenarios/integrated_alpha3_obstacle_safe_short.yaml relay)
 formation_integration_test(equivalence.relay.radio_fig4 90 test_equivalence.sh
                            ${FORMATION_IT_DIR}/scenarios/radio_fig4.yaml relay)
 # Laws other than the paper's (docs/extending.md): each robot_node builds its
