@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -134,6 +135,8 @@ TEST(SafetyBarrier, HeadOnAgentsKeepFootprintsPlusMarginApart) {
     const TwoAgentRun safe = RunHeadOn(on, 1500, Vec2(-5, offset), Vec2(5, 0));
     EXPECT_GT(safe.modified, 0);
     EXPECT_GE(safe.min_separation_m, required - tolerance);
+    std::printf("offset %.1f m: min separation %.6f m (required %.2f m, off: %.3f m)\n", offset,
+                safe.min_separation_m, required, off.min_separation_m);
   }
 }
 
@@ -179,6 +182,9 @@ TEST(SafetyBarrier, AgentDrivenAtAnObstacleNeverEntersIt) {
       EXPECT_GE(min_clearance, s.radius_m + s.margin_m - 1e-3);
       EXPECT_GE(min_psi, -1e-3);
       EXPECT_LT(min_psi, 0.05);  // the constraint was reached, not idle
+      std::printf(
+          "start (%.1f, %.1f): min clearance %.6f m (kept %.2f m), min h' + gamma h %.2e m/s\n",
+          start.x(), start.y(), min_clearance, s.radius_m + s.margin_m, min_psi);
     }
   }
 }
@@ -232,6 +238,50 @@ TEST(SafetyBarrier, FarPeersAndObstaclesLeaveTheStepBitForBit) {
   }
   EXPECT_EQ(modified, 0);
   EXPECT_GT(max_speed, 0.5);  // they did move
+}
+
+TEST(SafetyIntegrated, LeavesTheLayerOffRunExactlyWhereItFirstActs) {
+  // The 5-robot safe scenario (180 s) with the layer on and off: until the
+  // first sample at which the layer changes some agent's acceleration the
+  // two runs are the same bits (robots and agents); from that sample on
+  // they differ. The counts are printed (docs/safety.md quotes them).
+  Scenario on =
+      io::LoadScenario(test::SourcePath("scenarios/integrated_alpha3_obstacle_safe.yaml"));
+  ASSERT_TRUE(on.navigation.safety.barrier);
+  Scenario off = on;
+  off.navigation.safety.barrier = false;
+  const OnboardModel model_on = on.Onboard(), model_off = off.Onboard();
+  RobotTeamState a = MakeRobotTeamState(on), b = MakeRobotTeamState(off);
+  std::vector<TeamEvent> events;
+  std::vector<MemberSample> samples;
+  long long first_acted = -1, first_different = -1;
+  while (a.step < on.StepCount()) {
+    const long long step = a.step;
+    StepRobotTeam(on, model_on, a, events, samples);
+    StepRobotTeam(off, model_off, b, events, samples);
+    bool acted = false, same = true;
+    for (size_t i = 0; i < a.members.size(); ++i) {
+      const RobotMember& x = a.members[i];
+      const RobotMember& y = b.members[i];
+      acted = acted || x.onboard.safety_samples_modified + x.onboard.safety_samples_infeasible > 0;
+      same = same && SameBits(x.onboard.agent.p_m, y.onboard.agent.p_m) &&
+             SameBits(x.onboard.agent.v_mps, y.onboard.agent.v_mps) &&
+             std::memcmp(&x.pose, &y.pose, sizeof(RobotState)) == 0;
+    }
+    if (acted && first_acted < 0) first_acted = step;
+    if (!same && first_different < 0) first_different = step;
+  }
+  ASSERT_GE(first_acted, 0);  // the layer acts in this scenario
+  EXPECT_EQ(first_different, first_acted);
+  long long modified = 0, infeasible = 0;
+  for (const RobotMember& m : a.members) {
+    modified += m.onboard.safety_samples_modified;
+    infeasible += m.onboard.safety_samples_infeasible;
+    std::printf("robot %d: inputs changed in %lld generation samples, braked in %lld\n", m.robot_id,
+                m.onboard.safety_samples_modified, m.onboard.safety_samples_infeasible);
+  }
+  std::printf("first acted at %.2f s; %lld / %lld robot-samples changed / braked\n",
+              first_acted * on.navigation.sample_time_s, modified, infeasible);
 }
 
 std::string LoadError(const std::string& text) {
