@@ -8,7 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <stdexcept>
 
 #include "formation/safety.hpp"
 #include "repulsion.hpp"
@@ -564,10 +563,12 @@ void StepNavigationTeam(const NavigationModel& model, std::span<const PeerState>
                         ParallelJobs* parallel) {
   if (agents.empty()) return;
   if (model.safety.barrier) {
-    // The lanes do not carry the safety layer (docs/safety.md): only the
-    // plain step does, and the scenario loader keeps it to integrated runs.
-    throw std::invalid_argument(
-        "StepNavigationTeam: safety.barrier is applied by StepNavigation only");
+    // The lanes do not carry the safety layer (docs/safety.md): with it on,
+    // every agent takes the plain step, which is the definition anyway.
+    for (const AgentSlot& slot : agents) {
+      StepNavigation(model, slot.robot_id, team, *slot.agent, *slot.centre);
+    }
+    return;
   }
   NavigationScratch::Buffers& buffers = scratch.buffers();
   const TeamObstacleSummary summary = SummariseTeam(model, team);

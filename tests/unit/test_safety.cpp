@@ -99,6 +99,7 @@ NavigationModel HeadOnModel(bool barrier) {
 
 struct TwoAgentRun {
   double min_separation_m = std::numeric_limits<double>::infinity();
+  double min_psi_mps = std::numeric_limits<double>::infinity();  ///< min h' + gamma h of the pair
   long long modified = 0;
 };
 
@@ -116,6 +117,8 @@ TwoAgentRun RunHeadOn(const NavigationModel& m, long long steps, const Vec2& p1,
     run.modified += sa.stages_modified + sb.stages_modified;
     EXPECT_EQ(sa.stages_infeasible + sb.stages_infeasible, 0);
     run.min_separation_m = std::min(run.min_separation_m, (a.p_m - b.p_m).norm());
+    const BarrierValue h = PairBarrier(m.safety, a.p_m, a.v_mps, b.p_m, b.v_mps);
+    run.min_psi_mps = std::min(run.min_psi_mps, h.h_dot_mps + m.safety.gamma_per_s * h.h_m);
   }
   return run;
 }
@@ -135,8 +138,13 @@ TEST(SafetyBarrier, HeadOnAgentsKeepFootprintsPlusMarginApart) {
     const TwoAgentRun safe = RunHeadOn(on, 1500, Vec2(-5, offset), Vec2(5, 0));
     EXPECT_GT(safe.modified, 0);
     EXPECT_GE(safe.min_separation_m, required - tolerance);
-    std::printf("offset %.1f m: min separation %.6f m (required %.2f m, off: %.3f m)\n", offset,
-                safe.min_separation_m, required, off.min_separation_m);
+    // The barrier condition of the pair, h' >= -gamma h, at every sample
+    // (the held exchange's error is of the order max_speed dt gamma).
+    EXPECT_GE(safe.min_psi_mps, -on.safety.gamma_per_s * tolerance);
+    std::printf(
+        "offset %.1f m: min separation %.6f m (required %.2f m, off: %.3f m), min h' + gamma h "
+        "%.2e m/s\n",
+        offset, safe.min_separation_m, required, off.min_separation_m, safe.min_psi_mps);
   }
 }
 

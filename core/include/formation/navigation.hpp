@@ -116,8 +116,8 @@ struct CentreEscapeParams {
 /// (docs/safety.md), NOT the paper and off by default: the acceleration of
 /// Eq. 1 is replaced by the nearest one that keeps every pair of agents
 /// 2 radius_m + margin_m apart and every agent radius_m + margin_m off every
-/// obstacle (SafeAcceleration in formation/safety.hpp). Only StepNavigation
-/// applies it (integrated runs with the paper's navigation law).
+/// obstacle (SafeAcceleration in formation/safety.hpp). StepNavigation
+/// applies it; StepNavigationTeam then steps every agent with StepNavigation.
 struct SafetyParams {
   bool barrier = false;      ///< the layer is on
   double gamma_per_s = 2.0;  ///< barrier rate gamma: h' >= -gamma h is kept [1/s]
