@@ -1,4 +1,4 @@
-// The world's DDS wiring. Lockstep protocol, per sample k (README.md, "Clocks"):
+// The world's DDS wiring. Lockstep protocol, per sample k (docs/multiprocess.md, "Clocks"):
 //   world  -> WorldTick{k, poses at t_k, active flags; exchange relay: every
 //             active robot's navigation state of step k-1}
 //   robots -> RobotOutput{k} (navigation state after the step, torques)
@@ -37,11 +37,6 @@ namespace timing = formation::transport::timing;
 using nodes::Clock;
 using nodes::Source;
 using nodes::Verdict;
-
-std::string DefaultPlotter() {
-  if (const char* env = std::getenv("FORMATION_PLOTTER")) return env;
-  return "/usr/bin/python3 '" FORMATION_SOURCE_DIR "/tools/plot_run.py'";
-}
 
 std::string Join(const std::vector<std::string>& names) {
   std::string out;
@@ -131,7 +126,7 @@ class World {
     if (radio_.enabled()) {
       recorder.AddMetrics("radio", io::RadioMetricsJson(radio_.counts(), radio_.params()));
     }
-    recorder.Finish(options_.no_plots ? "" : DefaultPlotter());
+    recorder.Finish(options_.no_plots ? "" : io::DefaultPlotter());
     spdlog::info("run complete: {}", out);
     return 0;
   }

@@ -88,30 +88,10 @@ const char* EndStateName(EndStateKind kind) {
       return "other_equilibrium";
     case EndStateKind::kNotConverged:
       return "not_converged";
+    case EndStateKind::kStraggler:
+      return "straggler";
   }
   return "?";
-}
-
-double RingEquilibriumRadius(const FormationParams& formation, double charge_C, int ring_size,
-                             int centre_agents) {
-  // Radial balance on one agent of a regular M-ring of radius r: the ring's
-  // other agents at chords 2 r sin(pi j / M) push it outwards with
-  // k_r q^2 / (4 r^2) sum_j csc(pi j / M), an agent at the centre with
-  // k_r q^2 / r^2; the attraction of Eq. 2 pulls it in with k_sk r (r^2 - alpha^2).
-  const double a = formation.alpha_m;
-  double csc_sum = 0.0;
-  for (int j = 1; j < ring_size; ++j) csc_sum += 1.0 / std::sin(std::numbers::pi * j / ring_size);
-  const double push = formation.k_r * charge_C * charge_C * (csc_sum / 4.0 + centre_agents);
-  if (ring_size < 1 || push <= 0.0 || formation.k_sk <= 0.0) return a;
-  // g(r) = k_sk r^3 (r^2 - alpha^2) - push: negative at alpha, increasing above it.
-  auto g = [&](double r) { return formation.k_sk * r * r * r * (r * r - a * a) - push; };
-  double lo = a, hi = std::max(2.0 * a, 1.0);
-  while (g(hi) < 0.0) hi *= 2.0;
-  for (int it = 0; it < 200 && hi - lo > 1e-14 * hi; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (g(mid) < 0.0 ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
 }
 
 namespace {
@@ -194,6 +174,39 @@ EndState ClassifyEndState(const FormationParams& formation, double charge_C,
     state.kind = EndStateKind::kOtherEquilibrium;
   } else {
     state.kind = EndStateKind::kNotConverged;
+  }
+  return state;
+}
+
+EndState ClassifyTeamEndState(const FormationParams& formation, double charge_C,
+                              std::span<const Obstacle> obstacles, std::span<const PeerState> team,
+                              const Vec2& c_m, const Vec2& v_c_mps,
+                              const EndStateTolerance& tolerance) {
+  EndState state = ClassifyEndState(formation, charge_C, team, c_m, v_c_mps, tolerance);
+  if (state.kind == EndStateKind::kPolygon || state.kind == EndStateKind::kCentreTrapped ||
+      !std::isfinite(state.max_relative_speed_mps) || team.size() < 3) {
+    return state;
+  }
+  const double r_star = EquilibriumRadius(formation, charge_C, static_cast<int>(team.size()));
+  int detached = 0, straggler = -1;
+  for (size_t k = 0; k < team.size(); ++k) {
+    double nearest_m = std::numeric_limits<double>::infinity();
+    for (size_t j = 0; j < team.size(); ++j) {
+      if (j != k) nearest_m = std::min(nearest_m, (team[j].p_m - team[k].p_m).norm());
+    }
+    if (nearest_m > tolerance.detach_factor * r_star) {
+      ++detached;
+      straggler = static_cast<int>(k);
+    }
+  }
+  if (detached != 1) return state;
+  for (const Obstacle& o : obstacles) {
+    const double d = DistanceToBoundary(o, team[static_cast<size_t>(straggler)].p_m).distance_m;
+    if (std::abs(d - o.influence_m) <= tolerance.zone_edge_fraction * o.influence_m) {
+      state.kind = EndStateKind::kStraggler;
+      state.straggler_robots.push_back(team[static_cast<size_t>(straggler)].robot_id);
+      return state;
+    }
   }
   return state;
 }

@@ -169,6 +169,9 @@ class RunRecorder {
   std::vector<Vec2> positions_;
   std::vector<std::pair<std::string, nlohmann::json>> extra_metrics_;
   std::vector<PeerState> last_team_;
+  /// Robot teams: the true robots at the last sample (position, velocity
+  /// v (cos theta, sin theta)), for their end state
+  std::vector<PeerState> last_robots_;
   Vec2 last_centre_m_ = Vec2::Zero();
   Vec2 last_centre_v_mps_ = Vec2::Zero();  ///< centre's velocity over the last sample
   double last_time_s_ = 0.0;
@@ -177,5 +180,11 @@ class RunRecorder {
       last_left_;  ///< the last robot_left event ("robot 3 at 60.47 s: ..."), for EmptyTeamError
   std::function<void(const TrajectoryRow&)> row_observer_;
 };
+
+/// The plotting command RunRecorder::Finish is given by default: the value of
+/// the environment variable FORMATION_PLOTTER if set, else the project's
+/// tools/plot_run.py under /usr/bin/python3, or "" (no plots) when the source
+/// tree that holds the script is gone.
+std::string DefaultPlotter();
 
 }  // namespace formation::io
