@@ -25,7 +25,7 @@ namespace {
 
 using namespace scenario_text;
 
-std::vector<std::string> Lines(const std::string& text) {
+std::vector<std::string> FileLines(const std::string& text) {
   std::vector<std::string> lines;
   std::istringstream in(text);
   for (std::string line; std::getline(in, line);) lines.push_back(line);
@@ -83,7 +83,7 @@ TEST(ScenarioDuplicateKeys, EveryKeyOfEveryShippedScenario) {
   int cases = 0;
   for (const auto& entry : std::filesystem::directory_iterator(test::SourcePath("scenarios"))) {
     if (entry.path().extension() != ".yaml") continue;
-    const std::vector<std::string> lines = Lines(ReadFile(entry.path()));
+    const std::vector<std::string> lines = FileLines(ReadFile(entry.path()));
     int block_scalar_indent = -1;  // inside a folded/literal scalar deeper than this
     for (size_t i = 0; i < lines.size(); ++i) {
       const std::string& line = lines[i];
