@@ -42,10 +42,8 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   // Hostile input (README, "Hostile input"): only the participant that
   // announced "world" counts; anyone else's obstacle samples are counted.
   tp::RejectionLog rejections;
-  // Only the world's obstacle set counts; nothing of it is used but its
-  // presence, so a writer that cannot be checked is not refused.
-  nodes::Admission admission(std::string(tp::kObstaclesTopic), rejections,
-                             {.unbound = nodes::Verdict::kIgnore, .gone = nodes::Verdict::kIgnore});
+  // Only the world's obstacle set counts (nodes/topic_rules.hpp).
+  nodes::Admission admission(nodes::topic_rules::kObstaclesAtPlanner, rejections);
   tp::WriterDirectory directory;
   auto mission_topic = tp::MakeTopic<formation_msgs_Mission>(participant);
   auto obstacle_topic = tp::MakeTopic<formation_msgs_ObstacleSet>(participant);
@@ -85,7 +83,8 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
     obstacle_reader.Take([&](const formation_msgs_ObstacleSet&, const dds_sample_info_t& info) {
       // Looked up at once: a writer is found (and remembered) while matched.
       const auto writer = directory.Lookup(obstacle_reader.Handle(), info.publication_handle);
-      if (admission.Data(nodes::Classify(writer, world), 0, 0, 0) == nodes::Verdict::kRejectDeny) {
+      if (admission.Data(nodes::Classify(writer, world), info.publication_handle, 0, 0, 0) ==
+          nodes::Verdict::kRejectDeny) {
         return;  // another participant's: counted as an impostor's
       }
       // The world's obstacle set gone (instance not alive; the sample may

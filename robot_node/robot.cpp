@@ -20,6 +20,7 @@
 
 #include "formation_io/scenario_file.hpp"
 #include "formation_nodes/admission.hpp"
+#include "formation_nodes/endpoints.hpp"
 #include "formation_nodes/robot_exchange.hpp"
 #include "formation_transport/convert.hpp"
 #include "formation_transport/transport.hpp"
@@ -40,15 +41,6 @@ std::vector<typename Map::key_type> Keys(const Map& map) {
   return keys;
 }
 
-const std::string kTick(tp::kWorldTickTopic), kOutput(tp::kRobotOutputTopic),
-    kObstacles(tp::kObstaclesTopic), kMission(tp::kMissionTopic);
-
-/// A peer's outputs and a dispose of a peer's instance are taken from a
-/// writer that cannot be checked any more (it left since): the robot keeps
-/// what it has. The world's ticks and the setup topics only from the owner.
-constexpr nodes::AdmissionRules kPeerRules{.unbound = Verdict::kAccept, .gone = Verdict::kAccept};
-constexpr nodes::AdmissionRules kOwnerOnly{.unbound = Verdict::kIgnore, .gone = Verdict::kIgnore};
-
 struct WorldLost : std::runtime_error {
   WorldLost()
       : std::runtime_error(
@@ -63,74 +55,111 @@ const RobotSpec& SpecOf(const Scenario& scenario, const RobotOptions& options) {
                           std::to_string(options.robot_id) + " (--id)");
 }
 
+/// Waitset tags of the robot's thread.
+enum Tag : dds_attach_t {
+  kTickTag = 1,
+  kOutputTag,
+  kSetupTag,
+  kObstacleTag,
+  kShutdownTag,
+  kWakeTag,
+};
+
+/// A robot's DDS endpoints, each built from the participant, the rejection
+/// log, the scenario and the options alone. Relay: no robot_output reader
+/// (the peers' states come in the tick).
+struct RobotEndpoints {
+  RobotEndpoints(const tp::Participant& participant, tp::RejectionLog& rejections,
+                 const Scenario& scenario, const RobotOptions& options, bool relay)
+      : ticks(participant, rejections, nodes::topic_rules::kWorldTickAtRobot,
+              {.topic_qos = tp::qos::WorldTick(options.node.lease()),
+               .reader_qos = tp::qos::WorldTickReader(options.node.lease()),
+               .batch = 16,
+               .check = {}}),
+        obstacles(participant, rejections, nodes::topic_rules::kObstaclesAtRobot,
+                  {.topic_qos = tp::TopicTraits<formation_msgs_ObstacleSet>::DefaultQos(),
+                   .reader_qos = tp::qos::ObstacleSetReader(),
+                   .batch = 8,
+                   .check = tp::CheckObstacleSet}),
+        missions(participant, rejections, nodes::topic_rules::kMissionAtRobot,
+                 {.topic_qos = tp::TopicTraits<formation_msgs_Mission>::DefaultQos(),
+                  .reader_qos = tp::qos::MissionReader(),
+                  .batch = 8,
+                  .check = tp::CheckMission}),
+        output(participant, tp::qos::RobotOutput(options.node.lease()),
+               tp::qos::RobotOutput(options.node.lease())),
+        failure(participant, tp::TopicTraits<formation_msgs_RobotFailure>::DefaultQos(),
+                tp::qos::RobotFailure()),
+        shutdown_guard(participant),
+        waitset(participant),
+        presence(participant, tp::Barrier::RobotNodeName(options.robot_id) + "/present",
+                 "robot_present", options.robot_id),
+        barrier(participant, tp::Barrier::RobotNodeName(options.robot_id), "robot",
+                options.robot_id) {
+    if (!relay) {
+      outputs.emplace(participant, rejections, nodes::topic_rules::kRobotOutputAtPeer,
+                      nodes::Inbound<formation_msgs_RobotOutput>::Params{
+                          .topic_qos = tp::qos::RobotOutput(options.node.lease()),
+                          .reader_qos = tp::qos::RobotOutputReader(options.node.lease()),
+                          .batch = 64,
+                          .check = tp::RobotOutputCheck(scenario, /*finite=*/false)});
+    }
+    barrier.SetRejectionLog(&rejections);
+    barrier.AllowRebind(std::string(tp::kPlannerNode));  // a restarted planner is a new participant
+  }
+
+  /// Ticks: denied writers only (WriterFilter, topic_rules): the listener
+  /// takes each tick as it is delivered and checks it then, so an invalid
+  /// tick holds one of the history's qos::kHostileDepth places only until
+  /// that take; a content filter would deserialize every tick twice.
+  nodes::Inbound<formation_msgs_WorldTick> ticks;
+  std::optional<nodes::Inbound<formation_msgs_RobotOutput>> outputs;  ///< direct only
+  nodes::Inbound<formation_msgs_ObstacleSet> obstacles;
+  nodes::Inbound<formation_msgs_Mission> missions;
+  nodes::Outbound<formation_msgs_RobotOutput> output;
+  nodes::Outbound<formation_msgs_RobotFailure> failure;  ///< a failed on-board step, for the world
+  tp::GuardCondition shutdown_guard;
+  tp::WaitSet waitset;
+  tp::Barrier presence;  ///< "robot_<id>/present": this process exists
+  tp::Barrier barrier;   ///< "robot_<id>": matched with the world and every peer
+};
+
+/// What the node thread's watch (Watchdog) goes by.
+struct WatchState {
+  bool tick_writer_seen = false;        ///< a live tick writer was matched at least once
+  Clock::time_point no_writer_since{};  ///< since when no tick writer is alive (zero: there is one)
+  bool world_gone = false;              ///< the world's tick instance went not alive
+  Clock::time_point progress_at{};      ///< when the robot last answered a tick
+  Clock::time_point last_repeat{};      ///< when it last repeated its outputs
+  Clock::time_point heard_at{};         ///< when the last tick or output was taken
+};
+
 class RobotNode {
  public:
-  RobotNode(const Scenario& scenario, const RobotOptions& options)
+  RobotNode(const Scenario& scenario, const RobotOptions& options,
+            const tp::Participant& participant, tp::RejectionLog& rejections)
       : scenario_(scenario),
         options_(options),
         spec_(SpecOf(scenario, options)),
+        rejections_(rejections),
         exchange_(scenario, options.robot_id, options.realtime),
-        participant_(options.node.domain),
+        dds_(participant, rejections, scenario, options, exchange_.relay()),
         tick_check_(tp::WorldTickCheck(scenario, /*finite=*/false)),
-        tick_filter_(kTick, rejections_),
-        output_filter_(kOutput, rejections_, tp::RobotOutputCheck(scenario, /*finite=*/false)),
-        obstacle_filter_(kObstacles, rejections_, tp::CheckObstacleSet),
-        mission_filter_(kMission, rejections_, tp::CheckMission),
-        tick_admission_(kTick, rejections_, kOwnerOnly),
-        output_admission_(kOutput, rejections_, kPeerRules),
-        obstacle_admission_(kObstacles, rejections_, kOwnerOnly),
-        mission_admission_(kMission, rejections_, kOwnerOnly),
-        tick_topic_(tp::Filtered(tp::MakeTopic<formation_msgs_WorldTick>(
-                                     participant_, tp::qos::WorldTick(options.node.lease())),
-                                 tick_filter_)),
-        output_topic_(tp::MakeTopic<formation_msgs_RobotOutput>(
-            participant_, tp::qos::RobotOutput(options.node.lease()))),
-        output_read_topic_(
-            tp::Filtered(tp::MakeTopic<formation_msgs_RobotOutput>(
-                             participant_, tp::qos::RobotOutput(options.node.lease())),
-                         output_filter_)),
-        obstacle_topic_(tp::Filtered(tp::MakeTopic<formation_msgs_ObstacleSet>(participant_),
-                                     obstacle_filter_)),
-        mission_topic_(
-            tp::Filtered(tp::MakeTopic<formation_msgs_Mission>(participant_), mission_filter_)),
-        tick_reader_(participant_, tick_topic_, tp::qos::WorldTickReader(options.node.lease()), 16),
-        output_writer_(participant_, output_topic_, tp::qos::RobotOutput(options.node.lease())),
-        failure_topic_(tp::MakeTopic<formation_msgs_RobotFailure>(participant_)),
-        failure_writer_(participant_, failure_topic_, tp::qos::RobotFailure()),
-        obstacle_reader_(participant_, obstacle_topic_, tp::qos::ObstacleSetReader(), 8),
-        mission_reader_(participant_, mission_topic_, tp::qos::MissionReader(), 8),
-        tick_condition_(tick_reader_),
-        setup_condition_(mission_reader_),
-        obstacle_condition_(obstacle_reader_),
-        shutdown_guard_(participant_),
-        wake_(participant_),
-        waitset_(participant_),
-        presence_(participant_, tp::Barrier::RobotNodeName(options.robot_id) + "/present",
-                  "robot_present", options.robot_id),
-        barrier_(participant_, tp::Barrier::RobotNodeName(options.robot_id), "robot",
-                 options.robot_id),
-        loop_(wake_) {
-    waitset_.Attach(tick_condition_, 1);
-    if (!exchange_.relay()) {  // relay: the peers' states come in the tick
-      output_reader_.emplace(participant_, output_read_topic_,
-                             tp::qos::RobotOutputReader(options.node.lease()), 64);
-      output_condition_.emplace(*output_reader_);
-      waitset_.Attach(*output_condition_, 2);
-    }
-    waitset_.Attach(setup_condition_, 3);
-    waitset_.Attach(obstacle_condition_, 4);
-    waitset_.Attach(shutdown_guard_, 5);
-    barrier_.SetRejectionLog(&rejections_);
-    barrier_.AllowRebind("planner");  // a restarted planner is a new participant
+        loop_(participant) {
+    dds_.waitset.Attach(dds_.ticks.condition(), kTickTag);
+    if (dds_.outputs) dds_.waitset.Attach(dds_.outputs->condition(), kOutputTag);
+    dds_.waitset.Attach(dds_.missions.condition(), kSetupTag);
+    dds_.waitset.Attach(dds_.obstacles.condition(), kObstacleTag);
+    dds_.waitset.Attach(dds_.shutdown_guard, kShutdownTag);
   }
 
-  tp::GuardCondition& shutdown_guard() { return shutdown_guard_; }
+  tp::GuardCondition& shutdown_guard() { return dds_.shutdown_guard; }
 
   int Run(const tp::ShutdownSignals& signals) {
     signals_ = &signals;
     // Stage 0: on the domain (the world names the robots that are not, if the
     // start-up fails).
-    presence_.Announce();
+    dds_.presence.Announce();
     // Stage 1: the mission and the environment (TRANSIENT_LOCAL).
     ReceiveSetup();
     // Stage 2: matched with the world and every peer, then ready.
@@ -142,7 +171,7 @@ class RobotNode {
       spdlog::info("rejected samples: {}", rejections_.Summary());
       throw;
     }
-    output_writer_.WaitForAcks(std::chrono::seconds(2));
+    dds_.output.writer().WaitForAcks(std::chrono::seconds(2));
     spdlog::info("rejected samples: {}", rejections_.Summary());
     return 0;
   }
@@ -169,33 +198,30 @@ class RobotNode {
     constexpr std::size_t kMaxCandidates = 16;  // bounded: one per writing participant
     while (!mission_msg || !have_obstacles) {
       ThrowIfInterrupted();
-      barrier_.Poll();
-      mission_reader_.Take([&](const formation_msgs_Mission& m, const dds_sample_info_t& info) {
+      dds_.barrier.Poll();
+      dds_.missions.reader().Take(
+          [&](const formation_msgs_Mission& m, const dds_sample_info_t& info) {
+            if (!info.valid_data) return;
+            if (dds_.missions.admission().RefuseContent(tp::CheckMission(m), Source::kOwner))
+              return;
+            const auto key = dds_.missions.Lookup(info.publication_handle);
+            if (!key || (missions.size() >= kMaxCandidates && !missions.count(*key))) return;
+            auto& c = missions[*key];
+            c.first = m;
+            c.second.assign(m.waypoints._buffer, m.waypoints._buffer + m.waypoints._length);
+            c.first.waypoints._buffer = nullptr;  // points into c.second when used
+          });
+      dds_.obstacles.reader().Take([&](const formation_msgs_ObstacleSet& set,
+                                       const dds_sample_info_t& info) {
         if (!info.valid_data) return;
-        if (const std::string why = tp::CheckMission(m); !why.empty()) {
-          mission_admission_.Reject(why);
+        if (dds_.obstacles.admission().RefuseContent(tp::CheckObstacleSet(set), Source::kOwner)) {
           return;
         }
-        const auto key = directory_.Lookup(mission_reader_.Handle(), info.publication_handle);
-        if (!key || (missions.size() >= kMaxCandidates && !missions.count(*key))) return;
-        auto& c = missions[*key];
-        c.first = m;
-        c.second.assign(m.waypoints._buffer, m.waypoints._buffer + m.waypoints._length);
-        c.first.waypoints._buffer = nullptr;  // points into c.second when used
+        const auto key = dds_.obstacles.Lookup(info.publication_handle);
+        if (!key || (obstacle_sets.size() >= kMaxCandidates && !obstacle_sets.count(*key))) return;
+        obstacle_sets[*key] = tp::ObstaclesFromMessage(set);
       });
-      obstacle_reader_.Take(
-          [&](const formation_msgs_ObstacleSet& set, const dds_sample_info_t& info) {
-            if (!info.valid_data) return;
-            if (const std::string why = tp::CheckObstacleSet(set); !why.empty()) {
-              obstacle_admission_.Reject(why);
-              return;
-            }
-            const auto key = directory_.Lookup(obstacle_reader_.Handle(), info.publication_handle);
-            if (!key || (obstacle_sets.size() >= kMaxCandidates && !obstacle_sets.count(*key)))
-              return;
-            obstacle_sets[*key] = tp::ObstaclesFromMessage(set);
-          });
-      if (const auto planner = barrier_.Owner("planner"); planner && !mission_msg) {
+      if (const auto planner = dds_.barrier.Owner("planner"); planner && !mission_msg) {
         if (auto it = missions.find(*planner); it != missions.end()) {
           formation_msgs_Mission m = it->second.first;
           m.waypoints._buffer = it->second.second.data();
@@ -203,7 +229,7 @@ class RobotNode {
           mission_msg = m;
         }
       }
-      if (const auto world = barrier_.Owner("world"); world && !have_obstacles) {
+      if (const auto world = dds_.barrier.Owner("world"); world && !have_obstacles) {
         if (auto it = obstacle_sets.find(*world); it != obstacle_sets.end()) {
           model.navigation.obstacles = it->second;
           have_obstacles = true;
@@ -213,7 +239,7 @@ class RobotNode {
         // Say who announced the name and who wrote: tells an absent node
         // from one whose samples come from another participant.
         const char* node = !mission_msg ? "planner" : "world";
-        const auto owner = barrier_.Owner(node);
+        const auto owner = dds_.barrier.Owner(node);
         std::string writers;
         for (const auto& key : !mission_msg ? Keys(missions) : Keys(obstacle_sets)) {
           writers += (writers.empty() ? "" : ", ") + tp::FormatKey(key);
@@ -234,16 +260,16 @@ class RobotNode {
             (owner ? tp::FormatKey(*owner) : std::string("nobody")) +
             "; valid samples from: " + (writers.empty() ? "nobody" : writers) + ")");
       }
-      waitset_.Wait(triggered, timing::kSetupPoll);
+      dds_.waitset.Wait(triggered, timing::kSetupPoll);
     }
     for (const auto& [key, c] : missions) {
-      if (key != *barrier_.Owner("planner")) mission_admission_.Reject(tp::kImpostor);
+      if (key != *dds_.barrier.Owner("planner")) dds_.missions.admission().Reject(tp::kImpostor);
     }
     for (const auto& [key, o] : obstacle_sets) {
-      if (key != *barrier_.Owner("world")) obstacle_admission_.Reject(tp::kImpostor);
+      if (key != *dds_.barrier.Owner("world")) dds_.obstacles.admission().Reject(tp::kImpostor);
     }
-    waitset_.Detach(setup_condition_);
-    waitset_.Detach(obstacle_condition_);
+    dds_.waitset.Detach(dds_.missions.condition());
+    dds_.waitset.Detach(dds_.obstacles.condition());
     // The planner may die later: the robot keeps this mission. Later
     // missions are taken (and outsiders' counted) but not applied.
     software_.emplace(scenario_, spec_, std::move(model), centre);
@@ -271,14 +297,14 @@ class RobotNode {
       if (Clock::now() > give_up) throw std::runtime_error("start-up: no world_node on the domain");
       std::this_thread::sleep_for(timing::kStartupPoll);
     }
-    if (!matched(output_writer_, n_readers) ||
-        (output_reader_ && !matched(*output_reader_, n_peers))) {
-      if (!output_reader_) {
+    if (!matched(dds_.output.writer(), n_readers) ||
+        (dds_.outputs && !matched(dds_.outputs->reader(), n_peers))) {
+      if (!dds_.outputs) {
         throw std::runtime_error("start-up: the world's output reader not matched within " +
                                  std::to_string(options_.node.startup_timeout_s) + " s");
       }
       // Counted at once: peers that time out too leave and unmatch.
-      const uint32_t peers_matched = output_reader_->MatchedCount();
+      const uint32_t peers_matched = dds_.outputs->reader().MatchedCount();
       throw std::runtime_error("start-up: matched " + std::to_string(peers_matched) + " of " +
                                std::to_string(n_peers) + " peer robots within " +
                                std::to_string(options_.node.startup_timeout_s) + " s");
@@ -294,71 +320,70 @@ class RobotNode {
       }
       std::this_thread::sleep_for(timing::kStartupPoll);
     }
-    barrier_.Announce();
+    dds_.barrier.Announce();
     spdlog::info("ready: {} peers, {} obstacles, {} samples, exchange {}", n_peers,
                  software_->model().navigation.obstacles.size(), scenario_.StepCount(),
                  io::ExchangeName(scenario_.network.exchange));
   }
 
-  /// Who wrote a sample of `reader` for the instance of `node`.
-  Source SourceOf(dds_entity_t reader, const dds_sample_info_t& info, const std::string& node) {
-    const auto key = directory_.Lookup(reader, info.publication_handle);
+  /// Who wrote a sample of `in` for the instance of `node`.
+  template <class T>
+  Source SourceOf(nodes::Inbound<T>& in, const dds_sample_info_t& info, const std::string& node) {
+    const auto key = in.Lookup(info.publication_handle);
     if (!key) return Source::kGone;
-    auto owner = barrier_.Owner(node);
+    auto owner = dds_.barrier.Owner(node);
     if (!owner) {
-      barrier_.Poll();
-      owner = barrier_.Owner(node);
+      dds_.barrier.Poll();
+      owner = dds_.barrier.Owner(node);
     }
     return nodes::Classify(key, owner);
   }
 
   void DrainOutputs() {
-    if (!output_reader_) return;  // relay
+    if (!dds_.outputs) return;  // relay
     const long long k = exchange_.last_tick();
-    output_reader_->Take([&](const formation_msgs_RobotOutput& out, const dds_sample_info_t& info) {
-      heard_at_ = Clock::now();
+    dds_.outputs->reader().Take([&](const formation_msgs_RobotOutput& out,
+                                    const dds_sample_info_t& info) {
+      watch_.heard_at = Clock::now();
       if (!exchange_.IsPeer(out.robot_id)) {
-        if (out.robot_id != options_.robot_id) output_admission_.Reject(tp::kUnknownRobot);
+        if (out.robot_id != options_.robot_id) dds_.outputs->admission().Reject(tp::kUnknownRobot);
         return;
       }
-      const Source from =
-          SourceOf(output_reader_->Handle(), info, tp::Barrier::RobotNodeName(out.robot_id));
+      const Source from = SourceOf(*dds_.outputs, info, tp::Barrier::RobotNodeName(out.robot_id));
       if (!info.valid_data) {  // a peer left; the world's tick says so too, from the next tick
-        const Verdict v = output_admission_.Disposal(from, tp::IsAlive(info));
-        if (v == Verdict::kRejectDeny) output_filter_.Deny(info.publication_handle);
+        const Verdict v =
+            dds_.outputs->admission().Disposal(from, info.publication_handle, tp::IsAlive(info));
         if (v == Verdict::kOwnerGone) exchange_.PeerGone(out.robot_id);
         return;
       }
       // A peer's own non-finite output: it diverged, and this robot steps on
       // it as the simulator does (the world stops the run when it records
       // the diverged state). From anyone else: rejected.
-      if (const std::string why = tp::CheckRobotOutput(out); nodes::RefusesContent(why, from)) {
-        output_admission_.Reject(why);
-        return;
-      }
+      if (dds_.outputs->admission().RefuseContent(tp::CheckRobotOutput(out), from)) return;
       // A peer at tick k publishes k-1 (repeats: k-2) .. k+1.
-      const Verdict v = output_admission_.Data(from, out.step, k - 1, k + 1);
-      if (v == Verdict::kRejectDeny) output_filter_.Deny(info.publication_handle);
-      if (v == Verdict::kAccept) exchange_.StorePeerOutput(out);
+      if (dds_.outputs->admission().Data(from, info.publication_handle, out.step, k - 1, k + 1) ==
+          Verdict::kAccept) {
+        exchange_.StorePeerOutput(out);
+      }
     });
   }
 
   /// Takes later missions and obstacle sets: the robot keeps the ones it
   /// started with; an outsider's are counted and its writer dropped.
   void DrainSetup() {
-    mission_reader_.Take([&](const formation_msgs_Mission&, const dds_sample_info_t& info) {
+    dds_.missions.reader().Take([&](const formation_msgs_Mission&, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
       // Not denied at the filter: a restarted planner writes from a new
       // participant that owns the name only once the old one has left.
-      mission_admission_.Data(SourceOf(mission_reader_.Handle(), info, "planner"), 0, 0, 0);
+      dds_.missions.admission().Data(SourceOf(dds_.missions, info, "planner"),
+                                     info.publication_handle, 0, 0, 0);
     });
-    obstacle_reader_.Take([&](const formation_msgs_ObstacleSet&, const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      if (obstacle_admission_.Data(SourceOf(obstacle_reader_.Handle(), info, "world"), 0, 0, 0) ==
-          Verdict::kRejectDeny) {
-        obstacle_filter_.Deny(info.publication_handle);
-      }
-    });
+    dds_.obstacles.reader().Take(
+        [&](const formation_msgs_ObstacleSet&, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          dds_.obstacles.admission().Data(SourceOf(dds_.obstacles, info, "world"),
+                                          info.publication_handle, 0, 0, 0);
+        });
   }
 
   /// The world and the peers whose participant is not matched with this
@@ -366,16 +391,16 @@ class RobotNode {
   /// known by their "robot_<id>/present" announcement, made before setup.
   /// Relay: the world only.
   std::vector<std::string> UnmatchedPeers() {
-    presence_.Poll();
-    const auto readers = tp::WriterDirectory::MatchedSubscribers(output_writer_.Handle());
+    dds_.presence.Poll();
+    const auto readers = tp::WriterDirectory::MatchedSubscribers(dds_.output.writer().Handle());
     std::vector<std::string> missing;
-    const auto world = barrier_.Owner("world");
+    const auto world = dds_.barrier.Owner("world");
     if (!world || !readers.count(*world)) missing.push_back("world");
-    if (!output_reader_) return missing;
-    const auto writers = tp::WriterDirectory::MatchedParticipants(output_reader_->Handle());
+    if (!dds_.outputs) return missing;
+    const auto writers = tp::WriterDirectory::MatchedParticipants(dds_.outputs->reader().Handle());
     for (int id : exchange_.PeerIds()) {
       const std::string name = tp::Barrier::RobotNodeName(id);
-      const auto key = presence_.Owner(name + "/present");
+      const auto key = dds_.presence.Owner(name + "/present");
       if (!key || !readers.count(*key) || !writers.count(*key)) missing.push_back(name);
     }
     return missing;
@@ -387,18 +412,18 @@ class RobotNode {
   /// every robot, of which those not on the domain from here are named
   /// (a peer that left too). Nothing blames the world while it is up.
   std::string WorldStartView() {
-    barrier_.Poll();
+    dds_.barrier.Poll();
     std::vector<std::string> names{"planner"};
     int peers_seen = 0;
     for (int id : exchange_.PeerIds()) {
       names.push_back(tp::Barrier::RobotNodeName(id));
-      if (barrier_.Present(names.back())) ++peers_seen;
+      if (dds_.barrier.Present(names.back())) ++peers_seen;
     }
     // A relay run's robots may announce themselves to the world and the
     // planner only (discovery hub): then no peer is seen from here.
     const bool blind = exchange_.relay() && peers_seen == 0;
     if (blind) names.resize(1);
-    std::string waits = tp::Barrier::FormatMissing(barrier_.NotPresent(names));
+    std::string waits = tp::Barrier::FormatMissing(dds_.barrier.NotPresent(names));
     if (waits.empty()) {
       waits = blind ? "its log names them (this robot does not see its peers in a relay run)"
                     : "every one of them is on the domain as seen from here (its log names who "
@@ -406,12 +431,12 @@ class RobotNode {
     } else {
       waits = waits.substr(9) + (blind ? "; this robot does not see its peers in a relay run" : "");
     }
-    if (barrier_.Present("world")) {
+    if (dds_.barrier.Present("world")) {
       return "world_node is on the domain, waiting for the planner and every robot before it "
              "starts: " +
              waits;
     }
-    if (barrier_.Departed("world") || barrier_.Departed("world/present")) {
+    if (dds_.barrier.Departed("world") || dds_.barrier.Departed("world/present")) {
       return "world_node left without starting (its start-up waited for the planner and every "
              "robot: " +
              waits + ")";
@@ -420,10 +445,10 @@ class RobotNode {
   }
 
   bool WorldTickMatched() {
-    barrier_.Poll();
-    const auto world = barrier_.Owner("world");
+    dds_.barrier.Poll();
+    const auto world = dds_.barrier.Owner("world");
     return world &&
-           tp::WriterDirectory::MatchedParticipants(tick_reader_.Handle()).count(*world) > 0;
+           tp::WriterDirectory::MatchedParticipants(dds_.ticks.reader().Handle()).count(*world) > 0;
   }
 
   /// Repeats the last two outputs: a peer or the world whose copy was pushed
@@ -431,7 +456,7 @@ class RobotNode {
   /// repeats of what they hold).
   void RepeatOutputs() {
     for (const auto& o : last_outputs_) {
-      if (o.step >= 0) output_writer_.Write(o);
+      if (o.step >= 0) dds_.output.writer().Write(o);
     }
   }
 
@@ -441,15 +466,15 @@ class RobotNode {
   // (tp::ListenerLoop, whose lock guards the run's state).
 
   void Loop() {
-    waitset_.Detach(tick_condition_);  // samples wake the listeners, not this thread
-    if (output_condition_) waitset_.Detach(*output_condition_);
-    waitset_.Attach(wake_, 6);
-    progress_at_ = last_repeat_ = Clock::now();
+    dds_.waitset.Detach(dds_.ticks.condition());  // samples wake the listeners, not this thread
+    if (dds_.outputs) dds_.waitset.Detach(dds_.outputs->condition());
+    dds_.waitset.Attach(loop_.wake(), kWakeTag);
+    watch_.progress_at = watch_.last_repeat = Clock::now();
     // A tick (once per step) takes the ticks and the outputs, a peer's
     // output (N - 1 per step) only the outputs: the fewest takes per step.
     // The setup topics and the announcements are taken by this thread's
     // watch (every timing::kWatchPeriod): nothing of a step depends on them.
-    const tp::DataListener on_tick(tick_reader_.Handle(), [this] {
+    const tp::DataListener on_tick(dds_.ticks.reader().Handle(), [this] {
       loop_.FromListener([this] {
         TakeTicks();
         DrainOutputs();
@@ -457,15 +482,15 @@ class RobotNode {
       });
     });
     std::optional<tp::DataListener> on_output;
-    if (output_reader_) {
-      on_output.emplace(output_reader_->Handle(), [this] {
+    if (dds_.outputs) {
+      on_output.emplace(dds_.outputs->reader().Handle(), [this] {
         loop_.FromListener([this] {
           DrainOutputs();
           TryStep();
         });
       });
     }
-    loop_.Run(waitset_, [this] {
+    loop_.Run(dds_.waitset, [this] {
       Pump();  // what arrived before the listeners, and the setup topics
       if (loop_.ended()) return;
       Watchdog();
@@ -478,36 +503,37 @@ class RobotNode {
     TakeTicks();
     DrainOutputs();
     DrainSetup();
-    barrier_.Poll();  // counts announcements under names already bound
+    dds_.barrier.Poll();  // counts announcements under names already bound
     TryStep();
   }
 
   /// The newest valid tick of the world beyond the last one accepted.
   void TakeTicks() {
-    tick_reader_.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
-      heard_at_ = Clock::now();
-      const Source from = SourceOf(tick_reader_.Handle(), info, "world");
+    dds_.ticks.reader().Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
+      watch_.heard_at = Clock::now();
+      const Source from = SourceOf(dds_.ticks, info, "world");
       if (!info.valid_data) {
-        const Verdict v = tick_admission_.Disposal(from, tp::IsAlive(info));
-        if (v == Verdict::kRejectDeny) tick_filter_.Deny(info.publication_handle);
-        if (v == Verdict::kOwnerGone) world_gone_ = true;
+        if (dds_.ticks.admission().Disposal(from, info.publication_handle, tp::IsAlive(info)) ==
+            Verdict::kOwnerGone) {
+          watch_.world_gone = true;
+        }
         return;
       }
       // Non-finite values only in the world's own tick: a diverged robot's
       // state, relayed (or its pose) as the simulator passes it on; the
       // world stops the run when it records it. From anyone else: rejected.
-      std::string why = tick_check_(t);
-      if (why.empty() && from != Source::kOwner) why = tp::CheckWorldTick(t);
-      if (!why.empty()) {
-        tick_admission_.Reject(why);
+      // The structure first (refused from anyone), then the values.
+      if (dds_.ticks.admission().RefuseContent(tick_check_(t), Source::kOther) ||
+          dds_.ticks.admission().RefuseContent(tp::CheckWorldTick(t), from)) {
         return;
       }
       // Bound before the barrier: only an outsider (or a writer gone).
       const long long last = exchange_.last_tick();
-      const Verdict v =
-          tick_admission_.Data(from, t.step, last + 1, options_.realtime ? LLONG_MAX : last + 1);
-      if (v == Verdict::kRejectDeny) tick_filter_.Deny(info.publication_handle);
-      if (v == Verdict::kAccept) exchange_.OfferTick(t);
+      if (dds_.ticks.admission().Data(from, info.publication_handle, t.step, last + 1,
+                                      options_.realtime ? LLONG_MAX : last + 1) ==
+          Verdict::kAccept) {
+        exchange_.OfferTick(t);
+      }
     });
   }
 
@@ -519,7 +545,7 @@ class RobotNode {
       spdlog::info("inactive in tick {}: leaving the formation", exchange_.pending_step());
       formation_msgs_RobotOutput key{};
       key.robot_id = options_.robot_id;
-      output_writer_.Dispose(key);
+      dds_.output.writer().Dispose(key);
       loop_.End();
       return;
     }
@@ -536,11 +562,11 @@ class RobotNode {
       throw;  // logged with the reason; the robot exits 1
     }
     // Stage 4: publish (not delivered to this participant's own reader).
-    output_writer_.Write(out);
+    dds_.output.writer().Write(out);
     last_outputs_[0] = last_outputs_[1];
     last_outputs_[1] = out;
     exchange_.Answered();
-    progress_at_ = Clock::now();
+    watch_.progress_at = Clock::now();
     if (k + 1 >= scenario_.StepCount()) {
       spdlog::info("answered the last sample ({}); {} rejected samples, {} stale peer states", k,
                    rejections_.Total(), exchange_.stale_peers());
@@ -564,8 +590,8 @@ class RobotNode {
     }
     std::copy(text.begin(), text.end(), failure.reason);
     failure.reason[text.size()] = '\0';
-    failure_writer_.Write(failure);
-    if (!failure_writer_.WaitForAcks(std::chrono::seconds(2))) {
+    dds_.failure.writer().Write(failure);
+    if (!dds_.failure.writer().WaitForAcks(std::chrono::seconds(2))) {
       spdlog::warn("the world did not acknowledge this robot's failure within 2 s");
     }
   }
@@ -582,30 +608,31 @@ class RobotNode {
       if (!started) throw std::runtime_error("start-up: ready, but no tick 0: " + WorldStartView());
       throw WorldLost();
     };
-    if (world_gone_) lost();
+    if (watch_.world_gone) lost();
     // No live tick writer: the world is gone only once a writer was seen
     // (right after start-up the count can still be 0) and the count has
     // stayed 0 for a lease (a robot resumed after SIGSTOP sees its
     // liveliness timers fire before the queued ticks are read).
-    if (tick_reader_.AliveWriterCount() > 0) {
-      tick_writer_seen_ = true;
-      no_writer_since_ = Clock::time_point{};
-    } else if (tick_writer_seen_) {
-      if (no_writer_since_ == Clock::time_point{}) no_writer_since_ = now;
-      if (now - no_writer_since_ >= options_.node.lease()) lost();
+    if (dds_.ticks.reader().AliveWriterCount() > 0) {
+      watch_.tick_writer_seen = true;
+      watch_.no_writer_since = Clock::time_point{};
+    } else if (watch_.tick_writer_seen) {
+      if (watch_.no_writer_since == Clock::time_point{}) watch_.no_writer_since = now;
+      if (now - watch_.no_writer_since >= options_.node.lease()) lost();
     }
     const long long k = exchange_.last_tick();
     if (exchange_.accepted() && now - exchange_.accepted_at() > give_up) {
       throw std::runtime_error("sample " + std::to_string(k) + ": no output of robot " +
                                exchange_.SilentPeer() + " for step " + std::to_string(k - 1));
     }
-    if (!exchange_.accepted() && now - progress_at_ > give_up) lost();
+    if (!exchange_.accepted() && now - watch_.progress_at > give_up) lost();
     // Nothing arrived and nothing moved for a while: a peer or the world
     // whose copy was pushed out of its history by an outsider's burst gets
     // it again (timing::kRepeatAfter).
-    if (now - std::max({progress_at_, heard_at_, last_repeat_}) >= timing::kRepeatAfter) {
+    if (now - std::max({watch_.progress_at, watch_.heard_at, watch_.last_repeat}) >=
+        timing::kRepeatAfter) {
       RepeatOutputs();
-      last_repeat_ = now;
+      watch_.last_repeat = now;
     }
   }
 
@@ -613,66 +640,31 @@ class RobotNode {
   const RobotOptions& options_;
   const RobotSpec& spec_;
   const tp::ShutdownSignals* signals_ = nullptr;
+  tp::RejectionLog& rejections_;
   nodes::RobotExchange exchange_;
   std::optional<nodes::RobotSoftware> software_;  ///< once the mission and obstacles are in
-  tp::Participant participant_;
-  tp::RejectionLog rejections_;  // before the filters and the barrier that count into it
-  /// Content check of a tick, relayed states included, when it is taken
-  /// (values: CheckWorldTick, for ticks not from the world's own writer).
-  std::function<std::string(const formation_msgs_WorldTick&)> tick_check_;
-  /// Ticks: denied writers only (tp::WriterFilter): the listener takes each
-  /// tick as it is delivered and checks it then, so an invalid tick holds
-  /// one of the history's qos::kHostileDepth places only until that take; a
-  /// content filter would deserialize every tick twice.
-  tp::WriterFilter tick_filter_;  // before the topics they are installed on
-  tp::SampleFilter<formation_msgs_RobotOutput> output_filter_;
-  tp::SampleFilter<formation_msgs_ObstacleSet> obstacle_filter_;
-  tp::SampleFilter<formation_msgs_Mission> mission_filter_;
-  nodes::Admission tick_admission_, output_admission_, obstacle_admission_, mission_admission_;
-  tp::WriterDirectory directory_;
-  tp::Topic<formation_msgs_WorldTick> tick_topic_;
-  tp::Topic<formation_msgs_RobotOutput> output_topic_;       // for the writer
-  tp::Topic<formation_msgs_RobotOutput> output_read_topic_;  // for the filtered reader
-  tp::Topic<formation_msgs_ObstacleSet> obstacle_topic_;
-  tp::Topic<formation_msgs_Mission> mission_topic_;
-  tp::Reader<formation_msgs_WorldTick> tick_reader_;
-  std::optional<tp::Reader<formation_msgs_RobotOutput>> output_reader_;  ///< direct only
-  tp::Writer<formation_msgs_RobotOutput> output_writer_;
-  tp::Topic<formation_msgs_RobotFailure> failure_topic_;
-  tp::Writer<formation_msgs_RobotFailure>
-      failure_writer_;  ///< a failed on-board step, for the world
-  tp::Reader<formation_msgs_ObstacleSet> obstacle_reader_;
-  tp::Reader<formation_msgs_Mission> mission_reader_;
-  tp::ReadCondition tick_condition_;
-  std::optional<tp::ReadCondition> output_condition_;  ///< direct only
-  tp::ReadCondition setup_condition_;
-  tp::ReadCondition obstacle_condition_;
-  tp::GuardCondition shutdown_guard_;
-  tp::GuardCondition wake_;  ///< set by a listener when the run has ended or failed
-  tp::WaitSet waitset_;
-  tp::Barrier presence_;           ///< "robot_<id>/present": this process exists
-  tp::Barrier barrier_;            ///< "robot_<id>": matched with the world and every peer
-  tp::ListenerLoop loop_;          ///< the run: its lock guards everything below
-  bool tick_writer_seen_ = false;  ///< a live tick writer was matched at least once
-  Clock::time_point
-      no_writer_since_{};  ///< since when no tick writer is alive (zero: there is one)
-  // The last two outputs written (step -1: none yet), for RepeatOutputs.
+  RobotEndpoints dds_;
+  /// Content check of a tick's structure, relayed states included, when it
+  /// is taken (values: CheckWorldTick, by RefusesContent).
+  std::function<tp::ContentVerdict(const formation_msgs_WorldTick&)> tick_check_;
+  tp::ListenerLoop loop_;  ///< the run: its lock guards the run's state
+  WatchState watch_;
+  /// The last two outputs written (step -1: none yet), for RepeatOutputs.
   std::array<formation_msgs_RobotOutput, 2> last_outputs_ = [] {
     std::array<formation_msgs_RobotOutput, 2> a{};
     a[0].step = a[1].step = -1;
     return a;
   }();
-  bool world_gone_ = false;  ///< the world's tick instance went not alive
   std::vector<PeerState> team_;
-  Clock::time_point progress_at_{}, last_repeat_{};
-  Clock::time_point heard_at_{};  ///< when the last tick or output was taken
 };
 
 }  // namespace
 
 int RunRobot(const Scenario& scenario, const RobotOptions& options,
              transport::ShutdownSignals& signals) {
-  RobotNode node(scenario, options);
+  const tp::Participant participant(options.node.domain);
+  tp::RejectionLog rejections;
+  RobotNode node(scenario, options, participant, rejections);
   const transport::ScopedWatch watch(signals, node.shutdown_guard());
   return node.Run(signals);
 }

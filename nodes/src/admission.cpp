@@ -1,6 +1,20 @@
 #include "formation_nodes/admission.hpp"
 
+#include "formation_transport/topic_names.hpp"
+
 namespace formation::nodes {
+
+std::string OwnerName(const TopicRule& rule, int robot_id) {
+  switch (rule.owner) {
+    case Owner::kWorld:
+      return std::string(transport::kWorldNode);
+    case Owner::kPlanner:
+      return std::string(transport::kPlannerNode);
+    case Owner::kRobot:
+      return transport::RobotNodeName(robot_id);
+  }
+  return "";
+}
 
 Source Classify(const std::optional<ParticipantKey>& writer,
                 const std::optional<ParticipantKey>& owner) {
@@ -15,34 +29,47 @@ const char* OutsiderReason(long long step, long long lowest, long long highest) 
   return transport::kImpostor;
 }
 
-Verdict Admission::Refuse(Verdict verdict, Source, long long step, long long lowest,
+bool Admission::RefuseContent(const ContentVerdict& verdict, Source from,
+                              const std::string& detail) {
+  if (!RefusesContent(verdict, from, rule_)) return false;
+  Reject(verdict.reason, detail);
+  return true;
+}
+
+Verdict Admission::Denied(Verdict verdict, WriterHandle writer) {
+  if (verdict == Verdict::kRejectDeny && rule_.deny && deny_) deny_(writer);
+  return verdict;
+}
+
+Verdict Admission::Refuse(Verdict verdict, WriterHandle writer, long long step, long long lowest,
                           long long highest, const std::string& detail) {
   if (verdict == Verdict::kReject || verdict == Verdict::kRejectDeny) {
     Reject(OutsiderReason(step, lowest, highest), detail);
   }
-  return verdict;
+  return Denied(verdict, writer);
 }
 
-Verdict Admission::Data(Source from, long long step, long long lowest, long long highest,
-                        const std::string& detail) {
+Verdict Admission::Data(Source from, WriterHandle writer, long long step, long long lowest,
+                        long long highest, const std::string& detail) {
   switch (from) {
     case Source::kOwner:
       return Verdict::kAccept;
     case Source::kOther:
-      return Refuse(Verdict::kRejectDeny, from, step, lowest, highest, detail);
+      return Refuse(Verdict::kRejectDeny, writer, step, lowest, highest, detail);
     case Source::kUnbound:
-      return Refuse(rules_.unbound, from, step, lowest, highest, detail);
+      return Refuse(rule_.rules.unbound, writer, step, lowest, highest, detail);
     case Source::kGone:
-      return Refuse(rules_.gone, from, step, lowest, highest, detail);
+      return Refuse(rule_.rules.gone, writer, step, lowest, highest, detail);
   }
   return Verdict::kReject;
 }
 
-Verdict Admission::Disposal(Source from, bool instance_alive, const std::string& detail) {
+Verdict Admission::Disposal(Source from, WriterHandle writer, bool instance_alive,
+                            const std::string& detail) {
   if (from == Source::kOther ||
-      (from == Source::kUnbound && rules_.unbound == Verdict::kRejectDeny)) {
+      (from == Source::kUnbound && rule_.rules.unbound == Verdict::kRejectDeny)) {
     Reject(transport::kImpostor, detail);
-    return Verdict::kRejectDeny;
+    return Denied(Verdict::kRejectDeny, writer);
   }
   return instance_alive ? Verdict::kIgnore : Verdict::kOwnerGone;
 }

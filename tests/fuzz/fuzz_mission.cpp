@@ -43,7 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       (mission->waypoints._length > 0 && mission->waypoints._buffer == nullptr)) {
     fuzz::Finding("Cyclone delivered a Mission whose waypoints sequence breaks its bound");
   }
-  if (!tp::CheckMission(*mission).empty()) return 0;
+  if (!tp::CheckMission(*mission).ok()) return 0;
   UseMission(*mission);
   return 0;
 }

@@ -48,7 +48,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       (set->obstacles._length > 0 && set->obstacles._buffer == nullptr)) {
     fuzz::Finding("Cyclone delivered an ObstacleSet whose sequence breaks its bound");
   }
-  if (!tp::CheckObstacleSet(*set).empty()) return 0;
+  if (!tp::CheckObstacleSet(*set).ok()) return 0;
   UseObstacles(*set);
   return 0;
 }

@@ -62,7 +62,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const fuzz::CdrCodec codec(formation_msgs_RobotOutput_desc);
   fuzz::Decoded<formation_msgs_RobotOutput> out(codec);
   if (!out.From(data, size)) return 0;
-  if (!tp::CheckRobotOutput(*out).empty()) return 0;
+  if (!tp::CheckRobotOutput(*out).ok()) return 0;
   AsTheWorld(*out);
   AsAPeer(*out);
   return 0;

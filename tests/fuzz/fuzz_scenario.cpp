@@ -51,15 +51,15 @@ void CheckDerivedMessages(const Scenario& s) {
 
   std::vector<formation_msgs_Waypoint> waypoints;
   const formation_msgs_Mission mission = tp::MissionFromScenario(s, waypoints);
-  if (const std::string why = tp::CheckMission(mission); !why.empty()) {
-    Finding("accepted scenario: robots reject its mission: " + why);
+  if (const tp::ContentVerdict why = tp::CheckMission(mission); !why.ok()) {
+    Finding("accepted scenario: robots reject its mission: " + std::string(why.reason));
   }
   CheckRoundTrip(mission_codec, mission, "mission");
 
   std::vector<formation_msgs_Obstacle> obstacles;
   const formation_msgs_ObstacleSet set = tp::ObstacleSetFromScenario(s, obstacles);
-  if (const std::string why = tp::CheckObstacleSet(set); !why.empty()) {
-    Finding("accepted scenario: robots reject its obstacles: " + why);
+  if (const tp::ContentVerdict why = tp::CheckObstacleSet(set); !why.ok()) {
+    Finding("accepted scenario: robots reject its obstacles: " + std::string(why.reason));
   }
   CheckRoundTrip(obstacles_codec, set, "obstacle set");
 
@@ -72,8 +72,8 @@ void CheckDerivedMessages(const Scenario& s) {
   tick.time_s = 0.0;
   tick.robots._maximum = tick.robots._length = static_cast<std::uint32_t>(poses.size());
   tick.robots._buffer = poses.data();
-  if (const std::string why = tp::CheckWorldTick(tick); !why.empty()) {
-    Finding("accepted scenario: robots reject its first tick: " + why);
+  if (const tp::ContentVerdict why = tp::CheckWorldTick(tick); !why.ok()) {
+    Finding("accepted scenario: robots reject its first tick: " + std::string(why.reason));
   }
   CheckRoundTrip(tick_codec, tick, "first world tick");
 
@@ -85,9 +85,9 @@ void CheckDerivedMessages(const Scenario& s) {
     const AgentState agent = MakeAgentState(r.position_m);
     const formation_msgs_RobotOutput out =
         tp::MakeRobotOutput(r.id, 0, 0.0, agent, s.centre_initial, model, nullptr);
-    if (const std::string why = tp::CheckRobotOutput(out); !why.empty()) {
+    if (const tp::ContentVerdict why = tp::CheckRobotOutput(out); !why.ok()) {
       Finding("accepted scenario: the world rejects robot " + std::to_string(r.id) +
-              "'s output: " + why);
+              "'s output: " + std::string(why.reason));
     }
     CheckRoundTrip(output_codec, out, "robot output");
   }

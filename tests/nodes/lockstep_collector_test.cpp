@@ -252,7 +252,7 @@ class InProcessRun {
       tick.relayed._length = tick.relayed._maximum = static_cast<uint32_t>(relayed_.size());
       tick.relayed._buffer = relayed_.data();
     }
-    ASSERT_EQ(tick_check_(tick), "") << k;
+    ASSERT_TRUE(tick_check_(tick).ok()) << k;
     std::vector<formation_msgs_RobotOutput> outputs;
     for (auto& [id, robot] : robots_) {
       if (robot.left) continue;
@@ -296,7 +296,7 @@ class InProcessRun {
   const Scenario& s_;
   LockstepCollector world_;
   std::map<int, Robot> robots_;
-  std::function<std::string(const formation_msgs_WorldTick&)> tick_check_;
+  std::function<tp::ContentVerdict(const formation_msgs_WorldTick&)> tick_check_;
   std::vector<formation_msgs_RobotPose> poses_;
   std::vector<formation_msgs_RelayedState> relayed_;
   std::vector<PeerState> team_;

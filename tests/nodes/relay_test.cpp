@@ -150,7 +150,7 @@ TEST_F(RelayTest, LostAndFaultyRobotsAreNotRelayed) {
   EXPECT_EQ(relayed[0].robot_id, s_.robots[1].id);
   EXPECT_EQ(relayed[1].robot_id, s_.robots[2].id);
   Tick t = Tick::Of(world, true);
-  EXPECT_EQ(tp::WorldTickCheck(s_)(t.Message()), "");
+  EXPECT_TRUE(tp::WorldTickCheck(s_)(t.Message()).ok());
 }
 
 TEST_F(RelayTest, CheckAcceptsTheWorldsRelayAndATickWithoutOne) {
@@ -159,9 +159,9 @@ TEST_F(RelayTest, CheckAcceptsTheWorldsRelayAndATickWithoutOne) {
   world_.BeginStep(1, events);
   const auto check = tp::WorldTickCheck(s_);
   Tick relay = Tick::Of(world_, true);
-  EXPECT_EQ(check(relay.Message()), "");
+  EXPECT_TRUE(check(relay.Message()).ok());
   Tick direct = Tick::Of(world_, false);
-  EXPECT_EQ(check(direct.Message()), "");
+  EXPECT_TRUE(check(direct.Message()).ok());
 }
 
 TEST_F(RelayTest, CheckRejectsEveryMalformedRelay) {
@@ -173,7 +173,7 @@ TEST_F(RelayTest, CheckRejectsEveryMalformedRelay) {
   const auto rejected = [&](auto edit) {
     Tick t = good;
     edit(t);
-    return check(t.Message());
+    return std::string(check(t.Message()).reason);
   };
   EXPECT_EQ(rejected([&](Tick& t) { t.relayed[1].robot_id = 999; }),
             "relayed state of an unknown robot");
@@ -215,29 +215,29 @@ TEST(RelayCheck, SameVerdictsForConsecutiveAndSparseIds) {
       t.relayed.push_back({id, 9, 0.0, 0.0, 0.0, 0.0});
     }
     const auto check = [&](Tick tick) { return tp::CheckRelayedStates(tick.Message(), ids); };
-    for (int round = 0; round < 2; ++round) EXPECT_EQ(check(t), "");
+    for (int round = 0; round < 2; ++round) EXPECT_TRUE(check(t).ok());
     Tick edited = t;
     edited.relayed[1].robot_id = ids.back() + 1;  // just past the last id
-    EXPECT_EQ(check(edited), "relayed state of an unknown robot");
+    EXPECT_STREQ(check(edited).reason, "relayed state of an unknown robot");
     edited = t;
     edited.relayed[1].robot_id = ids.front() - 1;  // just before the first
-    EXPECT_EQ(check(edited), "relayed state of an unknown robot");
+    EXPECT_STREQ(check(edited).reason, "relayed state of an unknown robot");
     edited = t;
     edited.relayed[2].robot_id = ids[0];
-    EXPECT_EQ(check(edited), "relayed state twice");
+    EXPECT_STREQ(check(edited).reason, "relayed state twice");
     edited = t;
     edited.relayed[3].step = 10;
-    EXPECT_EQ(check(edited), "relayed state of another step");
+    EXPECT_STREQ(check(edited).reason, "relayed state of another step");
     edited = t;
     edited.poses[1].active = false;
-    EXPECT_EQ(check(edited), "relayed states not those of the active robots");
+    EXPECT_STREQ(check(edited).reason, "relayed states not those of the active robots");
     edited = t;
     edited.relayed.pop_back();
-    EXPECT_EQ(check(edited), "relayed states not those of the active robots");
+    EXPECT_STREQ(check(edited).reason, "relayed states not those of the active robots");
     edited = t;
     edited.poses.push_back(edited.poses[0]);  // an active robot listed twice: the same set
-    EXPECT_EQ(check(edited), "");
-    EXPECT_EQ(check(t), "") << "a rejected call left marks behind";
+    EXPECT_TRUE(check(edited).ok());
+    EXPECT_TRUE(check(t).ok()) << "a rejected call left marks behind";
   }
 }
 
@@ -298,7 +298,7 @@ TEST_F(RelayTest, RobotTeamIsInAscendingIdWhateverTheRelayOrder) {
   Tick reversed = sorted;
   std::reverse(reversed.relayed.begin(), reversed.relayed.end());
   ASSERT_GT(reversed.relayed.front().robot_id, reversed.relayed.back().robot_id);
-  ASSERT_EQ(tp::WorldTickCheck(s_)(reversed.Message()), "");  // a valid relay still
+  ASSERT_TRUE(tp::WorldTickCheck(s_)(reversed.Message()).ok());  // a valid relay still
   const PeerState own{self, Vec2(-2.0, 4.0), Vec2(0.1, 0.2)};
   auto team_of = [&](Tick tick) {
     RobotExchange e(s_, self, false);

@@ -155,7 +155,7 @@ TEST(Hostile, WriterFilterWithATakingListenerKeepsEveryValidTick) {
     std::lock_guard<std::mutex> lock(mutex);
     reader.Take([&](const formation_msgs_WorldTick& t, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
-      if (!CheckWorldTick(t).empty()) {
+      if (!CheckWorldTick(t).ok()) {
         ++invalid;
         return;
       }

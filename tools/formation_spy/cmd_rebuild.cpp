@@ -83,7 +83,7 @@ class Rebuilder {
         throw SpyError(kFailure, "robot output in the recording: " + std::string(e.what()));
       }
       ++output_count_;
-      if (!tp::CheckRobotOutput(out.sample).empty()) continue;  // the world rejects these too
+      if (!tp::CheckRobotOutput(out.sample).ok()) continue;  // the world rejects these too
       outputs_[{out.sample.robot_id, out.sample.step}] =
           out.sample;  // the latest wins, as in the world
     }

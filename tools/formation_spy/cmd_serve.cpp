@@ -12,7 +12,6 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
-#include <mutex>
 #include <optional>
 #include <set>
 
@@ -21,6 +20,7 @@
 #include "formation_io/scenario_file.hpp"
 #include "formation_transport/convert.hpp"
 #include "formation_transport/hostile.hpp"
+#include "formation_transport/listener.hpp"
 #include "formation_transport/qos.hpp"
 #include "formation_transport/reader.hpp"
 #include "formation_transport/topic.hpp"
@@ -123,41 +123,6 @@ struct Source {
   tp::ReadCondition condition;
 };
 
-// Publication handles of robot_output writers that lost liveliness (a DDS
-// listener, called on Cyclone's thread; drained by the serve loop).
-class LivelinessWatch {
- public:
-  explicit LivelinessWatch(dds_entity_t reader) {
-    dds_listener_t* l = dds_create_listener(this);
-    dds_lset_liveliness_changed(l, &LivelinessWatch::OnChanged);
-    const dds_return_t rc = dds_set_listener(reader, l);
-    dds_delete_listener(l);
-    tp::Check(rc, "dds_set_listener", "formation/robot_output liveliness");
-    reader_ = reader;
-  }
-  ~LivelinessWatch() { dds_set_listener(reader_, nullptr); }
-  LivelinessWatch(const LivelinessWatch&) = delete;
-  LivelinessWatch& operator=(const LivelinessWatch&) = delete;
-
-  std::vector<dds_instance_handle_t> Drain() {
-    std::lock_guard lock(mutex_);
-    std::vector<dds_instance_handle_t> out;
-    out.swap(lost_);
-    return out;
-  }
-
- private:
-  static void OnChanged(dds_entity_t, const dds_liveliness_changed_status_t status, void* self) {
-    if (status.not_alive_count_change <= 0) return;
-    auto* w = static_cast<LivelinessWatch*>(self);
-    std::lock_guard lock(w->mutex_);
-    if (w->lost_.size() < 4096) w->lost_.push_back(status.last_publication_handle);
-  }
-  dds_entity_t reader_ = 0;
-  std::mutex mutex_;
-  std::vector<dds_instance_handle_t> lost_;
-};
-
 enum Channel : int {
   kChWorldTick = 0,
   kChRobotOutput,
@@ -218,7 +183,7 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
   auto output_check =
       scenario
           ? tp::RobotOutputCheck(*scenario)
-          : std::function<std::string(const formation_msgs_RobotOutput&)>(
+          : std::function<tp::ContentVerdict(const formation_msgs_RobotOutput&)>(
                 [](const formation_msgs_RobotOutput& out) { return tp::CheckRobotOutput(out); });
   Source<formation_msgs_WorldTick> ticks(
       session.participant(), rejections,
@@ -229,7 +194,10 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
                                                &tp::CheckObstacleSet, true);
   Source<formation_msgs_Mission> missions(session.participant(), rejections, &tp::CheckMission,
                                           true);
-  LivelinessWatch liveliness(outputs.reader.Handle());
+  // robot_output writers that lost liveliness (a writer deleted while
+  // alive is no loss: scene::WriterLost).
+  tp::LapsedWriters lapsed(4096, tp::LapsedWriters::Count::kLapsed);
+  const tp::DataListener liveliness(outputs.reader.Handle(), {}, lapsed.Recorder());
   session.waitset().Attach(ticks.condition, 1);
   session.waitset().Attach(outputs.condition, 2);
   session.waitset().Attach(obstacles.condition, 3);
@@ -297,7 +265,7 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
           scene::ApplyMission(view, s);
           publish(kChMission, 0, SimNs(view.time_s), ToJson(s));
         });
-    for (dds_instance_handle_t h : liveliness.Drain()) {
+    for (dds_instance_handle_t h : lapsed.Take()) {
       auto it = writer_robot.find(h);
       if (it != writer_robot.end()) scene::WriterLost(view, it->second);
     }

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "codec.hpp"
+#include "formation_transport/endpoint.hpp"
 #include "formation_transport/qos.hpp"
 #include "formation_transport/reader.hpp"
 #include "formation_transport/topic.hpp"
@@ -104,12 +105,6 @@ class TypedTap final : public Tap {
     });
   }
   uint32_t MatchedWriters() const override { return reader_.MatchedCount(); }
-  uint32_t AliveWriters() const override {
-    dds_liveliness_changed_status_t s{};
-    tp::Check(dds_get_liveliness_changed_status(reader_.Handle(), &s),
-              "dds_get_liveliness_changed_status");
-    return s.alive_count;
-  }
 
  private:
   const TopicSpec& spec_;
@@ -135,22 +130,12 @@ class TypedPublisher final : public Publisher {
     FromJson(key, owned_, /*key_only=*/true);
     writer_.Dispose(owned_.sample);
   }
-  uint32_t MatchedReaders() const override { return writer_.MatchedCount(); }
   uint32_t MatchedRemoteReaders() const override {
-    dds_instance_handle_t handles[256];
-    const dds_return_t n = tp::Check(dds_get_matched_subscriptions(writer_.Handle(), handles, 256),
-                                     "dds_get_matched_subscriptions", spec_.name);
-    dds_guid_t own;
-    tp::Check(dds_get_guid(participant_, &own), "dds_get_guid");
-    uint32_t remote = 0;
-    for (dds_return_t i = 0; i < std::min<dds_return_t>(n, 256); ++i) {
-      dds_builtintopic_endpoint_t* e =
-          dds_get_matched_subscription_data(writer_.Handle(), handles[i]);
-      if (e == nullptr) continue;
-      if (std::memcmp(&e->participant_key, &own, sizeof own) != 0) ++remote;
-      dds_builtintopic_free_endpoint(e);
-    }
-    return remote;
+    const tp::ParticipantGuid own = tp::GuidOf(participant_);
+    const std::vector<tp::ParticipantGuid> readers =
+        tp::MatchedSubscriptionParticipants(writer_.Handle());
+    return static_cast<uint32_t>(std::count_if(
+        readers.begin(), readers.end(), [&](const tp::ParticipantGuid& p) { return p != own; }));
   }
   bool WaitForAcks(tp::Duration timeout) const override { return writer_.WaitForAcks(timeout); }
 

@@ -50,8 +50,6 @@ class Tap {
   using SampleFn = std::function<void(const Json&, bool, const dds_sample_info_t&)>;
   virtual std::size_t Take(const SampleFn& on_sample) = 0;
   virtual uint32_t MatchedWriters() const = 0;
-  /// Matched writers whose liveliness is currently asserted.
-  virtual uint32_t AliveWriters() const = 0;
 };
 
 std::unique_ptr<Tap> MakeTap(const transport::Participant& participant, const TopicSpec& spec,
@@ -72,7 +70,6 @@ class Publisher {
   /// Disposes the instance with these key fields (keyed topics; for the
   /// unkeyed ones the single instance).
   virtual void Dispose(const Json& key) = 0;
-  virtual uint32_t MatchedReaders() const = 0;
   /// Matched readers of other participants than this writer's own.
   virtual uint32_t MatchedRemoteReaders() const = 0;
   virtual bool WaitForAcks(transport::Duration timeout) const = 0;

@@ -1,19 +1,24 @@
 // Who wrote a received sample, and whether a node takes it. Every node binds
 // a name ("world", "planner", "robot_<id>") to the participant that announced
 // it at start-up (transport's Barrier); a sample counts only if its writer
-// belongs to that participant. This is the decision, without DDS: the node
-// looks up the writer's participant and the name's owner, and acts on the
-// verdict (keep the sample, or deny the writer at its topic filter).
+// belongs to that participant (topic_rules.hpp: who may write what). This is
+// the decision, without DDS: the node looks up the writer's participant and
+// the name's owner, and Admission counts what it refuses and denies an
+// outsider's writer at the topic filter by itself.
 // docs/dds.md#who-wrote-a-sample.
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
+#include "formation_nodes/topic_rules.hpp"
 #include "formation_transport/rejection_log.hpp"
 
 namespace formation::nodes {
 
+using transport::ContentVerdict;
 using transport::ParticipantKey;
 
 /// Who wrote a sample for a named node's instance.
@@ -29,12 +34,23 @@ enum class Source {
 Source Classify(const std::optional<ParticipantKey>& writer,
                 const std::optional<ParticipantKey>& owner);
 
-/// Whether a sample whose content check gave `why` is refused: an empty
-/// reason passes, and so does a non-finite value from the name's owner (a
-/// diverged robot's state, taken as the simulator takes it; the world's
-/// recorder stops the run naming the quantity). Anything else is refused.
-inline bool RefusesContent(const std::string& why, Source from) {
-  return !why.empty() && !(why == transport::kNonFiniteValue && from == Source::kOwner);
+/// Whether a sample whose content check gave `verdict` is refused at a
+/// receiver of `rule`: a valid sample passes, and so does a non-finite value
+/// from the name's owner where the rule takes it (a diverged robot's state,
+/// taken as the simulator takes it; the world's recorder stops the run
+/// naming the quantity). Anything else is refused. Decided by the verdict's
+/// kind, never by its reason's text.
+inline bool RefusesContent(const ContentVerdict& verdict, Source from, const TopicRule& rule) {
+  return !verdict.ok() && !(verdict.kind == ContentVerdict::Kind::kNonFinite &&
+                            from == Source::kOwner && rule.owner_non_finite);
+}
+
+/// Whether a sample from `from` is taken without counting anything: the
+/// owner's, or an unchecked writer's the rules accept.
+inline bool Takes(const AdmissionRules& rules, Source from) {
+  return from == Source::kOwner ||
+         (from == Source::kUnbound && rules.unbound == Verdict::kAccept) ||
+         (from == Source::kGone && rules.gone == Verdict::kAccept);
 }
 
 /// Why an outsider's sample of `step` is refused, for a receiver that takes
@@ -42,60 +58,60 @@ inline bool RefusesContent(const std::string& why, Source from) {
 /// future, or (in the window) only its writer.
 const char* OutsiderReason(long long step, long long lowest, long long highest);
 
-/// What a node does with a sample after Admission has looked at it.
-enum class Verdict {
-  kAccept,      ///< use it
-  kIgnore,      ///< drop it quietly (nothing wrong with it: e.g. a writer gone)
-  kReject,      ///< counted; drop it
-  kRejectDeny,  ///< counted; drop it and every later sample of its writer
-  kOwnerGone,   ///< the owner's instance is no longer alive (its writer left or died)
-};
+/// A writer, as the receiver knows it (DDS: dds_sample_info_t::publication_handle).
+using WriterHandle = std::uint64_t;
 
-/// What a receiver does with the data of a writer it cannot check: kAccept
-/// (use it), kIgnore (drop it uncounted), kReject (count, drop) or
-/// kRejectDeny (as another participant's).
-struct AdmissionRules {
-  Verdict unbound = Verdict::kRejectDeny;  ///< a writer for a name nobody has announced yet
-  Verdict gone = Verdict::kReject;         ///< a writer no longer matched
-};
-
-/// The admission rules of one topic, counting every refusal in a
-/// RejectionLog (which logs, rate-limited). Use it from one thread (or under
-/// one lock); the log itself is thread-safe.
+/// The admission of one topic at one receiver (a TopicRule), counting every
+/// refusal in a RejectionLog (which logs, rate-limited) and denying a
+/// refused writer where the rule says so through `deny` (the topic filter's
+/// Deny). Use it from one thread (or under one lock); the log itself is
+/// thread-safe.
 class Admission {
  public:
-  Admission(std::string topic, transport::RejectionLog& log, AdmissionRules rules = {})
-      : topic_(std::move(topic)), log_(log), rules_(rules) {}
+  using DenyFn = std::function<void(WriterHandle)>;
+  /// `log` must outlive the admission; `deny` (may be empty: nothing is
+  /// denied) is called for every kRejectDeny when rule.deny.
+  Admission(const TopicRule& rule, transport::RejectionLog& log, DenyFn deny = {})
+      : rule_(rule), topic_(rule.topic), log_(log), deny_(std::move(deny)) {}
 
+  const TopicRule& rule() const { return rule_; }
   const std::string& topic() const { return topic_; }
 
-  /// A data sample of step `step` (its content already checked) from
-  /// `from`, for a receiver that takes steps [lowest, highest] from the
-  /// owner. The owner's: kAccept. Another participant's: counted by
-  /// OutsiderReason, kRejectDeny (deny the writer at the topic filter).
-  /// A writer that cannot be checked: as the rules say (counted when refused).
-  Verdict Data(Source from, long long step, long long lowest, long long highest,
-               const std::string& detail = "");
+  /// The content check of a sample from `from`: true (counted under the
+  /// verdict's reason) when RefusesContent.
+  bool RefuseContent(const ContentVerdict& verdict, Source from, const std::string& detail = "");
+
+  /// A data sample of step `step` (its content already checked) of writer
+  /// `writer` from `from`, for a receiver that takes steps [lowest, highest]
+  /// from the owner. The owner's: kAccept. Another participant's: counted by
+  /// OutsiderReason, kRejectDeny (and the writer denied). A writer that
+  /// cannot be checked: as the rules say (counted when refused).
+  Verdict Data(Source from, WriterHandle writer, long long step, long long lowest,
+               long long highest, const std::string& detail = "");
 
   /// A dispose or a lost writer (a sample without data) of a named
   /// instance. Another participant's (and an unbound writer's, when the rules
-  /// treat it as another's): an impostor's dispose, counted, kRejectDeny.
-  /// Otherwise kOwnerGone if the instance is not alive any more, else kIgnore.
-  Verdict Disposal(Source from, bool instance_alive, const std::string& detail = "");
+  /// treat it as another's): an impostor's dispose, counted, kRejectDeny (and
+  /// the writer denied). Otherwise kOwnerGone if the instance is not alive
+  /// any more, else kIgnore.
+  Verdict Disposal(Source from, WriterHandle writer, bool instance_alive,
+                   const std::string& detail = "");
 
-  /// Counts a refusal for `reason` (content checks, unknown ids, ...).
+  /// Counts a refusal for `reason` (unknown ids, impostors, ...).
   void Reject(const std::string& reason, const std::string& detail = "");
 
   /// Count of refusals for `reason` on this topic.
   long long Count(const std::string& reason) const { return log_.Get(topic_, reason); }
 
  private:
-  Verdict Refuse(Verdict verdict, Source from, long long step, long long lowest, long long highest,
-                 const std::string& detail);
+  Verdict Refuse(Verdict verdict, WriterHandle writer, long long step, long long lowest,
+                 long long highest, const std::string& detail);
+  Verdict Denied(Verdict verdict, WriterHandle writer);
 
+  TopicRule rule_;
   std::string topic_;
   transport::RejectionLog& log_;
-  AdmissionRules rules_;
+  DenyFn deny_;
 };
 
 }  // namespace formation::nodes

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <thread>
 
 #include "formation_transport/error.hpp"
@@ -41,3 +42,56 @@ bool WaitForMatched(dds_entity_t endpoint, EndpointKind kind, uint32_t count, Du
 }
 
 }  // namespace formation::transport::detail
+
+namespace formation::transport {
+namespace {
+
+// Participant keys of the endpoints matched with `entity`: publications of a
+// reader (subscriptions = false) or subscriptions of a writer.
+std::vector<ParticipantGuid> MatchedKeys(dds_entity_t entity, bool subscriptions) {
+  std::vector<dds_instance_handle_t> handles(64);
+  for (;;) {
+    const dds_return_t n =
+        subscriptions ? dds_get_matched_subscriptions(entity, handles.data(), handles.size())
+                      : dds_get_matched_publications(entity, handles.data(), handles.size());
+    Check(n, subscriptions ? "dds_get_matched_subscriptions" : "dds_get_matched_publications");
+    if (static_cast<std::size_t>(n) <= handles.size()) {
+      handles.resize(static_cast<std::size_t>(n));
+      break;
+    }
+    handles.resize(static_cast<std::size_t>(n));  // more than we had room for: again
+  }
+  std::vector<ParticipantGuid> out;
+  for (dds_instance_handle_t h : handles) {
+    dds_builtintopic_endpoint_t* data = subscriptions ? dds_get_matched_subscription_data(entity, h)
+                                                      : dds_get_matched_publication_data(entity, h);
+    if (data == nullptr) continue;  // unmatched in between
+    ParticipantGuid key;
+    static_assert(sizeof(key) == sizeof(data->participant_key.v));
+    std::memcpy(key.data(), data->participant_key.v, key.size());
+    dds_builtintopic_free_endpoint(data);
+    out.push_back(key);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<ParticipantGuid> MatchedSubscriptionParticipants(dds_entity_t writer) {
+  return MatchedKeys(writer, true);
+}
+
+std::vector<ParticipantGuid> MatchedPublicationParticipants(dds_entity_t reader) {
+  return MatchedKeys(reader, false);
+}
+
+ParticipantGuid GuidOf(dds_entity_t participant) {
+  dds_guid_t guid;
+  Check(dds_get_guid(participant, &guid), "dds_get_guid");
+  ParticipantGuid key;
+  static_assert(sizeof(key) == sizeof(guid.v));
+  std::memcpy(key.data(), guid.v, key.size());
+  return key;
+}
+
+}  // namespace formation::transport

@@ -53,4 +53,24 @@ void DataListener::LivelinessTrampoline(dds_entity_t, const dds_liveliness_chang
   }
 }
 
+DataListener::LivelinessFn LapsedWriters::Recorder() {
+  return [this](const dds_liveliness_changed_status_t& change) {
+    const bool lapsed = change.not_alive_count_change > 0;
+    const bool left = change.alive_count_change < 0;
+    if (!lapsed && !(left && count_ == Count::kLapsedOrLeft)) return;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (pending_.size() < capacity_) pending_.push_back(change.last_publication_handle);
+    has_pending_.store(true, std::memory_order_release);
+  };
+}
+
+const std::vector<dds_instance_handle_t>& LapsedWriters::Take() {
+  taken_.clear();
+  if (!has_pending_.load(std::memory_order_acquire)) return taken_;
+  const std::lock_guard<std::mutex> lock(mutex_);
+  taken_.swap(pending_);
+  has_pending_.store(false, std::memory_order_relaxed);
+  return taken_;
+}
+
 }  // namespace formation::transport

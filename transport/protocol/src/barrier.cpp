@@ -11,6 +11,7 @@
 
 #include "formation_transport/error.hpp"
 #include "formation_transport/qos.hpp"
+#include "formation_transport/topic_names.hpp"
 #include "formation_transport/topics.hpp"
 
 namespace formation::transport {
@@ -178,7 +179,7 @@ void Barrier::Interrupt() {
 }
 
 std::string Barrier::RobotNodeName(int32_t robot_id) {
-  return "robot_" + std::to_string(robot_id);
+  return transport::RobotNodeName(robot_id);
 }
 
 std::vector<std::string> Barrier::NotPresent(const std::vector<std::string>& names) const {

@@ -137,39 +137,44 @@ formation_msgs_RobotOutput MakeRobotOutput(int robot_id, long long step, double 
   return o;
 }
 
-std::string CheckRobotOutput(const formation_msgs_RobotOutput& o, bool finite) {
-  if (o.robot_id < 0 || o.robot_id > kMaxRobotId) return "robot id out of range";
+ContentVerdict CheckRobotOutput(const formation_msgs_RobotOutput& o, bool finite) {
+  if (o.robot_id < 0 || o.robot_id > kMaxRobotId) return Malformed("robot id out of range");
   if (finite && !AllFinite({o.time_s, o.nav_x_m, o.nav_y_m, o.nav_vx_mps, o.nav_vy_mps,
                             o.centre_x_m, o.centre_y_m, o.centre_vx_mps, o.centre_vy_mps, o.ref_x_m,
                             o.ref_y_m, o.ref_theta_rad, o.rho_e_m, o.phi_e_rad, o.theta_e_rad,
                             o.tau_left_Nm, o.tau_right_Nm})) {
-    return kNonFiniteValue;
+    return NonFinite();
   }
-  if (o.zone_phase > 2 || o.mode > 2) return "enumeration out of range";
-  return "";
+  if (o.zone_phase > 2 || o.mode > 2) return Malformed("enumeration out of range");
+  return kValidContent;
 }
 
-std::string CheckWorldTick(const formation_msgs_WorldTick& t, bool finite) {
-  if (t.step < 0) return "negative step";
-  if (!std::isfinite(t.time_s)) return "non-finite time";
-  if (t.robots._length > static_cast<std::uint32_t>(kMaxRobots)) return "too many robots";
-  if (t.relayed._length > static_cast<std::uint32_t>(kMaxRobots)) return "too many relayed states";
-  if (!finite) return "";
+ContentVerdict CheckWorldTick(const formation_msgs_WorldTick& t, bool finite) {
+  if (t.step < 0) return Malformed("negative step");
+  if (!std::isfinite(t.time_s))
+    return Malformed("non-finite time");  // k * dt: never from the world
+  if (t.robots._length > static_cast<std::uint32_t>(kMaxRobots))
+    return Malformed("too many robots");
+  if (t.relayed._length > static_cast<std::uint32_t>(kMaxRobots))
+    return Malformed("too many relayed states");
+  if (!finite) return kValidContent;
   for (std::uint32_t i = 0; i < t.robots._length; ++i) {
     const formation_msgs_RobotPose& p = t.robots._buffer[i];
-    if (!AllFinite({p.x_m, p.y_m, p.theta_rad, p.v_mps, p.omega_radps})) return "non-finite pose";
+    if (!AllFinite({p.x_m, p.y_m, p.theta_rad, p.v_mps, p.omega_radps}))
+      return NonFinite("non-finite pose");
   }
   for (std::uint32_t i = 0; i < t.relayed._length; ++i) {
     const formation_msgs_RelayedState& r = t.relayed._buffer[i];
     if (!AllFinite({r.nav_x_m, r.nav_y_m, r.nav_vx_mps, r.nav_vy_mps})) {
-      return "non-finite relayed state";
+      return NonFinite("non-finite relayed state");
     }
   }
-  return "";
+  return kValidContent;
 }
 
-std::string CheckRelayedStates(const formation_msgs_WorldTick& t, std::span<const int> sorted_ids) {
-  if (t.relayed._length == 0) return "";
+ContentVerdict CheckRelayedStates(const formation_msgs_WorldTick& t,
+                                  std::span<const int> sorted_ids) {
+  if (t.relayed._length == 0) return kValidContent;
   // Per-thread marks, one per scenario robot, reused from tick to tick (a
   // robot checks every tick on its receive thread: no allocation per tick).
   // A mark equal to this call's generation: that robot was seen in this call.
@@ -196,10 +201,10 @@ std::string CheckRelayedStates(const formation_msgs_WorldTick& t, std::span<cons
   for (std::uint32_t i = 0; i < t.relayed._length; ++i) {
     const formation_msgs_RelayedState& r = t.relayed._buffer[i];
     const std::ptrdiff_t j = index_of(r.robot_id);
-    if (j < 0) return "relayed state of an unknown robot";
-    if (relayed_mark[j] == generation) return "relayed state twice";
+    if (j < 0) return Malformed("relayed state of an unknown robot");
+    if (relayed_mark[j] == generation) return Malformed("relayed state twice");
     relayed_mark[j] = generation;
-    if (r.step != t.step - 1) return "relayed state of another step";
+    if (r.step != t.step - 1) return Malformed("relayed state of another step");
   }
   // The relayed robots (distinct, known) must be exactly the active ones.
   std::uint32_t distinct_active = 0;
@@ -207,45 +212,48 @@ std::string CheckRelayedStates(const formation_msgs_WorldTick& t, std::span<cons
     if (!t.robots._buffer[i].active) continue;
     const std::ptrdiff_t j = index_of(t.robots._buffer[i].robot_id);
     if (j < 0 || relayed_mark[j] != generation) {
-      return "relayed states not those of the active robots";
+      return Malformed("relayed states not those of the active robots");
     }
     if (active_mark[j] != generation) ++distinct_active;
     active_mark[j] = generation;
   }
-  if (distinct_active != t.relayed._length) return "relayed states not those of the active robots";
-  return "";
+  if (distinct_active != t.relayed._length)
+    return Malformed("relayed states not those of the active robots");
+  return kValidContent;
 }
 
-std::string CheckMission(const formation_msgs_Mission& m) {
+ContentVerdict CheckMission(const formation_msgs_Mission& m) {
   if (!AllFinite({m.alpha_m, m.k_sk, m.k_r, m.force_x_N, m.force_y_N, m.amplitude_N, m.length_m,
                   m.waypoint_gain_Npm, m.max_force_N, m.waypoint_tolerance_m, m.centre_x0_m,
                   m.centre_y0_m})) {
-    return "non-finite value";
+    return NonFinite();
   }
-  if (m.alpha_m <= 0.0 || m.k_sk <= 0.0 || m.k_r < 0.0) return "formation parameters out of range";
-  if (m.law_kind > 3) return "unknown centre law";
-  if (m.law_kind == 2 && m.length_m <= 0.0) return "sinusoid length must be > 0";
-  if (m.law_kind == 3 && m.waypoints._length == 0) return "waypoint law without waypoints";
+  if (m.alpha_m <= 0.0 || m.k_sk <= 0.0 || m.k_r < 0.0)
+    return Malformed("formation parameters out of range");
+  if (m.law_kind > 3) return Malformed("unknown centre law");
+  if (m.law_kind == 2 && m.length_m <= 0.0) return Malformed("sinusoid length must be > 0");
+  if (m.law_kind == 3 && m.waypoints._length == 0)
+    return Malformed("waypoint law without waypoints");
   for (std::uint32_t i = 0; i < m.waypoints._length; ++i) {
     if (!AllFinite({m.waypoints._buffer[i].x_m, m.waypoints._buffer[i].y_m})) {
-      return "non-finite waypoint";
+      return NonFinite("non-finite waypoint");
     }
   }
-  return "";
+  return kValidContent;
 }
 
-std::string CheckObstacleSet(const formation_msgs_ObstacleSet& set) {
+ContentVerdict CheckObstacleSet(const formation_msgs_ObstacleSet& set) {
   if (set.obstacles._length > static_cast<std::uint32_t>(kMaxObstacles))
-    return "too many obstacles";
+    return Malformed("too many obstacles");
   for (std::uint32_t i = 0; i < set.obstacles._length; ++i) {
     const formation_msgs_Obstacle& o = set.obstacles._buffer[i];
     if (!AllFinite(
             {o.centre_x_m, o.centre_y_m, o.half_x_m, o.half_y_m, o.radius_m, o.influence_m})) {
-      return "non-finite obstacle";
+      return NonFinite("non-finite obstacle");
     }
-    if (o.shape > 1 || o.influence_m <= 0.0) return "obstacle out of range";
+    if (o.shape > 1 || o.influence_m <= 0.0) return Malformed("obstacle out of range");
   }
-  return "";
+  return kValidContent;
 }
 
 MemberSample SampleFromOutputs(int robot_id, const RobotState& pose,

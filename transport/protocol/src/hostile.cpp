@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "formation_transport/convert.hpp"
+#include "formation_transport/endpoint.hpp"
 #include "formation_transport/error.hpp"
 
 namespace formation::transport {
@@ -28,44 +29,14 @@ std::optional<ParticipantKey> WriterDirectory::Lookup(dds_entity_t reader,
   return key;
 }
 
-namespace {
-
-// Participant keys of the endpoints matched with `entity`: publications of a
-// reader (subscriptions = false) or subscriptions of a writer.
-std::set<ParticipantKey> MatchedKeys(dds_entity_t entity, bool subscriptions) {
-  std::set<ParticipantKey> out;
-  std::vector<dds_instance_handle_t> handles(64);
-  for (;;) {
-    const dds_return_t n =
-        subscriptions ? dds_get_matched_subscriptions(entity, handles.data(), handles.size())
-                      : dds_get_matched_publications(entity, handles.data(), handles.size());
-    Check(n, subscriptions ? "dds_get_matched_subscriptions" : "dds_get_matched_publications");
-    if (static_cast<std::size_t>(n) <= handles.size()) {
-      handles.resize(static_cast<std::size_t>(n));
-      break;
-    }
-    handles.resize(static_cast<std::size_t>(n));  // more than we had room for: again
-  }
-  for (dds_instance_handle_t h : handles) {
-    dds_builtintopic_endpoint_t* data = subscriptions ? dds_get_matched_subscription_data(entity, h)
-                                                      : dds_get_matched_publication_data(entity, h);
-    if (data == nullptr) continue;  // unmatched in between
-    ParticipantKey key;
-    std::memcpy(key.data(), data->participant_key.v, key.size());
-    dds_builtintopic_free_endpoint(data);
-    out.insert(key);
-  }
-  return out;
-}
-
-}  // namespace
-
 std::set<ParticipantKey> WriterDirectory::MatchedParticipants(dds_entity_t reader) {
-  return MatchedKeys(reader, false);
+  const std::vector<ParticipantGuid> keys = MatchedPublicationParticipants(reader);
+  return {keys.begin(), keys.end()};
 }
 
 std::set<ParticipantKey> WriterDirectory::MatchedSubscribers(dds_entity_t writer) {
-  return MatchedKeys(writer, true);
+  const std::vector<ParticipantGuid> keys = MatchedSubscriptionParticipants(writer);
+  return {keys.begin(), keys.end()};
 }
 
 // ---- SampleFilterBase -------------------------------------------------------------
@@ -113,32 +84,31 @@ bool SampleFilterBase::Accept(const void* sample, const dds_sample_info_t* info,
   auto* self = static_cast<SampleFilterBase*>(arg);
   if (!self->WriterAllowed(info)) return false;
   if (info != nullptr && !info->valid_data) return true;  // dispose / unregister: key only
-  const std::string why = self->CheckSample(sample);
-  if (why.empty()) return true;
-  self->log_.Count(self->topic_name_, why);
+  const ContentVerdict verdict = self->CheckSample(sample);
+  if (verdict.ok()) return true;
+  self->log_.Count(self->topic_name_, verdict.reason);
   return false;
 }
 
-std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
+std::function<ContentVerdict(const formation_msgs_RobotOutput&)> RobotOutputCheck(
     const Scenario& scenario, bool finite) {
   std::set<int> ids;
   for (const RobotSpec& r : scenario.robots) ids.insert(r.id);
   return [ids = std::move(ids), finite](const formation_msgs_RobotOutput& o) {
-    std::string why = CheckRobotOutput(o, finite);
-    if (why.empty() && !ids.count(o.robot_id)) why = kUnknownRobot;
-    return why;
+    const ContentVerdict verdict = CheckRobotOutput(o, finite);
+    if (verdict.ok() && !ids.count(o.robot_id)) return Malformed(kUnknownRobot);
+    return verdict;
   };
 }
 
-std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(const Scenario& scenario,
-                                                                           bool finite) {
+std::function<ContentVerdict(const formation_msgs_WorldTick&)> WorldTickCheck(
+    const Scenario& scenario, bool finite) {
   std::vector<int> sorted_ids;
   for (const RobotSpec& r : scenario.robots) sorted_ids.push_back(r.id);
   std::sort(sorted_ids.begin(), sorted_ids.end());
   return [sorted_ids = std::move(sorted_ids), finite](const formation_msgs_WorldTick& t) {
-    std::string why = CheckWorldTick(t, finite);
-    if (why.empty()) why = CheckRelayedStates(t, sorted_ids);
-    return why;
+    const ContentVerdict verdict = CheckWorldTick(t, finite);
+    return verdict.ok() ? CheckRelayedStates(t, sorted_ids) : verdict;
   };
 }
 

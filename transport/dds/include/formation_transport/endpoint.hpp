@@ -1,11 +1,30 @@
-// Status helpers shared by Writer<T> and Reader<T> (untyped, in endpoint.cpp).
+// Status helpers shared by Writer<T> and Reader<T> (untyped, in endpoint.cpp),
+// and the participants of the endpoints matched with one.
 #pragma once
 
 #include <dds/dds.h>
 
+#include <array>
 #include <cstdint>
+#include <vector>
 
 #include "formation_transport/duration.hpp"
+
+namespace formation::transport {
+
+/// A DDS participant's GUID prefix + entity id, as in the built-in topics.
+using ParticipantGuid = std::array<std::uint8_t, 16>;
+
+/// The participant of each reader matched with `writer`, one entry per
+/// matched reader (dds_get_matched_subscriptions).
+std::vector<ParticipantGuid> MatchedSubscriptionParticipants(dds_entity_t writer);
+/// The participant of each writer matched with `reader`, one entry per
+/// matched writer (dds_get_matched_publications).
+std::vector<ParticipantGuid> MatchedPublicationParticipants(dds_entity_t reader);
+/// The key of `participant` itself, as in those lists.
+ParticipantGuid GuidOf(dds_entity_t participant);
+
+}  // namespace formation::transport
 
 namespace formation::transport::detail {
 

@@ -5,9 +5,12 @@
 
 #include <dds/dds.h>
 
+#include <atomic>
+#include <cstddef>
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <vector>
 
 namespace formation::transport {
 
@@ -60,6 +63,37 @@ class DataListener {
   LivelinessFn on_liveliness_;
   std::mutex error_mutex_;
   std::exception_ptr error_;
+};
+
+// The writers of a reader whose liveliness lapsed, recorded by a
+// DataListener's liveliness callback (Recorder(), on any Cyclone thread) and
+// taken by the node's thread (Take()), one change at a time. Bounded:
+// beyond `capacity` changes between two takes (a stranger's flood of
+// short-lived writers) the rest are not recorded. Which changes count:
+//   kLapsed          a writer that lost its liveliness (not_alive up): a
+//                    crashed or stopped process;
+//   kLapsedOrLeft    that, or a writer that left while alive (alive down).
+class LapsedWriters {
+ public:
+  enum class Count { kLapsed, kLapsedOrLeft };
+  LapsedWriters(std::size_t capacity, Count count) : capacity_(capacity), count_(count) {}
+  LapsedWriters(const LapsedWriters&) = delete;
+  LapsedWriters& operator=(const LapsedWriters&) = delete;
+
+  // The callback to pass as DataListener's `on_liveliness` (this must
+  // outlive the listener).
+  DataListener::LivelinessFn Recorder();
+  // The writers recorded since the last call, oldest first (no lock when
+  // there are none); valid until the next call.
+  const std::vector<dds_instance_handle_t>& Take();
+
+ private:
+  std::size_t capacity_;
+  Count count_;
+  std::mutex mutex_;                            // guards pending_
+  std::vector<dds_instance_handle_t> pending_;  // recorded, not taken yet
+  std::atomic<bool> has_pending_{false};
+  std::vector<dds_instance_handle_t> taken_;  // Take()'s batch
 };
 
 // Marks a thread as inside a callback, so that a synchronous re-entry (a

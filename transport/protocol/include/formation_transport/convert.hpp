@@ -11,6 +11,7 @@
 #include "formation.h"
 #include "formation/scenario.hpp"
 #include "formation/team.hpp"
+#include "formation_transport/rejection_log.hpp"
 
 namespace formation::transport {
 
@@ -77,20 +78,21 @@ std::uint16_t InsideMask(const NavigationModel& model, const AgentState& agent);
 
 // ---- Validation -------------------------------------------------------------
 
-/// Why a received sample was rejected (empty: accepted). `finite` false:
-/// NaN and infinities are not looked at (RobotOutputCheck).
-std::string CheckRobotOutput(const formation_msgs_RobotOutput& out, bool finite = true);
+/// What is wrong with a received sample, if anything (ContentVerdict: the
+/// kind decides, the reason is counted). `finite` false: NaN and infinities
+/// are not looked at (RobotOutputCheck).
+ContentVerdict CheckRobotOutput(const formation_msgs_RobotOutput& out, bool finite = true);
 /// `finite` false: the poses' and relayed states' values are not looked at.
-std::string CheckWorldTick(const formation_msgs_WorldTick& tick, bool finite = true);
+ContentVerdict CheckWorldTick(const formation_msgs_WorldTick& tick, bool finite = true);
 /// Why a tick's relayed states (exchange relay) are not the relay of its
-/// step (empty: they are, or there are none): each of a robot in
+/// step (kValidContent: they are, or there are none): each of a robot in
 /// `sorted_ids` (the scenario's, ascending and distinct), at most once, of step
 /// tick.step - 1, and together exactly the robots the tick shows active.
 /// Values: CheckWorldTick. Allocates nothing after its first call on a
 /// thread (it runs on every robot's receive path, once per tick).
-std::string CheckRelayedStates(const formation_msgs_WorldTick& tick,
-                               std::span<const int> sorted_ids);
-std::string CheckMission(const formation_msgs_Mission& mission);
-std::string CheckObstacleSet(const formation_msgs_ObstacleSet& set);
+ContentVerdict CheckRelayedStates(const formation_msgs_WorldTick& tick,
+                                  std::span<const int> sorted_ids);
+ContentVerdict CheckMission(const formation_msgs_Mission& mission);
+ContentVerdict CheckObstacleSet(const formation_msgs_ObstacleSet& set);
 
 }  // namespace formation::transport

@@ -86,7 +86,8 @@ class SampleFilterBase {
   void Install(dds_entity_t topic);
 
  protected:
-  virtual std::string CheckSample(const void* sample) const = 0;
+  /// What is wrong with `sample`, if anything. Called only when ChecksContent().
+  virtual ContentVerdict CheckSample(const void* /*sample*/) const { return kValidContent; }
   /// False: the filter looks at the sample info only (WriterFilter), and
   /// Cyclone does not deserialize the sample for it.
   virtual bool ChecksContent() const { return true; }
@@ -106,12 +107,12 @@ class SampleFilterBase {
 template <class T>
 class SampleFilter final : public SampleFilterBase {
  public:
-  using Check = std::function<std::string(const T&)>;
+  using Check = std::function<ContentVerdict(const T&)>;
   SampleFilter(std::string topic_name, RejectionLog& log, Check check)
       : SampleFilterBase(std::move(topic_name), log), check_(std::move(check)) {}
 
  protected:
-  std::string CheckSample(const void* sample) const override {
+  ContentVerdict CheckSample(const void* sample) const override {
     return check_(*static_cast<const T*>(sample));
   }
 
@@ -123,18 +124,16 @@ class SampleFilter final : public SampleFilterBase {
 /// from the sample info alone: Cyclone hands it no sample, so it costs no
 /// deserialization. For a topic whose reader checks every sample's content
 /// after taking it, with a data-available listener that takes each sample as
-/// it is delivered (a robot's world_tick reader, once stepping: the content
-/// filter's deserialization was a third of a 64-robot relay tick's receive
-/// cost). Invalid samples of a writer not denied yet then reach the history
-/// (KEEP_LAST qos::kHostileDepth) and are counted when taken: a flood of them
-/// cannot push a valid sample out, as each is taken on arrival
+/// it is delivered (a robot's world_tick reader, once stepping: a content
+/// filter would deserialize every tick a second time). Invalid samples of a writer not denied yet
+/// then reach the history (KEEP_LAST qos::kHostileDepth) and are counted when taken: a flood of
+/// them cannot push a valid sample out, as each is taken on arrival
 /// (docs/dds.md#who-wrote-a-sample).
 class WriterFilter final : public SampleFilterBase {
  public:
   using SampleFilterBase::SampleFilterBase;
 
  protected:
-  std::string CheckSample(const void*) const override { return ""; }
   bool ChecksContent() const override { return false; }
 };
 
@@ -151,13 +150,13 @@ Topic<T> Filtered(Topic<T> topic, SampleFilterBase& filter) {
 /// reader whose listener takes each sample on arrival checks that when it
 /// takes it, and accepts it from the robot's own writer (a diverged robot,
 /// see docs/dds.md#who-wrote-a-sample).
-std::function<std::string(const formation_msgs_RobotOutput&)> RobotOutputCheck(
+std::function<ContentVerdict(const formation_msgs_RobotOutput&)> RobotOutputCheck(
     const Scenario& scenario, bool finite = true);
 
 /// The receive-path check of world ticks in a run of `scenario`:
 /// CheckWorldTick, then CheckRelayedStates against the scenario's robot ids.
 /// `finite` false: NaN and infinities are not looked at (as RobotOutputCheck).
-std::function<std::string(const formation_msgs_WorldTick&)> WorldTickCheck(const Scenario& scenario,
-                                                                           bool finite = true);
+std::function<ContentVerdict(const formation_msgs_WorldTick&)> WorldTickCheck(
+    const Scenario& scenario, bool finite = true);
 
 }  // namespace formation::transport

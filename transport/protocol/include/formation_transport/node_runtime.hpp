@@ -78,9 +78,7 @@ int RunWithExitCodes(const std::function<int()>& body) {
 /// mutex(); a listener's exception ends the run and is rethrown by Run().
 class ListenerLoop {
  public:
-  /// `wake` is attached to the waitset given to Run(): set when a listener
-  /// ends the run or fails.
-  explicit ListenerLoop(GuardCondition& wake) : wake_(wake) {}
+  explicit ListenerLoop(const Participant& participant) : wake_(participant) {}
   ListenerLoop(const ListenerLoop&) = delete;
   ListenerLoop& operator=(const ListenerLoop&) = delete;
 
@@ -99,9 +97,12 @@ class ListenerLoop {
   void End() { done_ = true; }
   bool ended() const { return done_; }
   std::mutex& mutex() { return mutex_; }
+  /// Set when a listener ends the run or fails: attach it to the waitset
+  /// given to Run().
+  GuardCondition& wake() { return wake_; }
 
  private:
-  GuardCondition& wake_;
+  GuardCondition wake_;
   std::mutex mutex_;
   std::exception_ptr error_;  ///< what a listener's pump threw
   bool done_ = false;

@@ -27,15 +27,16 @@
 //     has taken j's output k (tick k+1 and output k travel different paths).
 //     Output k+2 of j needs tick k+2, which needs i's output k+1, which needs
 //     i to have consumed j's output k. So at most two outputs of j (k and k+1)
-//     are unconsumed at i: depth 2 suffices, and is what the profile uses.
-// These are the depths the lockstep loop needs. The writers keep
-// kPassiveReaderDepth samples (per instance) instead: a reliable KEEP_LAST
-// writer can only resend to a slow reader what it still holds, and a reader
-// outside the loop (formation_spy record, the live view), which the world
-// does not wait for, fell that far behind when its process was not scheduled
-// for a few steps (a recorder missed 11 of 8 000 outputs and a robot's ticks
-// under load); with 32 it misses samples only when more than 32 steps behind.
-// The readers in the loop still take each sample as it comes.
+//     are unconsumed at i: depth 2 suffices.
+// These are the depths the lockstep loop needs, not the ones the profiles
+// use: the writers keep kPassiveReaderDepth (32) samples per instance and
+// the readers kHostileDepth (8), both below. A reliable KEEP_LAST writer can
+// only resend to a slow reader what it still holds, and a reader outside the
+// loop (formation_spy record, the live view), which the world does not wait
+// for, falls behind when its process is not scheduled for a few steps: with
+// 32 it misses samples only when more than 32 steps behind. The readers'
+// extra depth is for hostile writers (see the reader profiles). The readers
+// in the loop still take each sample as it comes.
 //
 // Liveliness: AUTOMATIC means Cyclone asserts it from its own threads, so a
 // busy main loop does not lose liveliness, but a crashed (kill -9) or stopped

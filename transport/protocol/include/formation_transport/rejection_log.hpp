@@ -28,6 +28,33 @@ inline constexpr const char* kUnknownRobot = "unknown robot id";  ///< in range,
 /// A sample holds a NaN or an infinity (CheckRobotOutput and the other checks).
 inline constexpr const char* kNonFiniteValue = "non-finite value";
 
+/// What a content check (convert.hpp's Check*, the topic filters' checks)
+/// found in a received sample. Decisions look at `kind` only; `reason` is the
+/// text the sample is counted under (RejectionLog, metrics.json) and may be
+/// reworded without changing what any node does.
+struct ContentVerdict {
+  enum class Kind {
+    kValid,      ///< nothing wrong with it
+    kNonFinite,  ///< a NaN or an infinity in a value (a diverged robot's own state is taken)
+    kMalformed,  ///< anything else: out of range, inconsistent, unknown id
+  };
+  Kind kind = Kind::kValid;
+  const char* reason = "";  ///< a static string; "" when valid
+
+  constexpr bool ok() const { return kind == Kind::kValid; }
+};
+
+/// A valid sample.
+inline constexpr ContentVerdict kValidContent{};
+/// A sample with a NaN or an infinity, counted under `reason`.
+constexpr ContentVerdict NonFinite(const char* reason = kNonFiniteValue) {
+  return {ContentVerdict::Kind::kNonFinite, reason};
+}
+/// Any other content fault, counted under `reason`.
+constexpr ContentVerdict Malformed(const char* reason) {
+  return {ContentVerdict::Kind::kMalformed, reason};
+}
+
 /// Thread-safe counts of rejected samples per (topic, reason). Count() may be
 /// called from Cyclone's receive thread (SampleFilter) and the node's thread.
 /// Warnings: the first rejection of a (topic, reason) is logged at once; the

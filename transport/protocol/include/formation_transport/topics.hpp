@@ -1,22 +1,14 @@
-// Topic names, in one place, and the type <-> descriptor <-> name <-> QoS map.
+// The type <-> descriptor <-> name <-> QoS map.
 #pragma once
 
 #include <dds/dds.h>
 
-#include <string_view>
-
 #include "formation.h"
 #include "formation_transport/qos.hpp"
 #include "formation_transport/topic.hpp"
+#include "formation_transport/topic_names.hpp"
 
 namespace formation::transport {
-
-inline constexpr std::string_view kWorldTickTopic = "formation/world_tick";
-inline constexpr std::string_view kRobotOutputTopic = "formation/robot_output";
-inline constexpr std::string_view kObstaclesTopic = "formation/obstacles";
-inline constexpr std::string_view kMissionTopic = "formation/mission";
-inline constexpr std::string_view kReadyTopic = "formation/ready";
-inline constexpr std::string_view kRobotFailureTopic = "formation/robot_failure";
 
 // TopicTraits<T>: kName, Descriptor() and DefaultQos() (the qos:: profile with
 // default arguments) of each message type. Used by MakeTopic<T>(participant).
