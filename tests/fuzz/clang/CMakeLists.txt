@@ -46,6 +46,7 @@ add_library(fuzz_under_test STATIC
   ${FORMATION_ROOT}/transport/protocol/src/convert.cpp
   ${FORMATION_ROOT}/transport/protocol/src/hostile.cpp  # WorldTickCheck (relayed states)
   ${FORMATION_ROOT}/transport/protocol/src/rejection_log.cpp
+  ${FORMATION_ROOT}/transport/dds/src/endpoint.cpp  # the matched-endpoint listing (hostile.cpp)
   ${FORMATION_ROOT}/transport/dds/src/error.cpp
   ${FUZZ_DIR}/fuzz_support.cpp)
 # One translation unit per directory: the Eigen and yaml-cpp headers are
