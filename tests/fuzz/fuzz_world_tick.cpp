@@ -85,7 +85,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::Finding("Cyclone delivered a WorldTick whose relayed sequence breaks its bound");
   }
   static const auto check = tp::WorldTickCheck(fuzz::ReferenceScenario());
-  if (!check(*tick).empty()) return 0;
+  if (!check(*tick).ok()) return 0;
   UseTick(*tick);
   return 0;
 }
