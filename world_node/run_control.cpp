@@ -66,8 +66,7 @@ RunControl::RunControl(const tp::Participant& participant, tp::Barrier& barrier,
       barrier_(barrier),
       topic_(tp::MakeTopic<formation_msgs_RunControl>(participant)),
       reader_(participant, topic_, tp::qos::RunControlReader(), 4),
-      admission_(std::string(tp::kRunControlTopic), log,
-                 {.unbound = nodes::Verdict::kReject, .gone = nodes::Verdict::kReject}),
+      admission_(nodes::topic_rules::kRunControlAtWorld, log),
       clock_(dt_s, own_pace) {
   // A bridge may be restarted: a new one takes the name over once the old
   // one has left the domain.
@@ -85,7 +84,7 @@ void RunControl::Take() {
     const nodes::Source from =
         nodes::Classify(directory_.Lookup(reader_.Handle(), info.publication_handle),
                         barrier_.Owner(std::string(tp::kBridgeNode)));
-    if (admission_.Data(from, 0, 0, 0, "run control") != nodes::Verdict::kAccept) return;
+    if (admission_.Data(from, info.publication_handle, 0, 0, 0, "run control") != nodes::Verdict::kAccept) return;
     const bool was_paused = clock_.paused();
     const double was_pace = clock_.pace();
     clock_.Apply(c);

@@ -12,6 +12,8 @@ std::string OwnerName(const TopicRule& rule, int robot_id) {
       return std::string(transport::kPlannerNode);
     case Owner::kRobot:
       return transport::RobotNodeName(robot_id);
+    case Owner::kBridge:
+      return std::string(transport::kBridgeNode);
   }
   return "";
 }

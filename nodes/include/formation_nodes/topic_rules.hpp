@@ -44,6 +44,7 @@ enum class Owner {
   kWorld,    ///< "world"
   kPlanner,  ///< "planner"
   kRobot,    ///< "robot_<id>", the id the sample carries
+  kBridge,   ///< "bridge", the live view's (formation_spy serve)
 };
 
 /// Where a sample's content is checked before it is stored.
@@ -67,6 +68,7 @@ using transport::kMissionTopic;
 using transport::kObstaclesTopic;
 using transport::kRobotFailureTopic;
 using transport::kRobotOutputTopic;
+using transport::kRunControlTopic;
 using transport::kWorldTickTopic;
 
 /// The world's ticks, at a robot. A tick it cannot check is dropped
@@ -120,6 +122,14 @@ inline constexpr TopicRule kRobotFailureAtWorld{
     .topic = kRobotFailureTopic,
     .owner = Owner::kRobot,
     .rules = {.unbound = Verdict::kIgnore, .gone = Verdict::kAccept},
+    .deny = false};
+/// The run control (pause, step, pace), at the world: the bridge's only; a
+/// writer that cannot be checked is refused (counted); no topic filter (the
+/// world reads at most a few samples a second of it).
+inline constexpr TopicRule kRunControlAtWorld{
+    .topic = kRunControlTopic,
+    .owner = Owner::kBridge,
+    .rules = {.unbound = Verdict::kReject, .gone = Verdict::kReject},
     .deny = false};
 }  // namespace topic_rules
 

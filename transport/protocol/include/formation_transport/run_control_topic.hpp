@@ -18,10 +18,9 @@
 
 namespace formation::transport {
 
-inline constexpr std::string_view kRunControlTopic = "formation/run_control";
-/// The node name the bridge announces on the start-up barrier; the world
-/// takes run_control samples only from the participant bound to it.
-inline constexpr std::string_view kBridgeNode = "bridge";
+// kRunControlTopic and kBridgeNode (the name the bridge announces on the
+// start-up barrier; the world takes run_control samples only from the
+// participant bound to it) are in topic_names.hpp, with the other names.
 
 namespace qos {
 /// RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1 (writer): a state, the latest
