@@ -56,13 +56,15 @@ template <>
 struct TopicTraits<formation_bench_RelayTick> {
   static constexpr std::string_view kName = "formation_bench/relay_tick";
   static const dds_topic_descriptor_t& Descriptor() { return formation_bench_RelayTick_desc; }
-  static Qos DefaultQos() { return qos::WorldTick(); }
+  static dds::Qos DefaultQos() { return qos::WorldTick(); }
 };
 }  // namespace formation::transport
 
 namespace {
 
 namespace tp = formation::transport;
+
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 struct Options {
@@ -83,7 +85,7 @@ struct Options {
 };
 
 /// The loopback configuration of one process of the run. mesh: the nodes'
-/// own (tp::LoopbackConfigXml: automatic participant index, unicast
+/// own (dds::LoopbackConfigXml: automatic participant index, unicast
 /// discovery probing the discovery port of every index up to
 /// MaxAutoParticipantIndex on 127.0.0.1), so every participant discovers
 /// every other one: (N + 1)^2 participant and endpoint exchanges. hub (star
@@ -102,7 +104,7 @@ struct Options {
 ///     net.core.rmem_max): the world's discovery socket, which every robot
 ///     talks to at once, overflowed at 96 robots with Cyclone's 1 MiB request.
 /// Cyclone's port plan: discovery unicast port 7400 + 250 domain + 10 + 2 index.
-constexpr int kHubIndex = tp::kMaxLoopbackParticipants - 1;
+constexpr int kHubIndex = dds::kMaxLoopbackParticipants - 1;
 void Replace(std::string& xml, const std::string& what, const std::string& with) {
   const std::size_t at = xml.find(what);
   if (at == std::string::npos) throw std::logic_error("FloorConfigXml: no " + what);
@@ -110,7 +112,7 @@ void Replace(std::string& xml, const std::string& what, const std::string& with)
 }
 std::string FloorConfigXml(const Options& o, bool world) {
   const int max_participants = std::min(o.robots + 8, kHubIndex);
-  std::string xml = tp::LoopbackConfigXml(max_participants);
+  std::string xml = dds::LoopbackConfigXml(max_participants);
   if (o.discovery == "mesh") return xml;
   Replace(xml, "</Discovery>",
           "</Discovery><Internal><SocketReceiveBufferSize min=\"default\" "
@@ -128,14 +130,14 @@ std::string FloorConfigXml(const Options& o, bool world) {
   return xml;
 }
 
-tp::Duration Seconds(double s) {
-  return std::chrono::duration_cast<tp::Duration>(std::chrono::duration<double>(s));
+dds::Duration Seconds(double s) {
+  return std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(s));
 }
 
 /// The output reader's QoS: the profile, and, as in robot_node
 /// (qos::RobotOutputReader), a robot does not receive its own outputs.
-tp::Qos OwnOutputsIgnored(tp::Duration lease) {
-  tp::Qos q = tp::qos::RobotOutput(lease);
+dds::Qos OwnOutputsIgnored(dds::Duration lease) {
+  dds::Qos q = tp::qos::RobotOutput(lease);
   dds_qset_ignorelocal(q.get(), DDS_IGNORELOCAL_PARTICIPANT);
   return q;
 }
@@ -233,22 +235,22 @@ formation_msgs_RobotOutput MakeOutput(int id, long long step) {
 /// One robot: answers every tick once it holds every peer's previous output.
 template <class Tick>
 int RunRobot(const Options& o) {
-  tp::Participant participant(o.domain);
-  const tp::Duration lease = Seconds(o.lease_s);
+  dds::Participant participant(o.domain);
+  const dds::Duration lease = Seconds(o.lease_s);
   auto tick_topic = tp::MakeTopic<Tick>(participant, tp::qos::WorldTick(lease));
   auto out_topic =
       tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
-  tp::Reader<Tick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
+  dds::Reader<Tick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
   // Without the peer exchange there is no output reader at all (a reader
   // that is never read would still receive every peer's samples).
-  std::optional<tp::Reader<formation_msgs_RobotOutput>> outputs;
+  std::optional<dds::Reader<formation_msgs_RobotOutput>> outputs;
   if (!o.no_peers) outputs.emplace(participant, out_topic, OwnOutputsIgnored(lease), 64);
-  tp::Writer<formation_msgs_RobotOutput> writer(participant, out_topic,
-                                                tp::qos::RobotOutput(lease));
-  tp::ReadCondition tick_cond(ticks);
-  std::optional<tp::ReadCondition> out_cond;
+  dds::Writer<formation_msgs_RobotOutput> writer(participant, out_topic,
+                                                 tp::qos::RobotOutput(lease));
+  dds::ReadCondition tick_cond(ticks);
+  std::optional<dds::ReadCondition> out_cond;
   if (outputs) out_cond.emplace(*outputs);
-  tp::WaitSet waitset(participant);
+  dds::WaitSet waitset(participant);
   waitset.Attach(tick_cond, 1);
   if (out_cond) waitset.Attach(*out_cond, 2);
   tp::Barrier barrier(participant, tp::Barrier::RobotNodeName(o.id), "robot", o.id);
@@ -336,20 +338,20 @@ int RunRobot(const Options& o) {
 }
 
 /// One robot, listener variant: the same exchange, with every sample handled
-/// on Cyclone's receive thread (tp::DataListener) and the main thread only
+/// on Cyclone's receive thread (dds::DataListener) and the main thread only
 /// watching for time-outs and lost samples.
 template <class Tick>
 int RunRobotListeners(const Options& o) {
-  tp::Participant participant(o.domain);
-  const tp::Duration lease = Seconds(o.lease_s);
+  dds::Participant participant(o.domain);
+  const dds::Duration lease = Seconds(o.lease_s);
   auto tick_topic = tp::MakeTopic<Tick>(participant, tp::qos::WorldTick(lease));
   auto out_topic =
       tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
-  tp::Reader<Tick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
-  std::optional<tp::Reader<formation_msgs_RobotOutput>> outputs;
+  dds::Reader<Tick> ticks(participant, tick_topic, tp::qos::WorldTick(lease), 4);
+  std::optional<dds::Reader<formation_msgs_RobotOutput>> outputs;
   if (!o.no_peers) outputs.emplace(participant, out_topic, OwnOutputsIgnored(lease), 64);
-  tp::Writer<formation_msgs_RobotOutput> writer(participant, out_topic,
-                                                tp::qos::RobotOutput(lease));
+  dds::Writer<formation_msgs_RobotOutput> writer(participant, out_topic,
+                                                 tp::qos::RobotOutput(lease));
   tp::Barrier barrier(participant, tp::Barrier::RobotNodeName(o.id), "robot", o.id);
   const auto n_peers = static_cast<uint32_t>(o.no_peers ? 0 : o.robots - 1);
   if (!ticks.WaitForMatched(1, Seconds(o.timeout_s)) ||
@@ -370,7 +372,7 @@ int RunRobotListeners(const Options& o) {
   // previous output is in. Our own write re-enters it (our reader is local):
   // the re-entry returns at once.
   auto pump = [&] {
-    const tp::ReentryGuard guard;
+    const dds::ReentryGuard guard;
     if (!guard.entered()) return;
     std::lock_guard<std::mutex> lock(mutex);
     ticks.Take([&](const Tick& t, const dds_sample_info_t& info) {
@@ -407,8 +409,8 @@ int RunRobotListeners(const Options& o) {
     // the listener saves); it checks for stalls every 100 ms.
     if (last + 1 == total) progress.notify_one();
   };
-  tp::DataListener tick_listener(ticks.Handle(), pump);
-  std::optional<tp::DataListener> out_listener;
+  dds::DataListener tick_listener(ticks.Handle(), pump);
+  std::optional<dds::DataListener> out_listener;
   if (outputs) out_listener.emplace(outputs->Handle(), pump);
   barrier.Announce();
   pump();  // samples that arrived before the listeners were set
@@ -490,16 +492,16 @@ int RunWorld(const Options& o) {
   int rc = 0;
   double rate = 0.0, startup_s = 0.0;
   {
-    tp::Participant participant(o.domain);
-    const tp::Duration lease = Seconds(o.lease_s);
+    dds::Participant participant(o.domain);
+    const dds::Duration lease = Seconds(o.lease_s);
     auto tick_topic = tp::MakeTopic<Tick>(participant, tp::qos::WorldTick(lease));
     auto out_topic =
         tp::MakeTopic<formation_msgs_RobotOutput>(participant, tp::qos::RobotOutput(lease));
-    tp::Writer<Tick> writer(participant, tick_topic, tp::qos::WorldTick(lease));
-    tp::Reader<formation_msgs_RobotOutput> outputs(participant, out_topic,
-                                                   tp::qos::RobotOutput(lease), 64);
-    tp::ReadCondition out_cond(outputs);
-    tp::WaitSet waitset(participant);
+    dds::Writer<Tick> writer(participant, tick_topic, tp::qos::WorldTick(lease));
+    dds::Reader<formation_msgs_RobotOutput> outputs(participant, out_topic,
+                                                    tp::qos::RobotOutput(lease), 64);
+    dds::ReadCondition out_cond(outputs);
+    dds::WaitSet waitset(participant);
     waitset.Attach(out_cond, 1);
     tp::Barrier barrier(participant, "world", "world");
     const auto n = static_cast<uint32_t>(o.robots);
@@ -556,7 +558,7 @@ int RunWorld(const Options& o) {
             publish();
           }
         };
-        tp::DataListener listener(outputs.Handle(), pump);
+        dds::DataListener listener(outputs.Handle(), pump);
         std::unique_lock<std::mutex> lock(mutex);
         publish();
         long long seen = 0;

@@ -11,9 +11,9 @@
 #include "formation_io/command_line.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "formation_nodes/admission.hpp"
+#include "formation_runtime/node_runtime.hpp"
 #include "formation_transport/convert.hpp"
 #include "formation_transport/hostile.hpp"
-#include "formation_transport/node_runtime.hpp"
 #include "formation_transport/transport.hpp"
 #ifdef FORMATION_WITH_PYTHON
 #include "python_law.hpp"
@@ -23,15 +23,18 @@ namespace {
 
 using namespace formation;
 namespace tp = formation::transport;
+namespace runtime = formation::runtime;
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 struct PlannerOptions {
   std::string scenario_path;  ///< scenario YAML: the mission to publish
-  tp::NodeOptions node;
+  runtime::NodeOptions node;
 };
 
-int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSignals& signals) {
-  tp::Participant participant(options.node.domain);
+int Run(const Scenario& scenario, const PlannerOptions& options,
+        runtime::ShutdownSignals& signals) {
+  dds::Participant participant(options.node.domain);
   // The planner reads no per-step topic: a reader of world_tick would make
   // every tick go to one more reliable reader and wake this process at
   // every step (docs/benchmarks.md), for nothing the mission needs. It
@@ -47,15 +50,16 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   tp::WriterDirectory directory;
   auto mission_topic = tp::MakeTopic<formation_msgs_Mission>(participant);
   auto obstacle_topic = tp::MakeTopic<formation_msgs_ObstacleSet>(participant);
-  tp::Writer<formation_msgs_Mission> mission_writer(participant, mission_topic, tp::qos::Mission());
-  tp::Reader<formation_msgs_ObstacleSet> obstacle_reader(
+  dds::Writer<formation_msgs_Mission> mission_writer(participant, mission_topic,
+                                                     tp::qos::Mission());
+  dds::Reader<formation_msgs_ObstacleSet> obstacle_reader(
       participant, obstacle_topic, tp::qos::ObstacleSetReader(options.node.lease()), 8);
-  tp::ReadCondition obstacle_condition(obstacle_reader);
-  tp::GuardCondition shutdown(participant);
-  tp::WaitSet waitset(participant);
+  dds::ReadCondition obstacle_condition(obstacle_reader);
+  dds::GuardCondition shutdown(participant);
+  dds::WaitSet waitset(participant);
   waitset.Attach(obstacle_condition, 1);
   waitset.Attach(shutdown, 2);
-  const tp::ScopedWatch watch(signals, shutdown);
+  const runtime::ScopedWatch watch(signals, shutdown);
   tp::Barrier barrier(participant, "planner", "planner");
   barrier.SetRejectionLog(&rejections);
 
@@ -77,7 +81,7 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
   const Clock::time_point give_up = Clock::now() + options.node.startup_timeout();
   dds_attach_t triggered[2];
   while (true) {
-    if (signals.Requested()) throw tp::Interrupted();
+    if (signals.Requested()) throw runtime::Interrupted();
     barrier.Poll();
     const auto world = barrier.Owner("world");
     obstacle_reader.Take([&](const formation_msgs_ObstacleSet&, const dds_sample_info_t& info) {
@@ -95,7 +99,7 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
       // world's robot outputs (without --secure an outsider's obstacle
       // writer leaving first could make the planner leave early; the
       // robots keep the mission they hold).
-      if (!tp::IsAlive(info)) world_left = true;
+      if (!dds::IsAlive(info)) world_left = true;
     });
     const bool announced_now = barrier.Ready().count("world") > 0;
     if (announced_now && !world_announced)
@@ -136,7 +140,7 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
                : missing + " as seen from here"));
     }
     // Woken by the obstacle topic's changes; the ready topic is polled.
-    waitset.Wait(triggered, tp::timing::kWatchPeriod);
+    waitset.Wait(triggered, runtime::timing::kWatchPeriod);
   }
   spdlog::info("the world has finished ({}); leaving", how);
   mission_writer.WaitForAcks(std::chrono::seconds(1));
@@ -147,7 +151,7 @@ int Run(const Scenario& scenario, const PlannerOptions& options, tp::ShutdownSig
 }  // namespace
 
 int main(int argc, char** argv) {
-  tp::ShutdownSignals signals;
+  runtime::ShutdownSignals signals;
   PlannerOptions options;
   CLI::App app{
       "planner_node: publishes the mission of a multi-process formation run (formation\n"
@@ -155,17 +159,17 @@ int main(int argc, char** argv) {
   app.add_option("scenario", options.scenario_path, "scenario YAML file")
       ->required()
       ->check(CLI::ExistingFile);
-  tp::AddNodeOptions(app, options.node);
+  runtime::AddNodeOptions(app, options.node);
   if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
-  tp::SetUpLogging("planner", options.node.log_level);
+  runtime::SetUpLogging("planner", options.node.log_level);
 #ifdef FORMATION_WITH_PYTHON
   // The scenario is checked here as in every robot: a Python law's params
   // against its class (the interpreter starts only for such a law).
   formation::python::RegisterPythonLaws();
 #endif
-  return tp::RunWithExitCodes<io::ScenarioError>([&] {
+  return runtime::RunWithExitCodes<io::ScenarioError>([&] {
     const Scenario scenario = io::LoadScenario(options.scenario_path);
-    tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
+    runtime::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
     return Run(scenario, options, signals);
   });
 }

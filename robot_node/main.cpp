@@ -14,8 +14,8 @@
 
 int main(int argc, char** argv) {
   using namespace formation;
-  namespace tp = formation::transport;
-  tp::ShutdownSignals signals;  // first: DDS threads inherit the blocked mask
+  namespace runtime = formation::runtime;
+  runtime::ShutdownSignals signals;  // first: DDS threads inherit the blocked mask
   robot::RobotOptions options;
   CLI::App app{
       "robot_node: one robot of a multi-process formation run (navigation and tracking\n"
@@ -30,16 +30,16 @@ int main(int argc, char** argv) {
                  "how peer states arrive, over the scenario's network.exchange: direct (read every "
                  "peer's robot_output) or relay (from the world's tick; lockstep only)")
       ->check(CLI::IsMember({"direct", "relay"}));
-  tp::AddNodeOptions(app, options.node);
+  runtime::AddNodeOptions(app, options.node);
   if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
-  tp::SetUpLogging("robot_" + std::to_string(options.robot_id), options.node.log_level);
+  runtime::SetUpLogging("robot_" + std::to_string(options.robot_id), options.node.log_level);
 #ifdef FORMATION_WITH_PYTHON
   formation::python::RegisterPythonLaws();  // python:FILE.py:CLASS (laws, controllers)
 #endif
-  return tp::RunWithExitCodes<io::ScenarioError>([&] {
+  return runtime::RunWithExitCodes<io::ScenarioError>([&] {
     Scenario scenario = io::LoadScenario(options.scenario_path);
     io::ApplyExchange(scenario, options.exchange, options.realtime);
-    tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
+    runtime::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
     return robot::RunRobot(scenario, options, signals);
   });
 }

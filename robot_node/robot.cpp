@@ -29,7 +29,11 @@ namespace formation::robot {
 namespace {
 
 namespace tp = formation::transport;
-namespace timing = formation::transport::timing;
+
+namespace runtime = formation::runtime;
+
+namespace dds = formation::dds;
+namespace timing = formation::runtime::timing;
 using Clock = std::chrono::steady_clock;
 using nodes::Source;
 using nodes::Verdict;
@@ -69,7 +73,7 @@ enum Tag : dds_attach_t {
 /// log, the scenario and the options alone. Relay: no robot_output reader
 /// (the peers' states come in the tick).
 struct RobotEndpoints {
-  RobotEndpoints(const tp::Participant& participant, tp::RejectionLog& rejections,
+  RobotEndpoints(const dds::Participant& participant, tp::RejectionLog& rejections,
                  const Scenario& scenario, const RobotOptions& options, bool relay)
       : ticks(participant, rejections, nodes::topic_rules::kWorldTickAtRobot,
               {.topic_qos = tp::qos::WorldTick(options.node.lease()),
@@ -118,8 +122,8 @@ struct RobotEndpoints {
   nodes::Inbound<formation_msgs_Mission> missions;
   nodes::Outbound<formation_msgs_RobotOutput> output;
   nodes::Outbound<formation_msgs_RobotFailure> failure;  ///< a failed on-board step, for the world
-  tp::GuardCondition shutdown_guard;
-  tp::WaitSet waitset;
+  dds::GuardCondition shutdown_guard;
+  dds::WaitSet waitset;
   tp::Barrier presence;  ///< "robot_<id>/present": this process exists
   tp::Barrier barrier;   ///< "robot_<id>": matched with the world and every peer
 };
@@ -137,7 +141,7 @@ struct WatchState {
 class RobotNode {
  public:
   RobotNode(const Scenario& scenario, const RobotOptions& options,
-            const tp::Participant& participant, tp::RejectionLog& rejections)
+            const dds::Participant& participant, tp::RejectionLog& rejections)
       : scenario_(scenario),
         options_(options),
         spec_(SpecOf(scenario, options)),
@@ -153,9 +157,9 @@ class RobotNode {
     dds_.waitset.Attach(dds_.shutdown_guard, kShutdownTag);
   }
 
-  tp::GuardCondition& shutdown_guard() { return dds_.shutdown_guard; }
+  dds::GuardCondition& shutdown_guard() { return dds_.shutdown_guard; }
 
-  int Run(const tp::ShutdownSignals& signals) {
+  int Run(const runtime::ShutdownSignals& signals) {
     signals_ = &signals;
     // Stage 0: on the domain (the world names the robots that are not, if the
     // start-up fails).
@@ -178,7 +182,7 @@ class RobotNode {
 
  private:
   void ThrowIfInterrupted() const {
-    if (signals_->Requested()) throw tp::Interrupted();
+    if (signals_->Requested()) throw runtime::Interrupted();
   }
 
   void ReceiveSetup() {
@@ -352,7 +356,7 @@ class RobotNode {
       const Source from = SourceOf(*dds_.outputs, info, tp::Barrier::RobotNodeName(out.robot_id));
       if (!info.valid_data) {  // a peer left; the world's tick says so too, from the next tick
         const Verdict v =
-            dds_.outputs->admission().Disposal(from, info.publication_handle, tp::IsAlive(info));
+            dds_.outputs->admission().Disposal(from, info.publication_handle, dds::IsAlive(info));
         if (v == Verdict::kOwnerGone) exchange_.PeerGone(out.robot_id);
         return;
       }
@@ -463,7 +467,7 @@ class RobotNode {
   // --- The run. Samples are handled where they arrive: a DataListener on
   // the tick and output readers pumps on Cyclone's receive thread. This
   // thread only watches: signals, a lost world, a silent peer, repeats
-  // (tp::ListenerLoop, whose lock guards the run's state).
+  // (runtime::ListenerLoop, whose lock guards the run's state).
 
   void Loop() {
     dds_.waitset.Detach(dds_.ticks.condition());  // samples wake the listeners, not this thread
@@ -474,14 +478,14 @@ class RobotNode {
     // output (N - 1 per step) only the outputs: the fewest takes per step.
     // The setup topics and the announcements are taken by this thread's
     // watch (every timing::kWatchPeriod): nothing of a step depends on them.
-    const tp::DataListener on_tick(dds_.ticks.reader().Handle(), [this] {
+    const dds::DataListener on_tick(dds_.ticks.reader().Handle(), [this] {
       loop_.FromListener([this] {
         TakeTicks();
         DrainOutputs();
         TryStep();
       });
     });
-    std::optional<tp::DataListener> on_output;
+    std::optional<dds::DataListener> on_output;
     if (dds_.outputs) {
       on_output.emplace(dds_.outputs->reader().Handle(), [this] {
         loop_.FromListener([this] {
@@ -513,7 +517,7 @@ class RobotNode {
       watch_.heard_at = Clock::now();
       const Source from = SourceOf(dds_.ticks, info, "world");
       if (!info.valid_data) {
-        if (dds_.ticks.admission().Disposal(from, info.publication_handle, tp::IsAlive(info)) ==
+        if (dds_.ticks.admission().Disposal(from, info.publication_handle, dds::IsAlive(info)) ==
             Verdict::kOwnerGone) {
           watch_.world_gone = true;
         }
@@ -639,7 +643,7 @@ class RobotNode {
   const Scenario& scenario_;
   const RobotOptions& options_;
   const RobotSpec& spec_;
-  const tp::ShutdownSignals* signals_ = nullptr;
+  const runtime::ShutdownSignals* signals_ = nullptr;
   tp::RejectionLog& rejections_;
   nodes::RobotExchange exchange_;
   std::optional<nodes::RobotSoftware> software_;  ///< once the mission and obstacles are in
@@ -647,7 +651,7 @@ class RobotNode {
   /// Content check of a tick's structure, relayed states included, when it
   /// is taken (values: CheckWorldTick, by RefusesContent).
   std::function<tp::ContentVerdict(const formation_msgs_WorldTick&)> tick_check_;
-  tp::ListenerLoop loop_;  ///< the run: its lock guards the run's state
+  runtime::ListenerLoop loop_;  ///< the run: its lock guards the run's state
   WatchState watch_;
   /// The last two outputs written (step -1: none yet), for RepeatOutputs.
   std::array<formation_msgs_RobotOutput, 2> last_outputs_ = [] {
@@ -661,11 +665,11 @@ class RobotNode {
 }  // namespace
 
 int RunRobot(const Scenario& scenario, const RobotOptions& options,
-             transport::ShutdownSignals& signals) {
-  const tp::Participant participant(options.node.domain);
+             runtime::ShutdownSignals& signals) {
+  const dds::Participant participant(options.node.domain);
   tp::RejectionLog rejections;
   RobotNode node(scenario, options, participant, rejections);
-  const transport::ScopedWatch watch(signals, node.shutdown_guard());
+  const runtime::ScopedWatch watch(signals, node.shutdown_guard());
   return node.Run(signals);
 }
 

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "formation/scenario.hpp"
-#include "formation_transport/node_runtime.hpp"
+#include "formation_runtime/node_runtime.hpp"
 
 namespace formation::robot {
 
@@ -15,12 +15,12 @@ struct RobotOptions {
   int robot_id = -1;          ///< which robot of the scenario this process is
   std::string exchange;       ///< --exchange: direct or relay ("": the scenario's)
   bool realtime = false;      ///< use the latest peer data instead of waiting for the step's
-  transport::NodeOptions node;
+  runtime::NodeOptions node;
 };
 
 /// Runs the robot until it has answered the last sample or left the
 /// formation; returns the exit code (throws on failure).
 int RunRobot(const Scenario& scenario, const RobotOptions& options,
-             transport::ShutdownSignals& signals);
+             runtime::ShutdownSignals& signals);
 
 }  // namespace formation::robot

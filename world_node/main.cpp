@@ -14,8 +14,8 @@
 
 int main(int argc, char** argv) {
   using namespace formation;
-  namespace tp = formation::transport;
-  tp::ShutdownSignals signals;  // first: DDS threads inherit the blocked mask
+  namespace runtime = formation::runtime;
+  runtime::ShutdownSignals signals;  // first: DDS threads inherit the blocked mask
   world::WorldOptions options;
   CLI::App app{
       "world_node: the world of a multi-process formation run. Owns the obstacles and the\n"
@@ -48,15 +48,15 @@ int main(int argc, char** argv) {
          "--step-timeout", options.step_timeout_s,
          "lockstep: fail if a live robot does not answer within this many seconds (0: 20 leases)")
       ->check(CLI::NonNegativeNumber);
-  tp::AddNodeOptions(app, options.node);
+  runtime::AddNodeOptions(app, options.node);
   if (const auto exit_code = formation::io::ParseCommandLine(app, argc, argv)) return *exit_code;
-  tp::SetUpLogging("world", options.node.log_level);
+  runtime::SetUpLogging("world", options.node.log_level);
 #ifdef FORMATION_WITH_PYTHON
   // The scenario is checked here as in every robot: a Python law's params
   // against its class (the interpreter starts only for such a law).
   formation::python::RegisterPythonLaws();
 #endif
-  return tp::RunWithExitCodes<io::ScenarioError>([&] {
+  return runtime::RunWithExitCodes<io::ScenarioError>([&] {
     Scenario scenario = io::LoadScenario(options.scenario_path);
     io::ApplyExchange(scenario, options.exchange, options.realtime);
     if (options.check || options.list_robots) {
@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    tp::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
+    runtime::ConfigureTransport(options.node, static_cast<int>(scenario.robots.size()));
     return world::RunWorld(scenario, options, signals);
   });
 }

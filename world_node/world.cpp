@@ -34,7 +34,11 @@ namespace formation::world {
 namespace {
 
 namespace tp = formation::transport;
-namespace timing = formation::transport::timing;
+
+namespace runtime = formation::runtime;
+
+namespace dds = formation::dds;
+namespace timing = formation::runtime::timing;
 using nodes::Clock;
 using nodes::Source;
 using nodes::Verdict;
@@ -66,7 +70,7 @@ enum Tag : dds_attach_t { kOutputTag = 1, kShutdownTag, kWakeTag };
 /// The world's DDS endpoints, each built from the participant, the
 /// rejection log and the options alone.
 struct WorldEndpoints {
-  WorldEndpoints(const tp::Participant& participant, tp::RejectionLog& rejections,
+  WorldEndpoints(const dds::Participant& participant, tp::RejectionLog& rejections,
                  const Scenario& scenario, const WorldOptions& options)
       : outputs(participant, rejections, nodes::topic_rules::kRobotOutputAtWorld,
                 {.topic_qos = tp::qos::RobotOutput(options.node.lease()),
@@ -89,8 +93,8 @@ struct WorldEndpoints {
   nodes::Subscription<formation_msgs_RobotFailure> failures;  ///< robots whose step failed
   nodes::Outbound<formation_msgs_WorldTick> ticks;
   nodes::Outbound<formation_msgs_ObstacleSet> obstacles;
-  tp::GuardCondition shutdown_guard;
-  tp::WaitSet waitset;
+  dds::GuardCondition shutdown_guard;
+  dds::WaitSet waitset;
   tp::Barrier presence;  ///< "world/present": this process is on the domain (announced first)
   tp::Barrier barrier;   ///< "world": matched with the planner and every robot
 };
@@ -125,7 +129,7 @@ struct StepClock {
 
 class World {
  public:
-  World(const Scenario& scenario, const WorldOptions& options, const tp::Participant& participant,
+  World(const Scenario& scenario, const WorldOptions& options, const dds::Participant& participant,
         tp::RejectionLog& rejections)
       : scenario_(scenario),
         options_(options),
@@ -138,9 +142,9 @@ class World {
     dds_.waitset.Attach(dds_.shutdown_guard, kShutdownTag);
   }
 
-  tp::GuardCondition& shutdown_guard() { return dds_.shutdown_guard; }
+  dds::GuardCondition& shutdown_guard() { return dds_.shutdown_guard; }
 
-  int Run(const tp::ShutdownSignals& signals) {
+  int Run(const runtime::ShutdownSignals& signals) {
     signals_ = &signals;
     // Stage 0: on the domain (the others then say that the world is up and
     // waits for someone, not that it is absent).
@@ -201,7 +205,7 @@ class World {
     const auto poll = [&] {
       dds_.barrier.Poll();
       for (const auto& entry : dds_.barrier.Ready()) seen.insert(entry.first);
-      if (signals_->Requested()) throw tp::Interrupted();
+      if (signals_->Requested()) throw runtime::Interrupted();
       return Clock::now() < give_up;
     };
     while (!dds_.outputs.reader().WaitForMatched(n, timing::kStartupSlice) ||
@@ -264,7 +268,7 @@ class World {
     collector_.InitialSample(rec_.record);
     if (rec_.record.has_navigation_sample) nodes::RecordStep(*rec_.recorder, rec_.record);
     if (options_.realtime) {
-      const tp::DataListener liveliness(dds_.outputs.reader().Handle(), {}, RecordLapses());
+      const dds::DataListener liveliness(dds_.outputs.reader().Handle(), {}, RecordLapses());
       const Clock::time_point start = Clock::now();
       for (long long k = 0; k < steps; ++k) {
         BeginStep(k);
@@ -281,7 +285,7 @@ class World {
   /// Stages 1-2 of sample k: scheduled faults, then tick k with the true poses.
   void BeginStep(long long k) {
     if (k == clock_.steady_from_step) clock_.steady_start = Clock::now();
-    if (signals_->Requested()) throw tp::Interrupted();
+    if (signals_->Requested()) throw runtime::Interrupted();
     // Stage 1: scheduled faults take effect before the tick.
     rec_.events.clear();
     collector_.BeginStep(k, rec_.events);
@@ -355,7 +359,7 @@ class World {
   // DataListener on the output reader pumps on Cyclone's receive thread,
   // and the last output of step k records it and publishes tick k+1 there.
   // This thread only watches: signals, silent robots, the repeat of a
-  // stalled tick (tp::ListenerLoop).
+  // stalled tick (runtime::ListenerLoop).
 
   void RunLockstep() {
     dds_.waitset.Detach(dds_.outputs.condition());  // outputs wake the listener, not this thread
@@ -365,14 +369,14 @@ class World {
       BeginStep(0);
       Advance();
     }
-    const tp::DataListener on_output(
+    const dds::DataListener on_output(
         dds_.outputs.reader().Handle(), [this] { loop_.FromListener([this] { Pump(); }); },
         RecordLapses());
     loop_.Run(dds_.waitset, [this] {
       Pump();
       if (loop_.ended()) return;
       Watchdog();
-      if (signals_->Requested()) throw tp::Interrupted();
+      if (signals_->Requested()) throw runtime::Interrupted();
     });
   }
 
@@ -430,10 +434,10 @@ class World {
       Drain();
       DropLapsedOwners();
       if (collector_.AllAnswered()) break;
-      if (signals_->Requested()) throw tp::Interrupted();
+      if (signals_->Requested()) throw runtime::Interrupted();
       const auto left = deadline - Clock::now();
       if (left <= Clock::duration::zero()) break;
-      dds_.waitset.Wait(triggered, std::chrono::duration_cast<tp::Duration>(left));
+      dds_.waitset.Wait(triggered, std::chrono::duration_cast<dds::Duration>(left));
     }
     collector_.HoldMissing();
     std::this_thread::sleep_until(deadline);
@@ -489,7 +493,7 @@ class World {
             // can dispose any instance). A writer that is gone cannot be looked
             // up: that is the robot's own, crashed or exited.
             const Verdict v =
-                dds_.outputs.admission().Disposal(from, info.publication_handle, tp::IsAlive(info),
+                dds_.outputs.admission().Disposal(from, info.publication_handle, dds::IsAlive(info),
                                                   "dispose of robot " + std::to_string(id));
             if (v == Verdict::kOwnerGone) {
               if (const auto lost = collector_.WriterGone(id, now)) RecordLost(*lost);
@@ -520,7 +524,7 @@ class World {
   /// whose liveliness lapsed (or that left while alive) for
   /// DropLapsedOwners. A robot whose lapse is lost among a stranger's flood
   /// (beyond the queue's bound) fails the run by the step time-out instead.
-  tp::DataListener::LivelinessFn RecordLapses() {
+  dds::DataListener::LivelinessFn RecordLapses() {
     // The changes of the start-up are in the status until it is read: reset
     // them, so that the first call reports its own change only.
     (void)dds_.outputs.reader().Liveliness();
@@ -583,12 +587,12 @@ class World {
 
   const Scenario& scenario_;
   const WorldOptions& options_;
-  const tp::ShutdownSignals* signals_ = nullptr;
+  const runtime::ShutdownSignals* signals_ = nullptr;
   tp::RejectionLog& rejections_;
   WorldEndpoints dds_;
-  tp::ListenerLoop loop_;  ///< lockstep: its lock guards the run's state
+  runtime::ListenerLoop loop_;  ///< lockstep: its lock guards the run's state
   nodes::LockstepCollector collector_;
-  tp::LapsedWriters lapses_{1024, tp::LapsedWriters::Count::kLapsedOrLeft};
+  dds::LapsedWriters lapses_{1024, dds::LapsedWriters::Count::kLapsedOrLeft};
   std::map<int, std::string> node_names_;  ///< NodeName's
   TickState tick_;
   Recording rec_;
@@ -598,11 +602,11 @@ class World {
 }  // namespace
 
 int RunWorld(const Scenario& scenario, const WorldOptions& options,
-             transport::ShutdownSignals& signals) {
-  const tp::Participant participant(options.node.domain);
+             runtime::ShutdownSignals& signals) {
+  const dds::Participant participant(options.node.domain);
   tp::RejectionLog rejections;
   World world(scenario, options, participant, rejections);
-  const transport::ScopedWatch watch(signals, world.shutdown_guard());
+  const runtime::ScopedWatch watch(signals, world.shutdown_guard());
   return world.Run(signals);
 }
 

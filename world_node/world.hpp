@@ -6,7 +6,7 @@
 #include <string>
 
 #include "formation/scenario.hpp"
-#include "formation_transport/node_runtime.hpp"
+#include "formation_runtime/node_runtime.hpp"
 
 namespace formation::world {
 
@@ -21,12 +21,12 @@ struct WorldOptions {
   bool list_robots = false;   ///< only validate and print the robot ids, one per line
   double step_timeout_s =
       0;  ///< lockstep: give up on a silent live robot after this [s]; 0 = 20 leases
-  transport::NodeOptions node;
+  runtime::NodeOptions node;
 };
 
 /// Runs the world until the last sample is recorded; returns the exit code
 /// (throws on failure: the ladder in main turns it into one).
 int RunWorld(const Scenario& scenario, const WorldOptions& options,
-             transport::ShutdownSignals& signals);
+             runtime::ShutdownSignals& signals);
 
 }  // namespace formation::world

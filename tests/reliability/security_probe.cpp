@@ -56,6 +56,8 @@
 namespace {
 
 namespace tp = formation::transport;
+
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 const char* const kShortNames[] = {"world_tick", "robot_output", "obstacles", "mission", "ready"};
@@ -87,24 +89,24 @@ struct Probe {
 };
 
 template <class T>
-Probe ProbeTopic(const tp::Participant& participant) {
+Probe ProbeTopic(const dds::Participant& participant) {
   Probe p;
   p.name = std::string(tp::TopicTraits<T>::kName).substr(std::strlen("formation/"));
-  std::optional<tp::Topic<T>> topic;
+  std::optional<dds::Topic<T>> topic;
   try {
     topic.emplace(tp::MakeTopic<T>(participant));
-  } catch (const tp::DdsError& e) {
+  } catch (const dds::DdsError& e) {
     p.topic = p.writer = p.reader = e.code();
     return p;
   }
   try {
-    tp::Writer<T> w(participant, *topic, tp::TopicTraits<T>::DefaultQos());
-  } catch (const tp::DdsError& e) {
+    dds::Writer<T> w(participant, *topic, tp::TopicTraits<T>::DefaultQos());
+  } catch (const dds::DdsError& e) {
     p.writer = e.code();
   }
   try {
-    tp::Reader<T> r(participant, *topic, tp::TopicTraits<T>::DefaultQos());
-  } catch (const tp::DdsError& e) {
+    dds::Reader<T> r(participant, *topic, tp::TopicTraits<T>::DefaultQos());
+  } catch (const dds::DdsError& e) {
     p.reader = e.code();
   }
   return p;
@@ -112,7 +114,7 @@ Probe ProbeTopic(const tp::Participant& participant) {
 
 int Permissions(dds_domainid_t domain, const std::set<std::string>& may_write,
                 const std::set<std::string>& may_read) {
-  tp::Participant participant(domain);
+  dds::Participant participant(domain);
   const std::vector<Probe> probes = {ProbeTopic<formation_msgs_WorldTick>(participant),
                                      ProbeTopic<formation_msgs_RobotOutput>(participant),
                                      ProbeTopic<formation_msgs_ObstacleSet>(participant),
@@ -152,27 +154,27 @@ struct Counts {
 template <class T>
 class Channel {
  public:
-  Channel(const tp::Participant& participant, Counts& counts, std::function<T()> make)
+  Channel(const dds::Participant& participant, Counts& counts, std::function<T()> make)
       : name_(std::string(tp::TopicTraits<T>::kName).substr(std::strlen("formation/"))),
         counts_(counts),
         make_(std::move(make)) {
     try {
       topic_.emplace(tp::MakeTopic<T>(participant));
-    } catch (const tp::DdsError& e) {
+    } catch (const dds::DdsError& e) {
       counts_.refused.push_back(name_ + " topic (" + dds_strretcode(e.code()) + ")");
       return;
     }
     // The nodes' QoS, but blind to this participant's own samples.
-    tp::Qos qos = tp::TopicTraits<T>::DefaultQos();
+    dds::Qos qos = tp::TopicTraits<T>::DefaultQos();
     dds_qset_ignorelocal(qos.get(), DDS_IGNORELOCAL_PARTICIPANT);
     try {
       reader_.emplace(participant, *topic_, qos);
-    } catch (const tp::DdsError& e) {
+    } catch (const dds::DdsError& e) {
       counts_.refused.push_back(name_ + " reader (" + dds_strretcode(e.code()) + ")");
     }
     try {
       writer_.emplace(participant, *topic_, qos);
-    } catch (const tp::DdsError& e) {
+    } catch (const dds::DdsError& e) {
       counts_.refused.push_back(name_ + " writer (" + dds_strretcode(e.code()) + ")");
     }
   }
@@ -204,9 +206,9 @@ class Channel {
   std::string name_;
   Counts& counts_;
   std::function<T()> make_;
-  std::optional<tp::Topic<T>> topic_;
-  std::optional<tp::Reader<T>> reader_;
-  std::optional<tp::Writer<T>> writer_;
+  std::optional<dds::Topic<T>> topic_;
+  std::optional<dds::Reader<T>> reader_;
+  std::optional<dds::Writer<T>> writer_;
   uint32_t max_matched_writers_ = 0;  // most remote writers the reader matched at once
   uint32_t max_matched_readers_ = 0;  // most remote readers the writer matched at once
 };
@@ -216,7 +218,7 @@ std::atomic<bool> g_stop{false};
 int Intruder(dds_domainid_t domain, double seconds, bool harmless) {
   std::signal(SIGTERM, [](int) { g_stop = true; });
   std::signal(SIGINT, [](int) { g_stop = true; });
-  tp::Participant participant(domain);
+  dds::Participant participant(domain);
   Counts counts;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   long n = 0;
@@ -315,15 +317,15 @@ int main(int argc, char** argv) {
   }
   if (!opt.count("--domain")) return Usage();
   const auto domain = static_cast<dds_domainid_t>(std::stoul(opt["--domain"]));
-  if (std::getenv("CYCLONEDDS_URI") == nullptr) tp::ConfigureLoopbackIfUnset(32);
+  if (std::getenv("CYCLONEDDS_URI") == nullptr) dds::ConfigureLoopbackIfUnset(32);
   try {
     if (mode == "permissions") {
       return Permissions(domain, ParseList(opt["--write"]), ParseList(opt["--read"]));
     }
     if (mode == "participant" && expect_denied) {
       try {
-        tp::Participant participant(domain);
-      } catch (const tp::DdsError& e) {
+        dds::Participant participant(domain);
+      } catch (const dds::DdsError& e) {
         std::printf("participant: refused as expected (%s)\n", dds_strretcode(e.code()));
         return 0;
       }

@@ -16,8 +16,8 @@ using namespace std::chrono_literals;
 using testing::TestDomain;
 
 TEST(Barrier, ReportsMissingNodes) {
-  Participant world_p(TestDomain());
-  Participant robot0_p(TestDomain());
+  dds::Participant world_p(TestDomain());
+  dds::Participant robot0_p(TestDomain());
   Barrier world(world_p, "world", "world");
   Barrier robot0(robot0_p, Barrier::RobotNodeName(0), "robot", 0);
   world.Announce();
@@ -41,8 +41,8 @@ TEST(Barrier, ReportsMissingNodes) {
 }
 
 TEST(Barrier, CompletesWhenTheLastNodeAnnouncesAndForgetsWithdrawnOnes) {
-  Participant world_p(TestDomain());
-  Participant robot_p(TestDomain());
+  dds::Participant world_p(TestDomain());
+  dds::Participant robot_p(TestDomain());
   Barrier world(world_p, "world", "world");
   world.Announce();
   std::optional<Barrier> robot3;
@@ -67,19 +67,19 @@ TEST(Barrier, CompletesWhenTheLastNodeAnnouncesAndForgetsWithdrawnOnes) {
 
 // The coordinator may start after the nodes announced (TRANSIENT_LOCAL).
 TEST(Barrier, LateCoordinatorSeesEarlierAnnouncements) {
-  Participant robot_p(TestDomain());
+  dds::Participant robot_p(TestDomain());
   Barrier robot1(robot_p, "robot_1", "robot", 1);
   robot1.Announce();
-  Participant world_p(TestDomain());
+  dds::Participant world_p(TestDomain());
   Barrier world(world_p, "world", "world");
   EXPECT_TRUE(world.WaitForReady({"robot_1"}, 2s).empty());
 }
 
 TEST(Barrier, InterruptEndsTheWait) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   Barrier world(p, "world", "world");
   std::vector<std::string> missing;
-  std::thread waiter([&] { missing = world.WaitForReady({"robot_9"}, kInfinite); });
+  std::thread waiter([&] { missing = world.WaitForReady({"robot_9"}, dds::kInfinite); });
   std::this_thread::sleep_for(30ms);
   world.Interrupt();
   waiter.join();
@@ -87,7 +87,7 @@ TEST(Barrier, InterruptEndsTheWait) {
 }
 
 TEST(Barrier, RejectsOverlongNames) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   EXPECT_THROW(Barrier(p, std::string(65, 'x'), "robot"), std::invalid_argument);
   EXPECT_THROW(Barrier(p, "", "robot"), std::invalid_argument);
   EXPECT_NO_THROW(Barrier(p, std::string(64, 'x'), "robot"));

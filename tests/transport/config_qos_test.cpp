@@ -36,28 +36,28 @@ class ScopedEnv {
 };
 
 TEST(LoopbackConfig, ContainsTheLoopbackSettings) {
-  const std::string xml = LoopbackConfigXml(40);
+  const std::string xml = dds::LoopbackConfigXml(40);
   EXPECT_TRUE(Contains(xml, "<NetworkInterface name=\"lo\"/>"));
   EXPECT_TRUE(Contains(xml, "<AllowMulticast>false</AllowMulticast>"));
   EXPECT_TRUE(Contains(xml, "<ParticipantIndex>auto</ParticipantIndex>"));
   EXPECT_TRUE(Contains(xml, "<MaxAutoParticipantIndex>39</MaxAutoParticipantIndex>"));
   EXPECT_TRUE(Contains(xml, "<Peer Address=\"127.0.0.1\"/>"));
   EXPECT_TRUE(Contains(xml, "<EnableTopicDiscoveryEndpoints>true</EnableTopicDiscoveryEndpoints>"));
-  EXPECT_THROW(LoopbackConfigXml(0), std::invalid_argument);
-  EXPECT_THROW(LoopbackConfigXml(kMaxLoopbackParticipants + 1), std::invalid_argument);
-  EXPECT_NO_THROW(LoopbackConfigXml(kMaxLoopbackParticipants));
+  EXPECT_THROW(dds::LoopbackConfigXml(0), std::invalid_argument);
+  EXPECT_THROW(dds::LoopbackConfigXml(dds::kMaxLoopbackParticipants + 1), std::invalid_argument);
+  EXPECT_NO_THROW(dds::LoopbackConfigXml(dds::kMaxLoopbackParticipants));
 }
 
 TEST(LoopbackConfig, DoesNotOverrideTheUser) {
   {
     ScopedEnv env("CYCLONEDDS_URI", "file:///somewhere/else.xml");
-    EXPECT_FALSE(ConfigureLoopbackIfUnset(10));
+    EXPECT_FALSE(dds::ConfigureLoopbackIfUnset(10));
     EXPECT_STREQ(std::getenv("CYCLONEDDS_URI"), "file:///somewhere/else.xml");
   }
   {
     ScopedEnv env("CYCLONEDDS_URI", "");
-    EXPECT_TRUE(ConfigureLoopbackIfUnset(10));
-    EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")), LoopbackConfigXml(10));
+    EXPECT_TRUE(dds::ConfigureLoopbackIfUnset(10));
+    EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")), dds::LoopbackConfigXml(10));
   }
 }
 
@@ -65,22 +65,22 @@ TEST(LoopbackConfig, DoesNotOverrideTheUser) {
 // XML. Another domain id: the configuration is read when a domain is created.
 TEST(LoopbackConfig, InlineAndFileConfigsAreAcceptedByCyclone) {
   {
-    ScopedEnv env("CYCLONEDDS_URI", LoopbackConfigXml(120));
-    EXPECT_NO_THROW(Participant(TestDomain() + 1));
+    ScopedEnv env("CYCLONEDDS_URI", dds::LoopbackConfigXml(120));
+    EXPECT_NO_THROW(dds::Participant(TestDomain() + 1));
   }
   {
     ScopedEnv env("CYCLONEDDS_URI", std::string("file://") + FORMATION_LOOPBACK_XML);
-    EXPECT_NO_THROW(Participant(TestDomain() + 1));
+    EXPECT_NO_THROW(dds::Participant(TestDomain() + 1));
   }
   {
     ScopedEnv env("CYCLONEDDS_URI", "<CycloneDDS><Domain><NoSuchElement/></Domain></CycloneDDS>");
-    EXPECT_THROW(Participant(TestDomain() + 1), DdsError);
+    EXPECT_THROW(dds::Participant(TestDomain() + 1), dds::DdsError);
   }
 }
 
 struct Expected {
   const char* name;
-  Qos qos;
+  dds::Qos qos;
   dds_durability_kind_t durability;
   int32_t depth;
   dds_duration_t lease;
@@ -119,7 +119,7 @@ TEST(QosProfiles, MatchTheDocumentedTable) {
   }
   dds_duration_t lease = 0, deadline = 0;
   dds_liveliness_kind_t kind{};
-  const Qos custom = qos::RobotOutput(300ms, 50ms);
+  const dds::Qos custom = qos::RobotOutput(300ms, 50ms);
   ASSERT_TRUE(dds_qget_liveliness(custom.get(), &kind, &lease));
   ASSERT_TRUE(dds_qget_deadline(custom.get(), &deadline));
   EXPECT_EQ(lease, DDS_MSECS(300));
@@ -127,18 +127,18 @@ TEST(QosProfiles, MatchTheDocumentedTable) {
 }
 
 TEST(QosProfiles, CopyAndMove) {
-  Qos a = qos::Ready();
-  Qos b = a;  // deep copy
+  dds::Qos a = qos::Ready();
+  dds::Qos b = a;  // deep copy
   dds_qset_durability(a.get(), DDS_DURABILITY_VOLATILE);
   dds_durability_kind_t kind{};
   ASSERT_TRUE(dds_qget_durability(b.get(), &kind));
   EXPECT_EQ(kind, DDS_DURABILITY_TRANSIENT_LOCAL);
-  Qos c = std::move(b);
+  dds::Qos c = std::move(b);
   ASSERT_TRUE(dds_qget_durability(c.get(), &kind));
   EXPECT_EQ(kind, DDS_DURABILITY_TRANSIENT_LOCAL);
-  EXPECT_EQ(ToDdsDuration(kInfinite), DDS_INFINITY);
-  EXPECT_EQ(ToDdsDuration(-1s), 0);
-  EXPECT_EQ(ToDdsDuration(250ms), DDS_MSECS(250));
+  EXPECT_EQ(dds::ToDdsDuration(dds::kInfinite), DDS_INFINITY);
+  EXPECT_EQ(dds::ToDdsDuration(-1s), 0);
+  EXPECT_EQ(dds::ToDdsDuration(250ms), DDS_MSECS(250));
 }
 
 }  // namespace

@@ -22,17 +22,17 @@ namespace formation::transport {
 namespace testing {
 
 // Lease used by both sides (they must agree, see qos.hpp).
-constexpr Duration kCrossLease = std::chrono::milliseconds(300);
+constexpr dds::Duration kCrossLease = std::chrono::milliseconds(300);
 
 // The child: a robot that answers every world tick with a RobotOutput whose
 // nav_x_m is twice the x of its pose in the tick. Exits on step -1 or when no
 // tick came for 10 s (so it never outlives a crashed parent for long).
 int RunEchoRobot(dds_domainid_t domain, int32_t robot_id) {
-  Participant p(domain);
+  dds::Participant p(domain);
   auto tick_topic = MakeTopic<formation_msgs_WorldTick>(p, qos::WorldTick(kCrossLease));
   auto out_topic = MakeTopic<formation_msgs_RobotOutput>(p, qos::RobotOutput(kCrossLease));
-  Reader<formation_msgs_WorldTick> ticks(p, tick_topic, qos::WorldTick(kCrossLease));
-  Writer<formation_msgs_RobotOutput> outputs(p, out_topic, qos::RobotOutput(kCrossLease));
+  dds::Reader<formation_msgs_WorldTick> ticks(p, tick_topic, qos::WorldTick(kCrossLease));
+  dds::Writer<formation_msgs_RobotOutput> outputs(p, out_topic, qos::RobotOutput(kCrossLease));
   Barrier barrier(p, Barrier::RobotNodeName(robot_id), "robot", robot_id);
   if (!ticks.WaitForMatched(1, std::chrono::seconds(10)) ||
       !outputs.WaitForMatched(1, std::chrono::seconds(10))) {
@@ -41,8 +41,8 @@ int RunEchoRobot(dds_domainid_t domain, int32_t robot_id) {
   }
   barrier.Announce();
 
-  ReadCondition data(ticks);
-  WaitSet waitset(p);
+  dds::ReadCondition data(ticks);
+  dds::WaitSet waitset(p);
   waitset.Attach(data, 1);
   bool stop = false;
   while (!stop) {
@@ -105,11 +105,11 @@ TEST(CrossProcess, LockstepOverLoopbackThenKillIsDetectedWithinTheLease) {
   ChildProcess child({"--echo-robot", std::to_string(TestDomain()), std::to_string(kRobot)});
   ASSERT_GT(child.pid(), 0);
 
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   auto tick_topic = MakeTopic<formation_msgs_WorldTick>(p, qos::WorldTick(kCrossLease));
   auto out_topic = MakeTopic<formation_msgs_RobotOutput>(p, qos::RobotOutput(kCrossLease));
-  Writer<formation_msgs_WorldTick> ticks(p, tick_topic, qos::WorldTick(kCrossLease));
-  Reader<formation_msgs_RobotOutput> outputs(p, out_topic, qos::RobotOutput(kCrossLease));
+  dds::Writer<formation_msgs_WorldTick> ticks(p, tick_topic, qos::WorldTick(kCrossLease));
+  dds::Reader<formation_msgs_RobotOutput> outputs(p, out_topic, qos::RobotOutput(kCrossLease));
   Barrier barrier(p, "world", "world");
   const auto spawned = std::chrono::steady_clock::now();
   ASSERT_TRUE(ticks.WaitForMatched(1, 10s));
@@ -180,7 +180,7 @@ TEST(CrossProcess, LockstepOverLoopbackThenKillIsDetectedWithinTheLease) {
       "kill -9 detected after %.3f s (lease 0.3 s): instance %s, alive %u, not alive %u, "
       "matched %u\n",
       std::chrono::duration<double>(detected).count(),
-      std::string(InstanceStateName(state)).c_str(), live.alive_count, live.not_alive_count,
+      std::string(dds::InstanceStateName(state)).c_str(), live.alive_count, live.not_alive_count,
       outputs.MatchedCount());
 }
 

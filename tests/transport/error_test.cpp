@@ -13,12 +13,12 @@ using testing::TestDomain;
 using testing::Contains;
 
 TEST(DdsError, InvalidTopicNameMessageHasRetcodeText) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   try {
-    Topic<formation_msgs_WorldTick> topic(p, "bad name with spaces*", formation_msgs_WorldTick_desc,
-                                          qos::WorldTick());
+    dds::Topic<formation_msgs_WorldTick> topic(p, "bad name with spaces*",
+                                               formation_msgs_WorldTick_desc, qos::WorldTick());
     FAIL() << "dds_create_topic accepted an invalid name";
-  } catch (const DdsError& e) {
+  } catch (const dds::DdsError& e) {
     EXPECT_EQ(e.code(), DDS_RETCODE_BAD_PARAMETER);
     const std::string what = e.what();
     EXPECT_TRUE(Contains(what, dds_strretcode(e.code()))) << what;
@@ -29,14 +29,14 @@ TEST(DdsError, InvalidTopicNameMessageHasRetcodeText) {
 }
 
 TEST(DdsError, DeletedEntity) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   auto topic = MakeTopic<formation_msgs_RobotOutput>(p);
-  Reader<formation_msgs_RobotOutput> reader(p, topic, qos::RobotOutput());
+  dds::Reader<formation_msgs_RobotOutput> reader(p, topic, qos::RobotOutput());
   p.Delete();
   try {
     reader.Take([](const formation_msgs_RobotOutput&, const dds_sample_info_t&) {});
     FAIL() << "dds_take on a deleted reader succeeded";
-  } catch (const DdsError& e) {
+  } catch (const dds::DdsError& e) {
     EXPECT_LT(e.code(), 0);
     const std::string what = e.what();
     EXPECT_TRUE(Contains(what, dds_strretcode(e.code()))) << what;
@@ -45,12 +45,12 @@ TEST(DdsError, DeletedEntity) {
 }
 
 TEST(DdsError, CheckPassesNonNegativeValuesThrough) {
-  EXPECT_EQ(Check(0, "x"), 0);
-  EXPECT_EQ(Check(17, "x"), 17);
+  EXPECT_EQ(dds::Check(0, "x"), 0);
+  EXPECT_EQ(dds::Check(17, "x"), 17);
   try {
-    Check(DDS_RETCODE_TIMEOUT, "waiting for godot");
+    dds::Check(DDS_RETCODE_TIMEOUT, "waiting for godot");
     FAIL();
-  } catch (const DdsError& e) {
+  } catch (const dds::DdsError& e) {
     EXPECT_EQ(e.code(), DDS_RETCODE_TIMEOUT);
     EXPECT_EQ(std::string(e.what()),
               std::string("waiting for godot: ") + dds_strretcode(DDS_RETCODE_TIMEOUT));
@@ -58,10 +58,10 @@ TEST(DdsError, CheckPassesNonNegativeValuesThrough) {
 }
 
 TEST(DdsError, DescriptorOfAnotherTypeIsRefused) {
-  Participant p(TestDomain());
-  EXPECT_THROW(
-      (Topic<formation_msgs_WorldTick>(p, "formation/x", formation_msgs_Ready_desc, qos::Ready())),
-      std::invalid_argument);
+  dds::Participant p(TestDomain());
+  EXPECT_THROW((dds::Topic<formation_msgs_WorldTick>(p, "formation/x", formation_msgs_Ready_desc,
+                                                     qos::Ready())),
+               std::invalid_argument);
 }
 
 }  // namespace

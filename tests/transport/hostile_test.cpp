@@ -34,7 +34,7 @@ bool PollUntil(Barrier& barrier, F pred) {
 }
 
 TEST(Hostile, FirstAnnouncementBindsTheNameAndAnImpostorIsCounted) {
-  Participant world_p(TestDomain()), robot_p(TestDomain()), rogue_p(TestDomain());
+  dds::Participant world_p(TestDomain()), robot_p(TestDomain()), rogue_p(TestDomain());
   Barrier world(world_p, "world", "world");
   RejectionLog log;
   world.SetRejectionLog(&log);
@@ -55,17 +55,17 @@ TEST(Hostile, FirstAnnouncementBindsTheNameAndAnImpostorIsCounted) {
 }
 
 TEST(Hostile, RebindableNameMovesToANewParticipantOnlyAfterTheOwnerLeft) {
-  Participant robot_p(TestDomain());
+  dds::Participant robot_p(TestDomain());
   Barrier robot(robot_p, "robot_1", "robot", 1);
   robot.AllowRebind("planner");
-  auto old_p = std::make_unique<Participant>(TestDomain());
+  auto old_p = std::make_unique<dds::Participant>(TestDomain());
   auto old_planner = std::make_unique<Barrier>(*old_p, "planner", "planner");
   old_planner->Announce();
   ASSERT_TRUE(PollUntil(robot, [&] { return robot.Owner("planner").has_value(); }));
   const ParticipantKey old_key = old_planner->OwnKey();
   EXPECT_EQ(*robot.Owner("planner"), old_key);
 
-  Participant new_p(TestDomain());
+  dds::Participant new_p(TestDomain());
   Barrier new_planner(new_p, "planner", "planner");
   new_planner.Announce();
   std::this_thread::sleep_for(300ms);
@@ -80,15 +80,15 @@ TEST(Hostile, RebindableNameMovesToANewParticipantOnlyAfterTheOwnerLeft) {
 }
 
 TEST(Hostile, FilterKeepsInvalidSamplesAndDeniedWritersOutOfTheHistory) {
-  Participant sub_p(TestDomain()), pub_p(TestDomain());
+  dds::Participant sub_p(TestDomain()), pub_p(TestDomain());
   RejectionLog log;
   SampleFilter<formation_msgs_Mission> filter(std::string(kMissionTopic), log, CheckMission);
   auto topic = MakeTopic<formation_msgs_Mission>(sub_p);
   filter.Install(topic.Handle());
-  Reader<formation_msgs_Mission> reader(sub_p, topic, qos::MissionReader());
+  dds::Reader<formation_msgs_Mission> reader(sub_p, topic, qos::MissionReader());
   auto pub_topic = MakeTopic<formation_msgs_Mission>(pub_p);
-  Writer<formation_msgs_Mission> good(pub_p, pub_topic, qos::Mission());
-  Writer<formation_msgs_Mission> bad(pub_p, pub_topic, qos::Mission());
+  dds::Writer<formation_msgs_Mission> good(pub_p, pub_topic, qos::Mission());
+  dds::Writer<formation_msgs_Mission> bad(pub_p, pub_topic, qos::Mission());
   ASSERT_TRUE(reader.WaitForMatched(2, 5s));
   ASSERT_TRUE(good.WaitForMatched(1, 5s));
   ASSERT_TRUE(bad.WaitForMatched(1, 5s));
@@ -134,15 +134,15 @@ TEST(Hostile, FilterKeepsInvalidSamplesAndDeniedWritersOutOfTheHistory) {
 // flood of invalid ticks, far deeper than the history, never pushes a valid
 // tick out before it is taken; a denied writer's ticks are dropped unseen.
 TEST(Hostile, WriterFilterWithATakingListenerKeepsEveryValidTick) {
-  Participant sub_p(TestDomain()), pub_p(TestDomain());
+  dds::Participant sub_p(TestDomain()), pub_p(TestDomain());
   RejectionLog log;
   WriterFilter filter(std::string(kWorldTickTopic), log);
   auto topic = MakeTopic<formation_msgs_WorldTick>(sub_p, qos::WorldTick());
   filter.Install(topic.Handle());
-  Reader<formation_msgs_WorldTick> reader(sub_p, topic, qos::WorldTickReader());
+  dds::Reader<formation_msgs_WorldTick> reader(sub_p, topic, qos::WorldTickReader());
   auto pub_topic = MakeTopic<formation_msgs_WorldTick>(pub_p, qos::WorldTick());
-  Writer<formation_msgs_WorldTick> good(pub_p, pub_topic, qos::WorldTick());
-  Writer<formation_msgs_WorldTick> bad(pub_p, pub_topic, qos::WorldTick());
+  dds::Writer<formation_msgs_WorldTick> good(pub_p, pub_topic, qos::WorldTick());
+  dds::Writer<formation_msgs_WorldTick> bad(pub_p, pub_topic, qos::WorldTick());
   ASSERT_TRUE(reader.WaitForMatched(2, 5s));
   ASSERT_TRUE(good.WaitForMatched(1, 5s));
   ASSERT_TRUE(bad.WaitForMatched(1, 5s));
@@ -163,7 +163,7 @@ TEST(Hostile, WriterFilterWithATakingListenerKeepsEveryValidTick) {
       good_handle = info.publication_handle;
     });
   };
-  std::optional<DataListener> listener(std::in_place, reader.Handle(), take);
+  std::optional<dds::DataListener> listener(std::in_place, reader.Handle(), take);
   formation_msgs_WorldTick tick{};
   formation_msgs_WorldTick garbage{};
   garbage.time_s = std::numeric_limits<double>::quiet_NaN();
@@ -203,12 +203,12 @@ TEST(Hostile, WriterFilterWithATakingListenerKeepsEveryValidTick) {
 }
 
 TEST(Hostile, WriterDirectoryNamesTheWritersParticipant) {
-  Participant sub_p(TestDomain()), pub_p(TestDomain());
+  dds::Participant sub_p(TestDomain()), pub_p(TestDomain());
   Barrier pub_barrier(pub_p, "planner", "planner");  // for its OwnKey
   auto topic = MakeTopic<formation_msgs_Mission>(sub_p);
-  Reader<formation_msgs_Mission> reader(sub_p, topic, qos::MissionReader());
+  dds::Reader<formation_msgs_Mission> reader(sub_p, topic, qos::MissionReader());
   auto pub_topic = MakeTopic<formation_msgs_Mission>(pub_p);
-  Writer<formation_msgs_Mission> writer(pub_p, pub_topic, qos::Mission());
+  dds::Writer<formation_msgs_Mission> writer(pub_p, pub_topic, qos::Mission());
   ASSERT_TRUE(reader.WaitForMatched(1, 5s));
   EXPECT_EQ(WriterDirectory::MatchedParticipants(reader.Handle()),
             std::set<ParticipantKey>{pub_barrier.OwnKey()});

@@ -27,12 +27,12 @@ struct Seen {
 
 class Lifecycle : public ::testing::Test {
  protected:
-  Participant pub_{TestDomain()};
-  Participant sub_{TestDomain()};
-  Topic<formation_msgs_RobotOutput> wtopic_ = MakeTopic<formation_msgs_RobotOutput>(pub_);
-  Topic<formation_msgs_RobotOutput> rtopic_ = MakeTopic<formation_msgs_RobotOutput>(sub_);
+  dds::Participant pub_{TestDomain()};
+  dds::Participant sub_{TestDomain()};
+  dds::Topic<formation_msgs_RobotOutput> wtopic_ = MakeTopic<formation_msgs_RobotOutput>(pub_);
+  dds::Topic<formation_msgs_RobotOutput> rtopic_ = MakeTopic<formation_msgs_RobotOutput>(sub_);
 
-  std::vector<Seen> TakeAll(Reader<formation_msgs_RobotOutput>& reader, std::size_t want) {
+  std::vector<Seen> TakeAll(dds::Reader<formation_msgs_RobotOutput>& reader, std::size_t want) {
     std::vector<Seen> seen;
     TakeWithin(sub_, reader, want, kTimeout,
                [&](const formation_msgs_RobotOutput& s, const dds_sample_info_t& info) {
@@ -50,8 +50,8 @@ class Lifecycle : public ::testing::Test {
 };
 
 TEST_F(Lifecycle, KeyedDisposeReachesReaderAsNotAliveDisposed) {
-  Writer<formation_msgs_RobotOutput> writer(pub_, wtopic_, qos::RobotOutput());
-  Reader<formation_msgs_RobotOutput> reader(sub_, rtopic_, qos::RobotOutput());
+  dds::Writer<formation_msgs_RobotOutput> writer(pub_, wtopic_, qos::RobotOutput());
+  dds::Reader<formation_msgs_RobotOutput> reader(sub_, rtopic_, qos::RobotOutput());
   ASSERT_TRUE(writer.WaitForMatched(1, kTimeout));
 
   writer.Write(Output(3, 10));
@@ -71,7 +71,7 @@ TEST_F(Lifecycle, KeyedDisposeReachesReaderAsNotAliveDisposed) {
   EXPECT_FALSE(seen[0].valid);  // a state change: key only
   EXPECT_EQ(seen[0].robot_id, 3);
   EXPECT_EQ(seen[0].state, DDS_IST_NOT_ALIVE_DISPOSED);
-  EXPECT_EQ(InstanceStateName(seen[0].state), "disposed");
+  EXPECT_EQ(dds::InstanceStateName(seen[0].state), "disposed");
 
   // Robot 4 is untouched and can still be updated.
   writer.Write(Output(4, 11));
@@ -87,11 +87,11 @@ TEST_F(Lifecycle, KeyedDisposeReachesReaderAsNotAliveDisposed) {
 // lease looks like) leaves its instances NOT_ALIVE_NO_WRITERS, and the
 // reader's liveliness status counts it as gone.
 TEST_F(Lifecycle, LostWriterShowsAsNoWritersAndLiveliness) {
-  Qos wqos = qos::RobotOutput(300ms);
+  dds::Qos wqos = qos::RobotOutput(300ms);
   dds_qset_writer_data_lifecycle(wqos.get(), false);  // no auto-dispose: as a crash
-  std::optional<Writer<formation_msgs_RobotOutput>> writer;
+  std::optional<dds::Writer<formation_msgs_RobotOutput>> writer;
   writer.emplace(pub_, wtopic_, wqos);
-  Reader<formation_msgs_RobotOutput> reader(sub_, rtopic_, qos::RobotOutput(300ms));
+  dds::Reader<formation_msgs_RobotOutput> reader(sub_, rtopic_, qos::RobotOutput(300ms));
   ASSERT_TRUE(reader.WaitForMatched(1, kTimeout));
   writer->Write(Output(5, 1));
   ASSERT_EQ(TakeAll(reader, 1).size(), 1u);
@@ -112,8 +112,8 @@ TEST_F(Lifecycle, LostWriterShowsAsNoWritersAndLiveliness) {
 
 // Deleting a participant (the graceful shutdown path) disposes its instances.
 TEST_F(Lifecycle, ParticipantDeletionDisposes) {
-  Writer<formation_msgs_RobotOutput> writer(pub_, wtopic_, qos::RobotOutput());
-  Reader<formation_msgs_RobotOutput> reader(sub_, rtopic_, qos::RobotOutput());
+  dds::Writer<formation_msgs_RobotOutput> writer(pub_, wtopic_, qos::RobotOutput());
+  dds::Reader<formation_msgs_RobotOutput> reader(sub_, rtopic_, qos::RobotOutput());
   ASSERT_TRUE(writer.WaitForMatched(1, kTimeout));
   writer.Write(Output(6, 1));
   ASSERT_EQ(TakeAll(reader, 1).size(), 1u);
@@ -126,11 +126,11 @@ TEST_F(Lifecycle, ParticipantDeletionDisposes) {
 }
 
 TEST(Durability, TransientLocalLateJoinerGetsObstaclesAndMission) {
-  Participant world(TestDomain());
+  dds::Participant world(TestDomain());
   auto otopic = MakeTopic<formation_msgs_ObstacleSet>(world);
   auto mtopic = MakeTopic<formation_msgs_Mission>(world);
-  Writer<formation_msgs_ObstacleSet> owriter(world, otopic, qos::ObstacleSet());
-  Writer<formation_msgs_Mission> mwriter(world, mtopic, qos::Mission());
+  dds::Writer<formation_msgs_ObstacleSet> owriter(world, otopic, qos::ObstacleSet());
+  dds::Writer<formation_msgs_Mission> mwriter(world, mtopic, qos::Mission());
 
   std::vector<formation_msgs_Obstacle> obstacles(2);
   obstacles[0].id = 1;
@@ -150,11 +150,11 @@ TEST(Durability, TransientLocalLateJoinerGetsObstaclesAndMission) {
   mwriter.Write(old_mission);
   mwriter.Write(mission);
 
-  Participant late(TestDomain());
+  dds::Participant late(TestDomain());
   auto lotopic = MakeTopic<formation_msgs_ObstacleSet>(late);
   auto lmtopic = MakeTopic<formation_msgs_Mission>(late);
-  Reader<formation_msgs_ObstacleSet> oreader(late, lotopic, qos::ObstacleSet());
-  Reader<formation_msgs_Mission> mreader(late, lmtopic, qos::Mission());
+  dds::Reader<formation_msgs_ObstacleSet> oreader(late, lotopic, qos::ObstacleSet());
+  dds::Reader<formation_msgs_Mission> mreader(late, lmtopic, qos::Mission());
 
   std::size_t obstacle_sets = 0;
   TakeWithin(late, oreader, 1, kTimeout,
@@ -177,16 +177,16 @@ TEST(Durability, TransientLocalLateJoinerGetsObstaclesAndMission) {
 }
 
 TEST(Durability, VolatileLateJoinerGetsNoOldTick) {
-  Participant world(TestDomain());
+  dds::Participant world(TestDomain());
   auto topic = MakeTopic<formation_msgs_WorldTick>(world);
-  Writer<formation_msgs_WorldTick> writer(world, topic, qos::WorldTick());
+  dds::Writer<formation_msgs_WorldTick> writer(world, topic, qos::WorldTick());
   formation_msgs_WorldTick tick{};
   tick.step = 1;
   writer.Write(tick);
 
-  Participant late(TestDomain());
+  dds::Participant late(TestDomain());
   auto ltopic = MakeTopic<formation_msgs_WorldTick>(late);
-  Reader<formation_msgs_WorldTick> reader(late, ltopic, qos::WorldTick());
+  dds::Reader<formation_msgs_WorldTick> reader(late, ltopic, qos::WorldTick());
   ASSERT_TRUE(reader.WaitForMatched(1, kTimeout));
   std::vector<int64_t> steps;
   auto record = [&](const formation_msgs_WorldTick& got, const dds_sample_info_t&) {
@@ -200,10 +200,10 @@ TEST(Durability, VolatileLateJoinerGetsNoOldTick) {
 }
 
 TEST(Matching, WaitForMatchedTimesOutWithoutPeer) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   auto topic = MakeTopic<formation_msgs_WorldTick>(p);
-  Writer<formation_msgs_WorldTick> writer(p, topic, qos::WorldTick());
-  Reader<formation_msgs_WorldTick> reader(p, topic, qos::WorldTick());
+  dds::Writer<formation_msgs_WorldTick> writer(p, topic, qos::WorldTick());
+  dds::Reader<formation_msgs_WorldTick> reader(p, topic, qos::WorldTick());
   ASSERT_TRUE(writer.WaitForMatched(1, kTimeout));  // its own reader
   const auto start = std::chrono::steady_clock::now();
   EXPECT_FALSE(writer.WaitForMatched(2, 150ms));
@@ -213,16 +213,16 @@ TEST(Matching, WaitForMatchedTimesOutWithoutPeer) {
   EXPECT_EQ(writer.MatchedCount(), 1u);
 
   auto otopic = MakeTopic<formation_msgs_ObstacleSet>(p);
-  Reader<formation_msgs_ObstacleSet> lonely(p, otopic, qos::ObstacleSet());
+  dds::Reader<formation_msgs_ObstacleSet> lonely(p, otopic, qos::ObstacleSet());
   EXPECT_FALSE(lonely.WaitForMatched(1, 50ms));
   EXPECT_EQ(lonely.MatchedCount(), 0u);
 }
 
 TEST(Matching, WaitForMatchedWakesWhenPeerAppears) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   auto topic = MakeTopic<formation_msgs_RobotOutput>(p);
-  Writer<formation_msgs_RobotOutput> writer(p, topic, qos::RobotOutput());
-  std::optional<Reader<formation_msgs_RobotOutput>> reader;
+  dds::Writer<formation_msgs_RobotOutput> writer(p, topic, qos::RobotOutput());
+  std::optional<dds::Reader<formation_msgs_RobotOutput>> reader;
   std::thread late([&] {
     std::this_thread::sleep_for(50ms);
     reader.emplace(p, topic, qos::RobotOutput());
@@ -236,42 +236,42 @@ TEST(Matching, WaitForMatchedWakesWhenPeerAppears) {
 // The pitfall of per-process lease defaults: a reader asking for a shorter
 // lease than the writer offers never matches, silently except for the status.
 TEST(Matching, MismatchedLeaseIsIncompatible) {
-  Participant a(TestDomain());
-  Participant b(TestDomain());
+  dds::Participant a(TestDomain());
+  dds::Participant b(TestDomain());
   auto atopic = MakeTopic<formation_msgs_WorldTick>(a);
   auto btopic = MakeTopic<formation_msgs_WorldTick>(b);
-  Writer<formation_msgs_WorldTick> writer(a, atopic, qos::WorldTick(2s));
-  Reader<formation_msgs_WorldTick> reader(b, btopic, qos::WorldTick(1s));
+  dds::Writer<formation_msgs_WorldTick> writer(a, atopic, qos::WorldTick(2s));
+  dds::Reader<formation_msgs_WorldTick> reader(b, btopic, qos::WorldTick(1s));
   EXPECT_FALSE(reader.WaitForMatched(1, 100ms));
   EXPECT_GE(reader.IncompatibleQos().total_count, 1u);
   EXPECT_GE(writer.IncompatibleQos().total_count, 1u);
   // The other way round (writer lease <= reader lease) is fine.
-  Reader<formation_msgs_WorldTick> relaxed(b, btopic, qos::WorldTick(3s));
+  dds::Reader<formation_msgs_WorldTick> relaxed(b, btopic, qos::WorldTick(3s));
   EXPECT_TRUE(relaxed.WaitForMatched(1, kTimeout));
 }
 
 TEST(Ownership, MoveAndDeleteOrder) {
-  std::optional<Participant> p(std::in_place, TestDomain());
+  std::optional<dds::Participant> p(std::in_place, TestDomain());
   auto topic = MakeTopic<formation_msgs_WorldTick>(*p);
-  Writer<formation_msgs_WorldTick> writer(*p, topic, qos::WorldTick());
+  dds::Writer<formation_msgs_WorldTick> writer(*p, topic, qos::WorldTick());
   const dds_entity_t handle = writer.Handle();
-  Writer<formation_msgs_WorldTick> moved(std::move(writer));
+  dds::Writer<formation_msgs_WorldTick> moved(std::move(writer));
   EXPECT_EQ(moved.Handle(), handle);
   EXPECT_EQ(writer.Handle(), 0);  // NOLINT(bugprone-use-after-move): checks the moved-from state
-  Entity e;
+  dds::Entity e;
   EXPECT_FALSE(e);
   EXPECT_NO_THROW(e.Delete());
   // Deleting the participant first: the children's destructors must not fail.
   p.reset();
-  EXPECT_THROW(moved.Write(formation_msgs_WorldTick{}), DdsError);
+  EXPECT_THROW(moved.Write(formation_msgs_WorldTick{}), dds::DdsError);
 }
 
 TEST(Ownership, WriterWithoutQosInheritsTopicQos) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   auto topic = MakeTopic<formation_msgs_Mission>(p);
-  Writer<formation_msgs_Mission> writer(p, topic);
-  Qos got;
-  Check(dds_get_qos(writer.Handle(), got.get()), "dds_get_qos");
+  dds::Writer<formation_msgs_Mission> writer(p, topic);
+  dds::Qos got;
+  dds::Check(dds_get_qos(writer.Handle(), got.get()), "dds_get_qos");
   dds_durability_kind_t durability{};
   ASSERT_TRUE(dds_qget_durability(got.get(), &durability));
   EXPECT_EQ(durability, DDS_DURABILITY_TRANSIENT_LOCAL);

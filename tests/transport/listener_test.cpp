@@ -34,16 +34,16 @@ formation_msgs_RobotOutput Output(int32_t robot_id, int64_t step) {
 // the receive thread): the reason a listener must never lock what a
 // write from its own process may already hold (listener.hpp).
 TEST(DataListener, DeliversEverySampleInOrder) {
-  Participant pub(TestDomain()), sub(TestDomain());
+  dds::Participant pub(TestDomain()), sub(TestDomain());
   auto wtopic = MakeTopic<formation_msgs_RobotOutput>(pub, qos::RobotOutput());
   auto rtopic = MakeTopic<formation_msgs_RobotOutput>(sub, qos::RobotOutput());
-  Writer<formation_msgs_RobotOutput> writer(pub, wtopic, qos::RobotOutput());
-  Reader<formation_msgs_RobotOutput> reader(sub, rtopic, qos::RobotOutputReader());
+  dds::Writer<formation_msgs_RobotOutput> writer(pub, wtopic, qos::RobotOutput());
+  dds::Reader<formation_msgs_RobotOutput> reader(sub, rtopic, qos::RobotOutputReader());
   std::mutex mutex;
   std::condition_variable cv;
   std::vector<int64_t> steps;
   std::vector<std::thread::id> threads;
-  DataListener listener(reader.Handle(), [&] {
+  dds::DataListener listener(reader.Handle(), [&] {
     const std::lock_guard<std::mutex> lock(mutex);
     reader.Take([&](const formation_msgs_RobotOutput& o, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
@@ -70,13 +70,13 @@ TEST(DataListener, DeliversEverySampleInOrder) {
 // An exception thrown by on_data cannot go into Cyclone's C code: it is kept
 // for the node's thread, once.
 TEST(DataListener, KeepsTheFirstExceptionForTheNodesThread) {
-  Participant pub(TestDomain()), sub(TestDomain());
+  dds::Participant pub(TestDomain()), sub(TestDomain());
   auto wtopic = MakeTopic<formation_msgs_RobotOutput>(pub, qos::RobotOutput());
   auto rtopic = MakeTopic<formation_msgs_RobotOutput>(sub, qos::RobotOutput());
-  Writer<formation_msgs_RobotOutput> writer(pub, wtopic, qos::RobotOutput());
-  Reader<formation_msgs_RobotOutput> reader(sub, rtopic, qos::RobotOutputReader());
+  dds::Writer<formation_msgs_RobotOutput> writer(pub, wtopic, qos::RobotOutput());
+  dds::Reader<formation_msgs_RobotOutput> reader(sub, rtopic, qos::RobotOutputReader());
   std::atomic<int> calls{0};
-  DataListener listener(reader.Handle(), [&] {
+  dds::DataListener listener(reader.Handle(), [&] {
     reader.Take([](const formation_msgs_RobotOutput&, const dds_sample_info_t&) {});
     throw std::runtime_error("bad sample " + std::to_string(++calls));
   });
@@ -101,16 +101,16 @@ TEST(DataListener, KeepsTheFirstExceptionForTheNodesThread) {
 // robot never reads its own output, and its write never runs its own
 // listener inside dds_write (Cyclone deadlocks on that re-entry).
 TEST(DataListener, OutputReaderIgnoresItsOwnParticipant) {
-  Participant robot(TestDomain()), peer(TestDomain());
+  dds::Participant robot(TestDomain()), peer(TestDomain());
   auto topic = MakeTopic<formation_msgs_RobotOutput>(robot, qos::RobotOutput());
   auto peer_topic = MakeTopic<formation_msgs_RobotOutput>(peer, qos::RobotOutput());
-  Writer<formation_msgs_RobotOutput> own_writer(robot, topic, qos::RobotOutput());
-  Reader<formation_msgs_RobotOutput> reader(robot, topic, qos::RobotOutputReader());
-  Writer<formation_msgs_RobotOutput> peer_writer(peer, peer_topic, qos::RobotOutput());
+  dds::Writer<formation_msgs_RobotOutput> own_writer(robot, topic, qos::RobotOutput());
+  dds::Reader<formation_msgs_RobotOutput> reader(robot, topic, qos::RobotOutputReader());
+  dds::Writer<formation_msgs_RobotOutput> peer_writer(peer, peer_topic, qos::RobotOutput());
   std::mutex mutex;
   std::condition_variable cv;
   std::vector<int32_t> ids;
-  DataListener listener(reader.Handle(), [&] {
+  dds::DataListener listener(reader.Handle(), [&] {
     const std::lock_guard<std::mutex> lock(mutex);  // would deadlock if run inside own_writer.Write
     reader.Take([&](const formation_msgs_RobotOutput& o, const dds_sample_info_t& info) {
       if (info.valid_data) ids.push_back(o.robot_id);
@@ -137,13 +137,13 @@ TEST(DataListener, OutputReaderIgnoresItsOwnParticipant) {
 // from before the listener was installed are in the status: the world reads
 // (and so resets) it before installing its listener, as here.
 TEST(DataListener, ReportsEachLivelinessChangeWithItsWriter) {
-  Participant pub(TestDomain()), sub(TestDomain());
-  Qos manual = qos::RobotOutput();
+  dds::Participant pub(TestDomain()), sub(TestDomain());
+  dds::Qos manual = qos::RobotOutput();
   dds_qset_liveliness(manual.get(), DDS_LIVELINESS_MANUAL_BY_TOPIC, DDS_MSECS(300));
   auto wtopic = MakeTopic<formation_msgs_RobotOutput>(pub, qos::RobotOutput());
   auto rtopic = MakeTopic<formation_msgs_RobotOutput>(sub, qos::RobotOutput());
-  Writer<formation_msgs_RobotOutput> a(pub, wtopic, manual), b(pub, wtopic, manual);
-  Reader<formation_msgs_RobotOutput> reader(sub, rtopic, qos::RobotOutputReader());
+  dds::Writer<formation_msgs_RobotOutput> a(pub, wtopic, manual), b(pub, wtopic, manual);
+  dds::Reader<formation_msgs_RobotOutput> reader(sub, rtopic, qos::RobotOutputReader());
   const auto wait_for = [&](auto pred) {
     const auto give_up = std::chrono::steady_clock::now() + 5s;
     while (!pred() && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(5ms);
@@ -174,7 +174,7 @@ TEST(DataListener, ReportsEachLivelinessChangeWithItsWriter) {
     });
   };
   (void)reader.Liveliness();  // resets the change counts of the matching
-  DataListener listener(reader.Handle(), {}, [&](const dds_liveliness_changed_status_t& s) {
+  dds::DataListener listener(reader.Handle(), {}, [&](const dds_liveliness_changed_status_t& s) {
     const std::lock_guard<std::mutex> lock(mutex);
     changes.push_back({s.last_publication_handle, s.alive_count_change, s.not_alive_count_change});
   });
@@ -198,20 +198,20 @@ TEST(DataListener, ReportsEachLivelinessChangeWithItsWriter) {
 }
 
 TEST(ReentryGuard, TellsANestedEntryOnTheSameThread) {
-  const ReentryGuard outer;
+  const dds::ReentryGuard outer;
   EXPECT_TRUE(outer.entered());
   {
-    const ReentryGuard inner;
+    const dds::ReentryGuard inner;
     EXPECT_FALSE(inner.entered());
   }
   bool other_thread = false;
-  std::thread([&] { other_thread = ReentryGuard().entered(); }).join();
+  std::thread([&] { other_thread = dds::ReentryGuard().entered(); }).join();
   EXPECT_TRUE(other_thread);  // one flag per thread
 }
 
 TEST(ReentryGuard, IsFreeAgainAfterTheOuterSection) {
-  { const ReentryGuard first; }
-  const ReentryGuard second;
+  { const dds::ReentryGuard first; }
+  const dds::ReentryGuard second;
   EXPECT_TRUE(second.entered());
 }
 

@@ -10,7 +10,7 @@
 #include <exception>
 #include <string>
 
-#include "formation_transport/config.hpp"
+#include "formation_dds/config.hpp"
 #include "test_util.hpp"
 
 namespace formation::transport::testing {
@@ -18,7 +18,7 @@ int RunEchoRobot(dds_domainid_t domain, int32_t robot_id);
 }  // namespace formation::transport::testing
 
 int main(int argc, char** argv) {
-  const std::string xml = formation::transport::LoopbackConfigXml(16);
+  const std::string xml = formation::dds::LoopbackConfigXml(16);
   if (setenv("CYCLONEDDS_URI", xml.c_str(), 1) != 0) {
     std::perror("setenv(CYCLONEDDS_URI)");
     return 2;

@@ -21,8 +21,8 @@ using testing::kTimeout;
 
 class RoundTrip : public ::testing::Test {
  protected:
-  Participant pub_{TestDomain()};
-  Participant sub_{TestDomain()};
+  dds::Participant pub_{TestDomain()};
+  dds::Participant sub_{TestDomain()};
 
   // Writes `sample` from pub_ and checks that sub_ receives exactly one valid
   // sample, passed to `check`.
@@ -30,9 +30,9 @@ class RoundTrip : public ::testing::Test {
   void Exchange(const T& sample, F&& check) {
     auto wtopic = MakeTopic<T>(pub_);
     auto rtopic = MakeTopic<T>(sub_);
-    const Qos qos = TopicTraits<T>::DefaultQos();
-    Writer<T> writer(pub_, wtopic, qos);
-    Reader<T> reader(sub_, rtopic, qos);
+    const dds::Qos qos = TopicTraits<T>::DefaultQos();
+    dds::Writer<T> writer(pub_, wtopic, qos);
+    dds::Reader<T> reader(sub_, rtopic, qos);
     ASSERT_TRUE(writer.WaitForMatched(1, kTimeout));
     ASSERT_TRUE(reader.WaitForMatched(1, kTimeout));
     writer.Write(sample);
@@ -223,8 +223,8 @@ TEST_F(RoundTrip, OversizeSequenceIsRejected) {
   set.obstacles._buffer = obstacles.data();
   set.obstacles._length = set.obstacles._maximum = 17;
   auto topic = MakeTopic<formation_msgs_ObstacleSet>(pub_);
-  Writer<formation_msgs_ObstacleSet> writer(pub_, topic, qos::ObstacleSet());
-  EXPECT_THROW(writer.Write(set), DdsError);
+  dds::Writer<formation_msgs_ObstacleSet> writer(pub_, topic, qos::ObstacleSet());
+  EXPECT_THROW(writer.Write(set), dds::DdsError);
 }
 
 // The preallocated sample buffer is reused: the second take of a same-sized
@@ -237,8 +237,8 @@ TEST_F(RoundTrip, TakeReusesSequenceBuffers) {
 
   auto wtopic = MakeTopic<formation_msgs_WorldTick>(pub_);
   auto rtopic = MakeTopic<formation_msgs_WorldTick>(sub_);
-  Writer<formation_msgs_WorldTick> writer(pub_, wtopic, qos::WorldTick());
-  Reader<formation_msgs_WorldTick> reader(sub_, rtopic, qos::WorldTick());
+  dds::Writer<formation_msgs_WorldTick> writer(pub_, wtopic, qos::WorldTick());
+  dds::Reader<formation_msgs_WorldTick> reader(sub_, rtopic, qos::WorldTick());
   ASSERT_TRUE(writer.WaitForMatched(1, kTimeout));
 
   std::vector<const void*> buffers;

@@ -19,7 +19,7 @@ namespace formation::transport::testing {
 dds_domainid_t TestDomain();
 
 // How long a test waits for a sample it expects.
-inline constexpr Duration kTimeout = std::chrono::seconds(2);
+inline constexpr dds::Duration kTimeout = std::chrono::seconds(2);
 
 // `haystack` contains `needle`.
 inline bool Contains(const std::string& haystack, const std::string& needle) {
@@ -38,12 +38,12 @@ double Pattern(std::size_t i, std::size_t f);
 // Waits (on a waitset + read condition) until `reader` has delivered at least
 // `want` samples to on_sample or `timeout` expired; returns how many it did.
 template <class T, class F>
-std::size_t TakeWithin(const Participant& participant, Reader<T>& reader, std::size_t want,
-                       Duration timeout, F&& on_sample) {
-  ReadCondition condition(reader, DDS_ANY_STATE);
-  WaitSet waitset(participant);
+std::size_t TakeWithin(const dds::Participant& participant, dds::Reader<T>& reader,
+                       std::size_t want, dds::Duration timeout, F&& on_sample) {
+  dds::ReadCondition condition(reader, DDS_ANY_STATE);
+  dds::WaitSet waitset(participant);
   waitset.Attach(condition, 1);
-  const dds_time_t deadline = DeadlineFromNow(timeout);
+  const dds_time_t deadline = dds::DeadlineFromNow(timeout);
   std::size_t total = 0;
   for (;;) {
     total += reader.Take(on_sample);

@@ -19,9 +19,9 @@ constexpr dds_attach_t kData = 8;
 // The clean-shutdown pattern: a thread blocked forever in Wait is woken by a
 // guard condition set from another thread.
 TEST(WaitSet, WakesOnGuardCondition) {
-  Participant p(TestDomain());
-  GuardCondition stop(p);
-  WaitSet waitset(p);
+  dds::Participant p(TestDomain());
+  dds::GuardCondition stop(p);
+  dds::WaitSet waitset(p);
   waitset.Attach(stop, kGuard);
 
   std::array<dds_attach_t, 2> triggered{};
@@ -29,7 +29,7 @@ TEST(WaitSet, WakesOnGuardCondition) {
   std::chrono::steady_clock::duration waited{};
   std::thread waiter([&] {
     const auto start = std::chrono::steady_clock::now();
-    n = waitset.Wait(triggered, kInfinite);
+    n = waitset.Wait(triggered, dds::kInfinite);
     waited = std::chrono::steady_clock::now() - start;
   });
   std::this_thread::sleep_for(50ms);
@@ -46,13 +46,13 @@ TEST(WaitSet, WakesOnGuardCondition) {
 }
 
 TEST(WaitSet, WakesOnReadConditionAndTimesOut) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   auto topic = MakeTopic<formation_msgs_WorldTick>(p);
-  Writer<formation_msgs_WorldTick> writer(p, topic, qos::WorldTick());
-  Reader<formation_msgs_WorldTick> reader(p, topic, qos::WorldTick());
-  ReadCondition data(reader);
-  GuardCondition stop(p);
-  WaitSet waitset(p);
+  dds::Writer<formation_msgs_WorldTick> writer(p, topic, qos::WorldTick());
+  dds::Reader<formation_msgs_WorldTick> reader(p, topic, qos::WorldTick());
+  dds::ReadCondition data(reader);
+  dds::GuardCondition stop(p);
+  dds::WaitSet waitset(p);
   waitset.Attach(data, kData);
   waitset.Attach(stop, kGuard);
   ASSERT_TRUE(writer.WaitForMatched(1, 2s));
@@ -78,10 +78,10 @@ TEST(WaitSet, WakesOnReadConditionAndTimesOut) {
 }
 
 TEST(WaitSet, TakeFromOwnCallbackIsRefused) {
-  Participant p(TestDomain());
+  dds::Participant p(TestDomain());
   auto topic = MakeTopic<formation_msgs_WorldTick>(p);
-  Writer<formation_msgs_WorldTick> writer(p, topic, qos::WorldTick());
-  Reader<formation_msgs_WorldTick> reader(p, topic, qos::WorldTick());
+  dds::Writer<formation_msgs_WorldTick> writer(p, topic, qos::WorldTick());
+  dds::Reader<formation_msgs_WorldTick> reader(p, topic, qos::WorldTick());
   ASSERT_TRUE(writer.WaitForMatched(1, 2s));
   writer.Write(formation_msgs_WorldTick{});
   auto nested = [&](const formation_msgs_WorldTick&, const dds_sample_info_t&) {

@@ -30,7 +30,7 @@ add_library(formation_spy_lib STATIC
 target_include_directories(formation_spy_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(ZLIB REQUIRED)  # crc32 of the MCAP records
 target_link_libraries(formation_spy_lib PUBLIC formation_nodes
-  formation_transport formation_io formation_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+  formation_runtime formation_transport formation_io formation_core CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(formation_spy_lib PRIVATE ZLIB::ZLIB)
 
 # serve (docs/viewer.md): Boost.Beast (header-only) for HTTP and WebSocket,

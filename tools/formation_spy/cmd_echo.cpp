@@ -9,7 +9,8 @@
 #include "project_topics.hpp"
 
 namespace formation::spy {
-namespace tp = formation::transport;
+namespace runtime = formation::runtime;
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 void AddEchoOptions(CLI::App& app, EchoOptions& o) {
@@ -102,7 +103,7 @@ int ReportForeign(Session& session, Discovery& discovery, const std::string& top
 
 }  // namespace
 
-int RunEcho(const EchoOptions& o, tp::ShutdownSignals& signals) {
+int RunEcho(const EchoOptions& o, runtime::ShutdownSignals& signals) {
   const TopicSpec* spec = FindProjectTopic(o.topic);
   if (spec != nullptr && o.robot_set && !spec->has_robot_id) {
     throw SpyError(kUsage, "--robot: samples of '" + o.topic + "' carry no robot id");
@@ -113,10 +114,10 @@ int RunEcho(const EchoOptions& o, tp::ShutdownSignals& signals) {
   if (spec == nullptr) return ReportForeign(session, discovery, o.topic, nullptr, until);
 
   std::unique_ptr<Tap> tap = MakeTap(session.participant(), *spec, o.best_effort);
-  tp::ReadCondition condition(tap->reader(), DDS_ANY_STATE);
+  dds::ReadCondition condition(tap->reader(), DDS_ANY_STATE);
   session.waitset().Attach(condition, 1);
   const std::string robot_node = "robot_" + std::to_string(o.robot);
-  const auto min_gap = o.rate_hz > 0 ? Seconds(1.0 / o.rate_hz) : tp::Duration::zero();
+  const auto min_gap = o.rate_hz > 0 ? Seconds(1.0 / o.rate_hz) : dds::Duration::zero();
   std::map<dds_instance_handle_t, Clock::time_point> last_printed;
   long long printed = 0;
   bool matched_once = false;

@@ -11,7 +11,8 @@
 #include "project_topics.hpp"
 
 namespace formation::spy {
-namespace tp = formation::transport;
+namespace runtime = formation::runtime;
+namespace dds = formation::dds;
 
 void AddListOptions(CLI::App& app, ListOptions& o) {
   AddDdsOptions(app, o.dds);
@@ -47,7 +48,7 @@ Json EndpointJson(const Discovery& d, const EndpointInfo& e) {
 
 }  // namespace
 
-int RunList(const ListOptions& o, tp::ShutdownSignals& signals) {
+int RunList(const ListOptions& o, runtime::ShutdownSignals& signals) {
   Session session(o.dds, signals);
   Discovery discovery(session.participant());
   for (dds_entity_t c : discovery.Conditions()) session.waitset().Attach(c, 1);
@@ -57,7 +58,7 @@ int RunList(const ListOptions& o, tp::ShutdownSignals& signals) {
     if (session.Stopped()) return kInterrupted;
     discovery.Poll();
     session.Wait(
-        std::chrono::duration_cast<tp::Duration>(until - std::chrono::steady_clock::now()));
+        std::chrono::duration_cast<dds::Duration>(until - std::chrono::steady_clock::now()));
   }
   discovery.Poll();
 

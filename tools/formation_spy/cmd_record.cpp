@@ -16,6 +16,8 @@
 
 namespace formation::spy {
 namespace tp = formation::transport;
+namespace runtime = formation::runtime;
+namespace dds = formation::dds;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -62,7 +64,7 @@ std::string HostName() {
 
 struct Channel {
   std::unique_ptr<Tap> tap;
-  std::unique_ptr<tp::ReadCondition> condition;
+  std::unique_ptr<dds::ReadCondition> condition;
   std::unique_ptr<LineFile> file;  ///< jsonl only
   long long samples = 0;
   long long state_changes = 0;
@@ -70,7 +72,7 @@ struct Channel {
 
 }  // namespace
 
-int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
+int RunRecord(const RecordOptions& o, runtime::ShutdownSignals& signals) {
   const std::vector<const TopicSpec*> specs = SelectTopics(o.topics);
   bool has_tick = false;
   for (const TopicSpec* s : specs) has_tick = has_tick || s->name == tp::kWorldTickTopic;
@@ -111,7 +113,7 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
   for (const TopicSpec* spec : specs) {
     Channel c;
     c.tap = MakeTap(session.participant(), *spec, /*best_effort=*/false);
-    c.condition = std::make_unique<tp::ReadCondition>(c.tap->reader(), DDS_ANY_STATE);
+    c.condition = std::make_unique<dds::ReadCondition>(c.tap->reader(), DDS_ANY_STATE);
     if (!as_mcap) c.file = std::make_unique<LineFile>(dir / RecordingFileName(spec->name));
     session.waitset().Attach(*c.condition, static_cast<dds_attach_t>(channels.size() + 1));
     channels.push_back(std::move(c));
@@ -225,8 +227,8 @@ int RunRecord(const RecordOptions& o, tp::ShutdownSignals& signals) {
       }
     }
     const auto left = until - now;
-    session.Wait(std::min<tp::Duration>(std::chrono::milliseconds(100),
-                                        std::chrono::duration_cast<tp::Duration>(left)));
+    session.Wait(std::min<dds::Duration>(std::chrono::milliseconds(100),
+                                         std::chrono::duration_cast<dds::Duration>(left)));
   }
   drain();
   if (mcap) {

@@ -9,13 +9,15 @@
 #include <thread>
 
 #include "commands.hpp"
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 #include "formation_transport/topics.hpp"
 #include "project_topics.hpp"
 #include "recording.hpp"
 
 namespace formation::spy {
 namespace tp = formation::transport;
+namespace runtime = formation::runtime;
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 void AddReplayOptions(CLI::App& app, ReplayOptions& o) {
@@ -160,7 +162,7 @@ bool Skipped(const ReplayOptions& o, const TopicSpec& spec, const RecordedSample
 
 }  // namespace
 
-int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
+int RunReplay(const ReplayOptions& o, runtime::ShutdownSignals& signals) {
   const std::filesystem::path path(o.recording);
   // A directory or an MCAP file; an MCAP file is read and checked whole here,
   // before anything is published.
@@ -293,7 +295,7 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
   // the readers it waits for at start-up (world + peers + itself).
   std::vector<std::unique_ptr<Tap>> stand_ins;
   std::unique_ptr<Referee> referee;
-  std::unique_ptr<tp::ReadCondition> referee_condition;
+  std::unique_ptr<dds::ReadCondition> referee_condition;
   if (!o.skip_robots.empty()) {
     for (std::size_t n = 0; n < replayed_robots.size() + 1; ++n) {
       // The first is reliable: with --lockstep it is the referee's reader.
@@ -306,7 +308,7 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
     for (const RecordedSample* s : skipped_outputs) {
       referee->Expect(s->data.value("robot_id", -1), s->data.value("step", -1LL), &s->data);
     }
-    referee_condition = std::make_unique<tp::ReadCondition>(referee->reader(), DDS_ANY_STATE);
+    referee_condition = std::make_unique<dds::ReadCondition>(referee->reader(), DDS_ANY_STATE);
     session.waitset().Attach(*referee_condition, 1);
   }
   // --lockstep: before the first tick, the skipped robots' ready
@@ -404,7 +406,7 @@ int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
         p.Dispose(e.sample->data);
         ++disposed;
       }
-    } catch (const tp::DdsError&) {
+    } catch (const dds::DdsError&) {
       throw;
     } catch (const SpyError&) {
       throw;

@@ -17,13 +17,13 @@
 
 #include "codec.hpp"
 #include "commands.hpp"
+#include "formation_dds/listener.hpp"
+#include "formation_dds/reader.hpp"
+#include "formation_dds/topic.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "formation_transport/convert.hpp"
 #include "formation_transport/hostile.hpp"
-#include "formation_transport/listener.hpp"
 #include "formation_transport/qos.hpp"
-#include "formation_transport/reader.hpp"
-#include "formation_transport/topic.hpp"
 #include "formation_transport/topics.hpp"
 #include "foxglove_server.hpp"
 #include "scene_view.hpp"
@@ -31,6 +31,8 @@
 
 namespace formation::spy {
 namespace tp = formation::transport;
+namespace runtime = formation::runtime;
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 void AddServeOptions(CLI::App& app, ServeOptions& o) {
@@ -83,16 +85,16 @@ namespace {
 // The reader profile of each topic, with an infinite requested lease (it
 // matches writers of any lease; theirs are still monitored).
 template <class T>
-tp::Qos TopicProfile() {
+dds::Qos TopicProfile() {
   return tp::TopicTraits<T>::DefaultQos();
 }
 template <class T>
-tp::Qos ReaderProfile(bool reliable) {
-  tp::Qos q;
+dds::Qos ReaderProfile(bool reliable) {
+  dds::Qos q;
   if constexpr (std::is_same_v<T, formation_msgs_WorldTick>) {
-    q = tp::qos::WorldTickReader(tp::kInfinite);
+    q = tp::qos::WorldTickReader(dds::kInfinite);
   } else if constexpr (std::is_same_v<T, formation_msgs_RobotOutput>) {
-    q = tp::qos::RobotOutputReader(tp::kInfinite);
+    q = tp::qos::RobotOutputReader(dds::kInfinite);
   } else if constexpr (std::is_same_v<T, formation_msgs_ObstacleSet>) {
     q = tp::qos::ObstacleSetReader();
   } else {
@@ -111,16 +113,16 @@ tp::Qos ReaderProfile(bool reliable) {
 // counted), a reader and a read condition.
 template <class T>
 struct Source {
-  Source(const tp::Participant& participant, tp::RejectionLog& log,
-         typename tp::SampleFilter<T>::Check check, bool reliable)
+  Source(const dds::Participant& participant, tp::RejectionLog& log,
+         typename tp::SampleFilter<T>::CheckFn check, bool reliable)
       : filter(std::string(tp::TopicTraits<T>::kName), log, std::move(check)),
         topic(tp::Filtered(tp::MakeTopic<T>(participant, TopicProfile<T>()), filter)),
         reader(participant, topic, ReaderProfile<T>(reliable), 64),
         condition(reader) {}
   tp::SampleFilter<T> filter;
-  tp::Topic<T> topic;
-  tp::Reader<T> reader;
-  tp::ReadCondition condition;
+  dds::Topic<T> topic;
+  dds::Reader<T> reader;
+  dds::ReadCondition condition;
 };
 
 enum Channel : int {
@@ -162,7 +164,7 @@ std::uint64_t SimNs(double t_s) {
 
 }  // namespace
 
-int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
+int RunServe(const ServeOptions& o, runtime::ShutdownSignals& signals) {
   scene::RunView view;
   std::optional<Scenario> scenario;
   if (!o.scenario.empty()) {
@@ -196,8 +198,8 @@ int RunServe(const ServeOptions& o, tp::ShutdownSignals& signals) {
                                           true);
   // robot_output writers that lost liveliness (a writer deleted while
   // alive is no loss: scene::WriterLost).
-  tp::LapsedWriters lapsed(4096, tp::LapsedWriters::Count::kLapsed);
-  const tp::DataListener liveliness(outputs.reader.Handle(), {}, lapsed.Recorder());
+  dds::LapsedWriters lapsed(4096, dds::LapsedWriters::Count::kLapsed);
+  const dds::DataListener liveliness(outputs.reader.Handle(), {}, lapsed.Recorder());
   session.waitset().Attach(ticks.condition, 1);
   session.waitset().Attach(outputs.condition, 2);
   session.waitset().Attach(obstacles.condition, 3);

@@ -14,6 +14,8 @@
 
 namespace formation::spy {
 namespace tp = formation::transport;
+namespace runtime = formation::runtime;
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 void AddWaitForOptions(CLI::App& app, WaitForOptions& o) {
@@ -42,18 +44,18 @@ struct Robot {
 
 }  // namespace
 
-int RunWaitFor(const WaitForOptions& o, tp::ShutdownSignals& signals) {
+int RunWaitFor(const WaitForOptions& o, runtime::ShutdownSignals& signals) {
   Session session(o.dds, signals);
   Discovery discovery(session.participant());
   for (dds_entity_t c : discovery.Conditions()) session.waitset().Attach(c, 1);
   std::unique_ptr<Tap> ready;
-  std::unique_ptr<tp::ReadCondition> ready_condition;
+  std::unique_ptr<dds::ReadCondition> ready_condition;
   // node name -> the announcing writer (looked up each time: a writer that is
   // no longer matched, or whose participant is gone, does not count)
   std::map<std::string, dds_instance_handle_t> announced;
   if (o.by == "ready") {
     ready = MakeTap(session.participant(), *FindProjectTopic(tp::kReadyTopic), false);
-    ready_condition = std::make_unique<tp::ReadCondition>(ready->reader(), DDS_ANY_STATE);
+    ready_condition = std::make_unique<dds::ReadCondition>(ready->reader(), DDS_ANY_STATE);
     session.waitset().Attach(*ready_condition, 2);
   }
   const Clock::time_point start = Clock::now();

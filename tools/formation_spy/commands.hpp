@@ -1,6 +1,6 @@
 // The subcommands of formation_spy: options (filled by CLI11 in main.cpp) and
 // entry points. Each Run* returns an exit code (common.hpp) or throws
-// SpyError / transport::DdsError.
+// SpyError / dds::DdsError.
 #pragma once
 
 #include <string>
@@ -9,9 +9,9 @@
 #include <CLI/CLI.hpp>
 
 #include "common.hpp"
-#include "formation_transport/node_runtime.hpp"
-#include "formation_transport/participant.hpp"
-#include "formation_transport/waitset.hpp"
+#include "formation_dds/participant.hpp"
+#include "formation_dds/waitset.hpp"
+#include "formation_runtime/node_runtime.hpp"
 
 namespace formation::spy {
 
@@ -20,26 +20,26 @@ namespace formation::spy {
 class Session {
  public:
   static constexpr dds_attach_t kStopTag = 0;
-  Session(const DdsOptions& options, transport::ShutdownSignals& signals);
+  Session(const DdsOptions& options, runtime::ShutdownSignals& signals);
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
-  transport::Participant& participant() { return participant_; }
-  transport::WaitSet& waitset() { return waitset_; }
+  dds::Participant& participant() { return participant_; }
+  dds::WaitSet& waitset() { return waitset_; }
   bool Stopped() const { return signals_.Requested(); }
   int domain() const { return domain_; }
 
   /// Waits until something attached triggers, the stop guard fires or
   /// `timeout` passes.
-  void Wait(transport::Duration timeout);
+  void Wait(dds::Duration timeout);
 
  private:
-  transport::ShutdownSignals& signals_;
+  runtime::ShutdownSignals& signals_;
   int domain_;
-  transport::Participant participant_;
-  transport::GuardCondition stop_;
-  transport::WaitSet waitset_;
+  dds::Participant participant_;
+  dds::GuardCondition stop_;
+  dds::WaitSet waitset_;
 };
 
 struct ListOptions {
@@ -49,7 +49,7 @@ struct ListOptions {
   bool include_self = false;
 };
 void AddListOptions(CLI::App& app, ListOptions& o);
-int RunList(const ListOptions& o, transport::ShutdownSignals& signals);
+int RunList(const ListOptions& o, runtime::ShutdownSignals& signals);
 
 struct EchoOptions {
   DdsOptions dds;
@@ -63,7 +63,7 @@ struct EchoOptions {
   bool states = false;
 };
 void AddEchoOptions(CLI::App& app, EchoOptions& o);
-int RunEcho(const EchoOptions& o, transport::ShutdownSignals& signals);
+int RunEcho(const EchoOptions& o, runtime::ShutdownSignals& signals);
 
 struct WaitForOptions {
   DdsOptions dds;
@@ -73,7 +73,7 @@ struct WaitForOptions {
   bool quiet = false;
 };
 void AddWaitForOptions(CLI::App& app, WaitForOptions& o);
-int RunWaitFor(const WaitForOptions& o, transport::ShutdownSignals& signals);
+int RunWaitFor(const WaitForOptions& o, runtime::ShutdownSignals& signals);
 
 struct RecordOptions {
   DdsOptions dds;
@@ -86,7 +86,7 @@ struct RecordOptions {
   std::string format = "jsonl";  ///< "jsonl" (a directory) or "mcap" (one file)
 };
 void AddRecordOptions(CLI::App& app, RecordOptions& o);
-int RunRecord(const RecordOptions& o, transport::ShutdownSignals& signals);
+int RunRecord(const RecordOptions& o, runtime::ShutdownSignals& signals);
 
 struct RebuildOptions {
   std::string recording;
@@ -113,7 +113,7 @@ struct ReplayOptions {
   bool quiet = false;
 };
 void AddReplayOptions(CLI::App& app, ReplayOptions& o);
-int RunReplay(const ReplayOptions& o, transport::ShutdownSignals& signals);
+int RunReplay(const ReplayOptions& o, runtime::ShutdownSignals& signals);
 
 struct ConvertOptions {
   std::string in;
@@ -138,7 +138,7 @@ struct ServeOptions {
   bool quiet = false;
 };
 void AddServeOptions(CLI::App& app, ServeOptions& o);
-int RunServe(const ServeOptions& o, transport::ShutdownSignals& signals);
+int RunServe(const ServeOptions& o, runtime::ShutdownSignals& signals);
 
 /// Checks a --topics list against the project topics (throws SpyError
 /// kUsage); empty means all.

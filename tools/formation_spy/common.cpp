@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "formation_transport/config.hpp"
+#include "formation_dds/config.hpp"
 
 namespace formation::spy {
 
@@ -21,16 +21,16 @@ void AddDdsOptions(CLI::App& app, DdsOptions& options) {
   app.add_option("--max-participants", options.max_participants,
                  "loopback configuration only: DDS processes that may share the domain on this "
                  "host (default 101, as transport/config/loopback.xml)")
-      ->check(CLI::Range(1, transport::kMaxLoopbackParticipants));
+      ->check(CLI::Range(1, dds::kMaxLoopbackParticipants));
 }
 
 void ConfigureDds(const DdsOptions& options) {
-  transport::ConfigureLoopbackIfUnset(options.max_participants);
+  dds::ConfigureLoopbackIfUnset(options.max_participants);
 }
 
-transport::Duration Seconds(double s) {
-  if (!std::isfinite(s)) return transport::kInfinite;
-  return std::chrono::duration_cast<transport::Duration>(std::chrono::duration<double>(s));
+dds::Duration Seconds(double s) {
+  if (!std::isfinite(s)) return dds::kInfinite;
+  return std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(s));
 }
 
 std::string GuidString(const dds_guid_t& guid) {

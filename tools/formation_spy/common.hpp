@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "formation_transport/duration.hpp"
+#include "formation_dds/duration.hpp"
 
 namespace formation::spy {
 
@@ -51,7 +51,7 @@ void AddDdsOptions(CLI::App& app, DdsOptions& options);
 void ConfigureDds(const DdsOptions& options);
 
 /// Seconds (double) -> Duration (infinite stays infinite).
-transport::Duration Seconds(double s);
+dds::Duration Seconds(double s);
 
 /// "0110a3f2:5e6b7c8d:9e0f1a2b:000001c1" (the GUID as four 32-bit words).
 std::string GuidString(const dds_guid_t& guid);

@@ -2,11 +2,11 @@
 
 #include <cstdlib>
 
+#include "formation_dds/error.hpp"
 #include "formation_io/printable.hpp"
-#include "formation_transport/error.hpp"
 
 namespace formation::spy {
-namespace tp = formation::transport;
+namespace dds = formation::dds;
 namespace {
 
 constexpr std::size_t kBatch = 32;
@@ -19,7 +19,7 @@ void TakeLoaned(dds_entity_t reader, F&& on_sample) {
   for (;;) {
     samples[0] = nullptr;
     const dds_return_t n =
-        tp::Check(dds_take(reader, samples, infos, kBatch, kBatch), "dds_take (built-in topic)");
+        dds::Check(dds_take(reader, samples, infos, kBatch, kBatch), "dds_take (built-in topic)");
     for (dds_return_t i = 0; i < n; ++i)
       on_sample(*static_cast<const Sample*>(samples[i]), infos[i]);
     if (n > 0) dds_return_loan(reader, samples, n);
@@ -27,15 +27,15 @@ void TakeLoaned(dds_entity_t reader, F&& on_sample) {
   }
 }
 
-dds_entity_t BuiltinReader(const tp::Participant& participant, dds_entity_t topic,
+dds_entity_t BuiltinReader(const dds::Participant& participant, dds_entity_t topic,
                            const char* what) {
-  return static_cast<dds_entity_t>(tp::Check(
+  return static_cast<dds_entity_t>(dds::Check(
       dds_create_reader(participant.Handle(), topic, nullptr, nullptr), "dds_create_reader", what));
 }
 
 }  // namespace
 
-Discovery::Discovery(const tp::Participant& participant)
+Discovery::Discovery(const dds::Participant& participant)
     : participant_reader_(
           BuiltinReader(participant, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, "DCPSParticipant")),
       publication_reader_(
@@ -43,16 +43,16 @@ Discovery::Discovery(const tp::Participant& participant)
       subscription_reader_(
           BuiltinReader(participant, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, "DCPSSubscription")) {
   dds_guid_t guid;
-  tp::Check(dds_get_guid(participant.Handle(), &guid), "dds_get_guid");
+  dds::Check(dds_get_guid(participant.Handle(), &guid), "dds_get_guid");
   self_key_ = GuidString(guid);
-  for (const tp::Entity* r : {&participant_reader_, &publication_reader_, &subscription_reader_}) {
+  for (const dds::Entity* r : {&participant_reader_, &publication_reader_, &subscription_reader_}) {
     conditions_.emplace_back(r->Handle(), DDS_ANY_STATE);
   }
 }
 
 std::vector<dds_entity_t> Discovery::Conditions() const {
   std::vector<dds_entity_t> out;
-  for (const tp::ReadCondition& c : conditions_) out.push_back(c.Handle());
+  for (const dds::ReadCondition& c : conditions_) out.push_back(c.Handle());
   return out;
 }
 
@@ -108,8 +108,8 @@ void Discovery::Poll() {
       ei.writer = writer;
       ei.topic = io::Printable(e.topic_name != nullptr ? e.topic_name : "");
       ei.type = io::Printable(e.type_name != nullptr ? e.type_name : "");
-      ei.qos = tp::Qos();
-      if (e.qos != nullptr) tp::Check(dds_copy_qos(ei.qos.get(), e.qos), "dds_copy_qos");
+      ei.qos = dds::Qos();
+      if (e.qos != nullptr) dds::Check(dds_copy_qos(ei.qos.get(), e.qos), "dds_copy_qos");
     };
   };
   TakeLoaned<dds_builtintopic_endpoint_t>(publication_reader_.Handle(), endpoint(true));

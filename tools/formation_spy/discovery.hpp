@@ -13,10 +13,10 @@
 #include <vector>
 
 #include "common.hpp"
-#include "formation_transport/entity.hpp"
-#include "formation_transport/participant.hpp"
+#include "formation_dds/entity.hpp"
+#include "formation_dds/participant.hpp"
+#include "formation_dds/waitset.hpp"
 #include "formation_transport/qos.hpp"
-#include "formation_transport/waitset.hpp"
 
 namespace formation::spy {
 
@@ -34,13 +34,13 @@ struct EndpointInfo {
   bool writer = false;
   std::string topic;
   std::string type;
-  transport::Qos qos;
+  dds::Qos qos;
 };
 
 class Discovery {
  public:
   /// Creates the three built-in readers on `participant`.
-  explicit Discovery(const transport::Participant& participant);
+  explicit Discovery(const dds::Participant& participant);
 
   /// Takes every pending built-in sample (new, changed and gone entities).
   void Poll();
@@ -63,10 +63,10 @@ class Discovery {
 
  private:
   std::string self_key_;
-  transport::Entity participant_reader_;
-  transport::Entity publication_reader_;
-  transport::Entity subscription_reader_;
-  std::vector<transport::ReadCondition> conditions_;
+  dds::Entity participant_reader_;
+  dds::Entity publication_reader_;
+  dds::Entity subscription_reader_;
+  std::vector<dds::ReadCondition> conditions_;
   std::map<std::string, ParticipantInfo> participants_;
   std::map<std::string, EndpointInfo> endpoints_;
 };

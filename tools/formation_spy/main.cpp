@@ -5,8 +5,8 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "formation_transport/error.hpp"
-#include "formation_transport/node_runtime.hpp"
+#include "formation_dds/error.hpp"
+#include "formation_runtime/node_runtime.hpp"
 
 namespace {
 
@@ -20,7 +20,7 @@ constexpr const char* kExitCodes =
 int main(int argc, char** argv) {
   namespace spy = formation::spy;
   // First: SIGINT/SIGTERM are handled by a thread (DDS threads inherit the mask).
-  formation::transport::ShutdownSignals signals;
+  formation::runtime::ShutdownSignals signals;
   std::signal(SIGPIPE, SIG_IGN);  // a closed stdout pipe is an EPIPE error, handled as a normal end
 
   CLI::App app{
@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
   } catch (const spy::SpyError& e) {
     std::fprintf(stderr, "formation_spy %s: %s\n", name.c_str(), e.what());
     return e.code();
-  } catch (const formation::transport::DdsError& e) {
+  } catch (const formation::dds::DdsError& e) {
     std::fprintf(stderr, "formation_spy %s: DDS error: %s\n", name.c_str(), e.what());
     return spy::kFailure;
   } catch (const std::exception& e) {

@@ -5,15 +5,16 @@
 #include <stdexcept>
 
 #include "codec.hpp"
-#include "formation_transport/endpoint.hpp"
+#include "formation_dds/endpoint.hpp"
+#include "formation_dds/reader.hpp"
+#include "formation_dds/topic.hpp"
+#include "formation_dds/writer.hpp"
 #include "formation_transport/qos.hpp"
-#include "formation_transport/reader.hpp"
-#include "formation_transport/topic.hpp"
 #include "formation_transport/topics.hpp"
-#include "formation_transport/writer.hpp"
 
 namespace formation::spy {
 namespace tp = formation::transport;
+namespace dds = formation::dds;
 
 const std::vector<TopicSpec>& ProjectTopics() {
   static const std::vector<TopicSpec> topics = {
@@ -54,7 +55,7 @@ namespace {
 
 // The profile of message type T with a given writer lease (readers: infinite).
 template <class T>
-tp::Qos Profile(tp::Duration lease) {
+dds::Qos Profile(dds::Duration lease) {
   if constexpr (std::is_same_v<T, formation_msgs_WorldTick>)
     return tp::qos::WorldTick(lease);
   else if constexpr (std::is_same_v<T, formation_msgs_RobotOutput>)
@@ -64,8 +65,8 @@ tp::Qos Profile(tp::Duration lease) {
 }
 
 template <class T>
-tp::Qos ReaderQos(const TopicSpec& spec, bool best_effort) {
-  tp::Qos q = Profile<T>(tp::kInfinite);
+dds::Qos ReaderQos(const TopicSpec& spec, bool best_effort) {
+  dds::Qos q = Profile<T>(dds::kInfinite);
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED);
   dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, DDS_INFINITY);
   dds_qset_deadline(q.get(), DDS_INFINITY);
@@ -80,8 +81,8 @@ tp::Qos ReaderQos(const TopicSpec& spec, bool best_effort) {
 // 19 of 6000 ticks lost by an echo of a --rate 0 replay). Neither policy
 // takes part in matching.
 template <class T>
-tp::Qos WriterQos(const TopicSpec& spec, tp::Duration lease) {
-  tp::Qos q = Profile<T>(lease);
+dds::Qos WriterQos(const TopicSpec& spec, dds::Duration lease) {
+  dds::Qos q = Profile<T>(lease);
   if (!spec.transient_local) {
     dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED);
     dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
@@ -92,7 +93,7 @@ tp::Qos WriterQos(const TopicSpec& spec, tp::Duration lease) {
 template <class T>
 class TypedTap final : public Tap {
  public:
-  TypedTap(const tp::Participant& participant, const TopicSpec& spec, bool best_effort)
+  TypedTap(const dds::Participant& participant, const TopicSpec& spec, bool best_effort)
       : spec_(spec),
         topic_(tp::MakeTopic<T>(participant, Profile<T>(tp::qos::kDefaultLease))),
         reader_(participant, topic_, ReaderQos<T>(spec, best_effort), 64) {}
@@ -108,14 +109,14 @@ class TypedTap final : public Tap {
 
  private:
   const TopicSpec& spec_;
-  tp::Topic<T> topic_;
-  tp::Reader<T> reader_;
+  dds::Topic<T> topic_;
+  dds::Reader<T> reader_;
 };
 
 template <class T>
 class TypedPublisher final : public Publisher {
  public:
-  TypedPublisher(const tp::Participant& participant, const TopicSpec& spec, tp::Duration lease)
+  TypedPublisher(const dds::Participant& participant, const TopicSpec& spec, dds::Duration lease)
       : spec_(spec),
         participant_(participant.Handle()),
         topic_(tp::MakeTopic<T>(participant, Profile<T>(lease))),
@@ -131,25 +132,25 @@ class TypedPublisher final : public Publisher {
     writer_.Dispose(owned_.sample);
   }
   uint32_t MatchedRemoteReaders() const override {
-    const tp::ParticipantGuid own = tp::GuidOf(participant_);
-    const std::vector<tp::ParticipantGuid> readers =
-        tp::MatchedSubscriptionParticipants(writer_.Handle());
+    const dds::ParticipantGuid own = dds::GuidOf(participant_);
+    const std::vector<dds::ParticipantGuid> readers =
+        dds::MatchedSubscriptionParticipants(writer_.Handle());
     return static_cast<uint32_t>(std::count_if(
-        readers.begin(), readers.end(), [&](const tp::ParticipantGuid& p) { return p != own; }));
+        readers.begin(), readers.end(), [&](const dds::ParticipantGuid& p) { return p != own; }));
   }
-  bool WaitForAcks(tp::Duration timeout) const override { return writer_.WaitForAcks(timeout); }
+  bool WaitForAcks(dds::Duration timeout) const override { return writer_.WaitForAcks(timeout); }
 
  private:
   const TopicSpec& spec_;
   dds_entity_t participant_;
-  tp::Topic<T> topic_;
-  tp::Writer<T> writer_;
+  dds::Topic<T> topic_;
+  dds::Writer<T> writer_;
   Owned<T> owned_;
 };
 
 }  // namespace
 
-std::unique_ptr<Tap> MakeTap(const tp::Participant& participant, const TopicSpec& spec,
+std::unique_ptr<Tap> MakeTap(const dds::Participant& participant, const TopicSpec& spec,
                              bool best_effort) {
   if (spec.name == tp::kWorldTickTopic)
     return std::make_unique<TypedTap<formation_msgs_WorldTick>>(participant, spec, best_effort);
@@ -164,8 +165,8 @@ std::unique_ptr<Tap> MakeTap(const tp::Participant& participant, const TopicSpec
   throw std::logic_error("not a project topic: " + std::string(spec.name));
 }
 
-std::unique_ptr<Publisher> MakePublisher(const tp::Participant& participant, const TopicSpec& spec,
-                                         tp::Duration lease) {
+std::unique_ptr<Publisher> MakePublisher(const dds::Participant& participant, const TopicSpec& spec,
+                                         dds::Duration lease) {
   if (spec.name == tp::kWorldTickTopic)
     return std::make_unique<TypedPublisher<formation_msgs_WorldTick>>(participant, spec, lease);
   if (spec.name == tp::kRobotOutputTopic)

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "common.hpp"
-#include "formation_transport/participant.hpp"
+#include "formation_dds/participant.hpp"
 
 namespace formation::spy {
 
@@ -52,7 +52,7 @@ class Tap {
   virtual uint32_t MatchedWriters() const = 0;
 };
 
-std::unique_ptr<Tap> MakeTap(const transport::Participant& participant, const TopicSpec& spec,
+std::unique_ptr<Tap> MakeTap(const dds::Participant& participant, const TopicSpec& spec,
                              bool best_effort);
 
 /// A writer of one project topic with the topic's profile and `lease`
@@ -72,10 +72,10 @@ class Publisher {
   virtual void Dispose(const Json& key) = 0;
   /// Matched readers of other participants than this writer's own.
   virtual uint32_t MatchedRemoteReaders() const = 0;
-  virtual bool WaitForAcks(transport::Duration timeout) const = 0;
+  virtual bool WaitForAcks(dds::Duration timeout) const = 0;
 };
 
-std::unique_ptr<Publisher> MakePublisher(const transport::Participant& participant,
-                                         const TopicSpec& spec, transport::Duration lease);
+std::unique_ptr<Publisher> MakePublisher(const dds::Participant& participant, const TopicSpec& spec,
+                                         dds::Duration lease);
 
 }  // namespace formation::spy

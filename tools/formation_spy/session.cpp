@@ -13,7 +13,7 @@ int Configured(const DdsOptions& options) {
 
 }  // namespace
 
-Session::Session(const DdsOptions& options, transport::ShutdownSignals& signals)
+Session::Session(const DdsOptions& options, runtime::ShutdownSignals& signals)
     : signals_(signals),
       domain_(Configured(options)),
       participant_(static_cast<dds_domainid_t>(domain_)),
@@ -27,7 +27,7 @@ Session::~Session() {
   signals_.Unwatch();
 }
 
-void Session::Wait(transport::Duration timeout) {
+void Session::Wait(dds::Duration timeout) {
   dds_attach_t triggered[16];
   waitset_.Wait(triggered, timeout);
 }

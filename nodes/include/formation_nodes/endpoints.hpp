@@ -15,13 +15,13 @@
 #include <optional>
 #include <utility>
 
+#include "formation_dds/qos_object.hpp"
+#include "formation_dds/reader.hpp"
+#include "formation_dds/waitset.hpp"
+#include "formation_dds/writer.hpp"
 #include "formation_nodes/admission.hpp"
 #include "formation_transport/hostile.hpp"
-#include "formation_transport/qos_object.hpp"
-#include "formation_transport/reader.hpp"
 #include "formation_transport/topics.hpp"
-#include "formation_transport/waitset.hpp"
-#include "formation_transport/writer.hpp"
 
 namespace formation::nodes {
 
@@ -30,17 +30,17 @@ class Inbound {
  public:
   /// How the topic is read.
   struct Params {
-    transport::Qos topic_qos;   ///< the topic entity's profile (qos.hpp)
-    transport::Qos reader_qos;  ///< the reader's profile (qos.hpp)
-    std::size_t batch = 16;     ///< samples per take
+    dds::Qos topic_qos;      ///< the topic entity's profile (qos.hpp)
+    dds::Qos reader_qos;     ///< the reader's profile (qos.hpp)
+    std::size_t batch = 16;  ///< samples per take
     /// The filter's content check (rule.check kContent); unused for kWritersOnly.
-    typename transport::SampleFilter<T>::Check check;
+    typename transport::SampleFilter<T>::CheckFn check;
   };
 
   /// `log` counts the filter's and the admission's refusals and must
   /// outlive this object.
-  Inbound(const transport::Participant& participant, transport::RejectionLog& log,
-          const TopicRule& rule, Params params)
+  Inbound(const dds::Participant& participant, transport::RejectionLog& log, const TopicRule& rule,
+          Params params)
       : admission_(rule, log, [this](WriterHandle writer) { filter_->Deny(writer); }) {
     const std::string name(rule.topic);
     if (rule.check == FilterCheck::kContent) {
@@ -62,9 +62,9 @@ class Inbound {
   Inbound(const Inbound&) = delete;
   Inbound& operator=(const Inbound&) = delete;
 
-  transport::Reader<T>& reader() { return *reader_; }
-  const transport::Reader<T>& reader() const { return *reader_; }
-  transport::ReadCondition& condition() { return *condition_; }
+  dds::Reader<T>& reader() { return *reader_; }
+  const dds::Reader<T>& reader() const { return *reader_; }
+  dds::ReadCondition& condition() { return *condition_; }
   Admission& admission() { return admission_; }
   const Admission& admission() const { return admission_; }
 
@@ -82,9 +82,9 @@ class Inbound {
   std::unique_ptr<transport::SampleFilterBase> filter_;
   Admission admission_;
   transport::WriterDirectory directory_;
-  std::optional<transport::Topic<T>> topic_;
-  std::optional<transport::Reader<T>> reader_;
-  std::optional<transport::ReadCondition> condition_;
+  std::optional<dds::Topic<T>> topic_;
+  std::optional<dds::Reader<T>> reader_;
+  std::optional<dds::ReadCondition> condition_;
 };
 
 /// A topic read without a receive-path filter: its topic entity, the
@@ -92,8 +92,7 @@ class Inbound {
 template <class T>
 class Subscription {
  public:
-  Subscription(const transport::Participant& participant, const transport::Qos& qos,
-               std::size_t batch) {
+  Subscription(const dds::Participant& participant, const dds::Qos& qos, std::size_t batch) {
     topic_.emplace(transport::MakeTopic<T>(participant, qos));
     reader_.emplace(participant, *topic_, qos, batch);
   }
@@ -101,7 +100,7 @@ class Subscription {
   Subscription(const Subscription&) = delete;
   Subscription& operator=(const Subscription&) = delete;
 
-  transport::Reader<T>& reader() { return *reader_; }
+  dds::Reader<T>& reader() { return *reader_; }
   /// Who wrote the sample of `info`, for a name bound to `owner`.
   Source From(const dds_sample_info_t& info, const std::optional<ParticipantKey>& owner) {
     return Classify(directory_.Lookup(reader_->Handle(), info.publication_handle), owner);
@@ -109,8 +108,8 @@ class Subscription {
 
  private:
   transport::WriterDirectory directory_;
-  std::optional<transport::Topic<T>> topic_;
-  std::optional<transport::Reader<T>> reader_;
+  std::optional<dds::Topic<T>> topic_;
+  std::optional<dds::Reader<T>> reader_;
 };
 
 /// A topic written: its topic entity and the writer.
@@ -118,8 +117,8 @@ template <class T>
 class Outbound {
  public:
   /// `topic_qos` for the topic entity, `writer_qos` for the writer (qos.hpp).
-  Outbound(const transport::Participant& participant, const transport::Qos& topic_qos,
-           const transport::Qos& writer_qos) {
+  Outbound(const dds::Participant& participant, const dds::Qos& topic_qos,
+           const dds::Qos& writer_qos) {
     topic_.emplace(transport::MakeTopic<T>(participant, topic_qos));
     writer_.emplace(participant, *topic_, writer_qos);
   }
@@ -127,12 +126,12 @@ class Outbound {
   Outbound(const Outbound&) = delete;
   Outbound& operator=(const Outbound&) = delete;
 
-  transport::Writer<T>& writer() { return *writer_; }
-  const transport::Writer<T>& writer() const { return *writer_; }
+  dds::Writer<T>& writer() { return *writer_; }
+  const dds::Writer<T>& writer() const { return *writer_; }
 
  private:
-  std::optional<transport::Topic<T>> topic_;
-  std::optional<transport::Writer<T>> writer_;
+  std::optional<dds::Topic<T>> topic_;
+  std::optional<dds::Writer<T>> writer_;
 };
 
 }  // namespace formation::nodes

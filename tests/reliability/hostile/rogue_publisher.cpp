@@ -57,7 +57,7 @@
 #include <vector>
 
 #include "formation.h"
-#include "formation_transport/config.hpp"
+#include "formation_dds/config.hpp"
 #include "formation_transport/qos.hpp"
 #include "formation_transport/topics.hpp"
 #include "rogue.h"
@@ -65,6 +65,8 @@
 namespace {
 
 namespace tp = formation::transport;
+
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 std::atomic<bool> g_stop{false};
@@ -107,8 +109,8 @@ class Rogue {
   Rogue(int domain, std::vector<int> robots, double lease_s) : robots_(std::move(robots)) {
     participant_ =
         Checked(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant");
-    const tp::Duration lease =
-        std::chrono::duration_cast<tp::Duration>(std::chrono::duration<double>(lease_s));
+    const dds::Duration lease =
+        std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(lease_s));
     tick_qos_ = tp::qos::WorldTick(lease);
     output_qos_ = tp::qos::RobotOutput(lease);
     tick_topic_ = Topic(formation_msgs_WorldTick_desc, tp::kWorldTickTopic, tick_qos_);
@@ -139,7 +141,7 @@ class Rogue {
     oversized_participant_ =
         Checked(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant 2");
     for (auto& [real, rogue, name, qos] : std::vector<
-             std::tuple<const char*, const dds_topic_descriptor_t*, std::string_view, tp::Qos*>>{
+             std::tuple<const char*, const dds_topic_descriptor_t*, std::string_view, dds::Qos*>>{
              {"formation_msgs::WorldTick", &rogue_msgs_WorldTick_desc, tp::kWorldTickTopic,
               &tick_qos_},
              {"formation_msgs::ObstacleSet", &rogue_msgs_ObstacleSet_desc, tp::kObstaclesTopic,
@@ -204,12 +206,12 @@ class Rogue {
   }
 
  private:
-  dds_entity_t Topic(const dds_topic_descriptor_t& d, std::string_view name, const tp::Qos& qos) {
+  dds_entity_t Topic(const dds_topic_descriptor_t& d, std::string_view name, const dds::Qos& qos) {
     return Checked(
         dds_create_topic(participant_, &d, std::string(name).c_str(), qos.get(), nullptr),
         "topic " + std::string(name));
   }
-  void Add(dds_entity_t topic, std::string_view name, const char* category, const tp::Qos& qos) {
+  void Add(dds_entity_t topic, std::string_view name, const char* category, const dds::Qos& qos) {
     writers_.push_back(
         {std::string(name), category,
          Checked(dds_create_writer(participant_, topic, qos.get(), nullptr), "writer")});
@@ -367,8 +369,8 @@ class Rogue {
 
   std::vector<int> robots_;
   dds_entity_t participant_ = 0, oversized_participant_ = 0;
-  tp::Qos tick_qos_, output_qos_, obstacle_qos_ = tp::qos::ObstacleSet(),
-                                  mission_qos_ = tp::qos::Mission(), ready_qos_ = tp::qos::Ready();
+  dds::Qos tick_qos_, output_qos_, obstacle_qos_ = tp::qos::ObstacleSet(),
+                                   mission_qos_ = tp::qos::Mission(), ready_qos_ = tp::qos::Ready();
   dds_entity_t tick_topic_ = 0, output_topic_ = 0, obstacle_topic_ = 0, mission_topic_ = 0,
                ready_topic_ = 0;
   dds_entity_t tick_reader_ = 0;
@@ -437,7 +439,7 @@ int main(int argc, char** argv) {
   }
   signal(SIGINT, OnSignal);
   signal(SIGTERM, OnSignal);
-  formation::transport::ConfigureLoopbackIfUnset(64);
+  formation::dds::ConfigureLoopbackIfUnset(64);
   Rogue rogue(domain, ids, lease_s);
   const Clock::time_point start = Clock::now(),
                           end = start + std::chrono::duration_cast<Clock::duration>(

@@ -1,11 +1,11 @@
-#include "formation_transport/config.hpp"
+#include "formation_dds/config.hpp"
 
 #include <cerrno>
 #include <cstdlib>
 #include <stdexcept>
 #include <system_error>
 
-namespace formation::transport {
+namespace formation::dds {
 
 std::string LoopbackConfigXml(int max_participants) {
   if (max_participants < 1 || max_participants > kMaxLoopbackParticipants) {
@@ -46,4 +46,4 @@ bool ConfigureLoopbackIfUnset(int max_participants) {
   return true;
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

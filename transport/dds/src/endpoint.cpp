@@ -1,13 +1,13 @@
-#include "formation_transport/endpoint.hpp"
+#include "formation_dds/endpoint.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <thread>
 
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 
-namespace formation::transport::detail {
+namespace formation::dds::detail {
 namespace {
 
 // Poll period of WaitForMatched. Matching takes 0.07 s (4 robots) to 1.5 s
@@ -41,9 +41,9 @@ bool WaitForMatched(dds_entity_t endpoint, EndpointKind kind, uint32_t count, Du
   }
 }
 
-}  // namespace formation::transport::detail
+}  // namespace formation::dds::detail
 
-namespace formation::transport {
+namespace formation::dds {
 namespace {
 
 // Participant keys of the endpoints matched with `entity`: publications of a
@@ -94,4 +94,4 @@ ParticipantGuid GuidOf(dds_entity_t participant) {
   return key;
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

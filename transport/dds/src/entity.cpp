@@ -1,10 +1,10 @@
-#include "formation_transport/entity.hpp"
+#include "formation_dds/entity.hpp"
 
 #include <cstdio>
 
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 namespace {
 
 // dds_delete of a handle whose parent was deleted first (or that was deleted
@@ -52,4 +52,4 @@ dds_instance_handle_t Entity::InstanceHandle() const {
   return ih;
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

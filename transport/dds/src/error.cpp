@@ -1,8 +1,8 @@
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 
 #include <string>
 
-namespace formation::transport {
+namespace formation::dds {
 namespace {
 
 std::string FormatMessage(dds_return_t rc, std::string_view attempted) {
@@ -28,4 +28,4 @@ dds_return_t Check(dds_return_t rc, std::string_view what, std::string_view subj
   return rc;
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

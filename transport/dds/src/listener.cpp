@@ -1,11 +1,11 @@
-#include "formation_transport/listener.hpp"
+#include "formation_dds/listener.hpp"
 
 #include <new>
 #include <utility>
 
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 thread_local bool ReentryGuard::active_ = false;
 
@@ -73,4 +73,4 @@ const std::vector<dds_instance_handle_t>& LapsedWriters::Take() {
   return taken_;
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

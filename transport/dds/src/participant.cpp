@@ -1,10 +1,10 @@
-#include "formation_transport/participant.hpp"
+#include "formation_dds/participant.hpp"
 
 #include <string>
 
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 namespace {
 
 dds_entity_t Create(dds_domainid_t domain_id, const dds_qos_t* qos) {
@@ -20,4 +20,4 @@ Participant::Participant(dds_domainid_t domain_id)
 Participant::Participant(dds_domainid_t domain_id, const Qos& qos)
     : entity_(Create(domain_id, qos.get())), domain_id_(domain_id) {}
 
-}  // namespace formation::transport
+}  // namespace formation::dds

@@ -1,11 +1,11 @@
-#include "formation_transport/qos_object.hpp"
+#include "formation_dds/qos_object.hpp"
 
 #include <new>
 #include <utility>
 
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 namespace {
 
 dds_qos_t* NewQos() {
@@ -41,4 +41,4 @@ Qos& Qos::operator=(Qos&& other) noexcept {
   return *this;
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

@@ -1,6 +1,6 @@
-#include "formation_transport/reader.hpp"
+#include "formation_dds/reader.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 std::string_view InstanceStateName(dds_instance_state_t state) noexcept {
   switch (state) {
@@ -14,4 +14,4 @@ std::string_view InstanceStateName(dds_instance_state_t state) noexcept {
   return "unknown";
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

@@ -1,10 +1,10 @@
-#include "formation_transport/topic.hpp"
+#include "formation_dds/topic.hpp"
 
 #include <stdexcept>
 
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 
-namespace formation::transport::detail {
+namespace formation::dds::detail {
 
 dds_entity_t CreateTopic(dds_entity_t participant, const dds_topic_descriptor_t& descriptor,
                          std::size_t sample_size, const std::string& name, const dds_qos_t* qos) {
@@ -19,4 +19,4 @@ dds_entity_t CreateTopic(dds_entity_t participant, const dds_topic_descriptor_t&
             "dds_create_topic", name));
 }
 
-}  // namespace formation::transport::detail
+}  // namespace formation::dds::detail

@@ -1,10 +1,10 @@
-#include "formation_transport/waitset.hpp"
+#include "formation_dds/waitset.hpp"
 
 #include <algorithm>
 
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 GuardCondition::GuardCondition(const Participant& participant)
     : entity_(static_cast<dds_entity_t>(
@@ -61,4 +61,4 @@ bool WaitSet::Wait(Duration timeout) {
   return n > 0;
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 #include "formation_transport/qos.hpp"
 #include "formation_transport/topic_names.hpp"
 #include "formation_transport/topics.hpp"
@@ -45,7 +45,7 @@ std::string FromName(const char (&src)[kMaxName + 1]) {
 
 }  // namespace
 
-Barrier::Barrier(const Participant& participant, std::string node, std::string role,
+Barrier::Barrier(const dds::Participant& participant, std::string node, std::string role,
                  int32_t robot_id)
     : node_(Validated(std::move(node), "node", false)),
       role_(Validated(std::move(role), "role", true)),
@@ -59,7 +59,7 @@ Barrier::Barrier(const Participant& participant, std::string node, std::string r
   waitset_.Attach(condition_, kDataTag);
   waitset_.Attach(interrupt_, kInterruptTag);
   dds_guid_t guid;
-  Check(dds_get_guid(participant.Handle(), &guid), "dds_get_guid");
+  dds::Check(dds_get_guid(participant.Handle(), &guid), "dds_get_guid");
   std::memcpy(own_key_.data(), guid.v, own_key_.size());
 }
 
@@ -86,7 +86,7 @@ void Barrier::Poll() {
     const std::optional<ParticipantKey> from =
         directory_.Lookup(reader_.Handle(), info.publication_handle);
     const auto owner = owners_.find(node);
-    if (!IsAlive(info)) {
+    if (!dds::IsAlive(info)) {
       // A dispose of a name nobody announced yet binds it like an
       // announcement would (a replay can deliver the dispose alone: KEEP_LAST
       // 1 keeps the later of the two).
@@ -153,8 +153,8 @@ std::optional<ParticipantKey> Barrier::Owner(const std::string& node) const {
 }
 
 std::vector<std::string> Barrier::WaitForReady(const std::set<std::string>& expected,
-                                               Duration timeout) {
-  const dds_time_t deadline = DeadlineFromNow(timeout);
+                                               dds::Duration timeout) {
+  const dds_time_t deadline = dds::DeadlineFromNow(timeout);
   auto missing = [&] {
     std::vector<std::string> out;
     for (const std::string& name : expected) {

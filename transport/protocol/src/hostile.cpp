@@ -7,9 +7,9 @@
 #include <cstring>
 #include <vector>
 
+#include "formation_dds/endpoint.hpp"
+#include "formation_dds/error.hpp"
 #include "formation_transport/convert.hpp"
-#include "formation_transport/endpoint.hpp"
-#include "formation_transport/error.hpp"
 
 namespace formation::transport {
 
@@ -30,12 +30,12 @@ std::optional<ParticipantKey> WriterDirectory::Lookup(dds_entity_t reader,
 }
 
 std::set<ParticipantKey> WriterDirectory::MatchedParticipants(dds_entity_t reader) {
-  const std::vector<ParticipantGuid> keys = MatchedPublicationParticipants(reader);
+  const std::vector<dds::ParticipantGuid> keys = dds::MatchedPublicationParticipants(reader);
   return {keys.begin(), keys.end()};
 }
 
 std::set<ParticipantKey> WriterDirectory::MatchedSubscribers(dds_entity_t writer) {
-  const std::vector<ParticipantGuid> keys = MatchedSubscriptionParticipants(writer);
+  const std::vector<dds::ParticipantGuid> keys = dds::MatchedSubscriptionParticipants(writer);
   return {keys.begin(), keys.end()};
 }
 
@@ -61,8 +61,8 @@ void SampleFilterBase::Install(dds_entity_t topic) {
     filter.f.sampleinfo_arg = &SampleFilterBase::AcceptWriter;
   }
   filter.arg = this;
-  Check(dds_set_topic_filter_extended(topic, &filter), "dds_set_topic_filter_extended",
-        topic_name_);
+  dds::Check(dds_set_topic_filter_extended(topic, &filter), "dds_set_topic_filter_extended",
+             topic_name_);
 }
 
 bool SampleFilterBase::WriterAllowed(const dds_sample_info_t* info) {

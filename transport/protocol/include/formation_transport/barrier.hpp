@@ -2,8 +2,6 @@
 // (why: docs/dds.md#matching-is-asymmetric-the-start-up-barrier).
 #pragma once
 
-#include <dds/dds.h>
-
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -12,13 +10,13 @@
 #include <vector>
 
 #include "formation.h"
-#include "formation_transport/duration.hpp"
+#include "formation_dds/duration.hpp"
+#include "formation_dds/participant.hpp"
+#include "formation_dds/reader.hpp"
+#include "formation_dds/topic.hpp"
+#include "formation_dds/waitset.hpp"
+#include "formation_dds/writer.hpp"
 #include "formation_transport/hostile.hpp"
-#include "formation_transport/participant.hpp"
-#include "formation_transport/reader.hpp"
-#include "formation_transport/topic.hpp"
-#include "formation_transport/waitset.hpp"
-#include "formation_transport/writer.hpp"
 
 namespace formation::transport {
 
@@ -60,7 +58,7 @@ class Barrier {
  public:
   // node: this process's unique name (at most 64 characters), e.g. "world",
   // "planner", RobotNodeName(3). role: "world", "planner", "robot", "tool".
-  Barrier(const Participant& participant, std::string node, std::string role,
+  Barrier(const dds::Participant& participant, std::string node, std::string role,
           int32_t robot_id = -1);
 
   // Publishes this node's Ready sample (with getpid()). Call after the
@@ -73,7 +71,8 @@ class Barrier {
   // alive) or the timeout expires. Returns the names still missing, sorted;
   // empty means all are ready. Returns early (with the missing names) after
   // Interrupt().
-  std::vector<std::string> WaitForReady(const std::set<std::string>& expected, Duration timeout);
+  std::vector<std::string> WaitForReady(const std::set<std::string>& expected,
+                                        dds::Duration timeout);
   // Wakes a WaitForReady blocked in another thread (e.g. on SIGINT handling).
   void Interrupt();
 
@@ -122,12 +121,12 @@ class Barrier {
   std::string node_;
   std::string role_;
   int32_t robot_id_;
-  Topic<formation_msgs_Ready> topic_;
-  Writer<formation_msgs_Ready> writer_;
-  Reader<formation_msgs_Ready> reader_;
-  ReadCondition condition_;
-  GuardCondition interrupt_;
-  WaitSet waitset_;
+  dds::Topic<formation_msgs_Ready> topic_;
+  dds::Writer<formation_msgs_Ready> writer_;
+  dds::Reader<formation_msgs_Ready> reader_;
+  dds::ReadCondition condition_;
+  dds::GuardCondition interrupt_;
+  dds::WaitSet waitset_;
   std::map<std::string, ReadyInfo> ready_;
   std::set<std::string> departed_;  ///< names whose announcement was withdrawn (Departed)
   // Bindings outlive a dispose: a name, once bound, stays with its

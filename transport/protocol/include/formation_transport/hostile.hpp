@@ -21,8 +21,6 @@
 // answer to that.
 #pragma once
 
-#include <dds/dds.h>
-
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -37,8 +35,8 @@
 
 #include "formation.h"
 #include "formation/scenario.hpp"
+#include "formation_dds/topic.hpp"
 #include "formation_transport/rejection_log.hpp"
-#include "formation_transport/topic.hpp"
 
 namespace formation::transport {
 
@@ -107,8 +105,8 @@ class SampleFilterBase {
 template <class T>
 class SampleFilter final : public SampleFilterBase {
  public:
-  using Check = std::function<ContentVerdict(const T&)>;
-  SampleFilter(std::string topic_name, RejectionLog& log, Check check)
+  using CheckFn = std::function<ContentVerdict(const T&)>;
+  SampleFilter(std::string topic_name, RejectionLog& log, CheckFn check)
       : SampleFilterBase(std::move(topic_name), log), check_(std::move(check)) {}
 
  protected:
@@ -117,7 +115,7 @@ class SampleFilter final : public SampleFilterBase {
   }
 
  private:
-  Check check_;
+  CheckFn check_;
 };
 
 /// A receive-path filter that drops the samples of denied writers only,
@@ -139,7 +137,7 @@ class WriterFilter final : public SampleFilterBase {
 
 /// `topic` with `filter` installed (before any reader is created on it).
 template <class T>
-Topic<T> Filtered(Topic<T> topic, SampleFilterBase& filter) {
+dds::Topic<T> Filtered(dds::Topic<T> topic, SampleFilterBase& filter) {
   filter.Install(topic.Handle());
   return topic;
 }

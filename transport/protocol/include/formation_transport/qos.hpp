@@ -47,13 +47,11 @@
 // readers see as alive_count going up again.
 #pragma once
 
-#include <dds/dds.h>
-
 #include <chrono>
 #include <cstdint>
 
-#include "formation_transport/duration.hpp"
-#include "formation_transport/qos_object.hpp"
+#include "formation_dds/duration.hpp"
+#include "formation_dds/qos_object.hpp"
 
 namespace formation::transport {
 
@@ -61,12 +59,12 @@ namespace qos {
 
 // Default writer lease for the lockstep topics: long enough not to trip on a
 // loaded 2-core machine, short enough to detect a dead robot in about a second.
-inline constexpr Duration kDefaultLease = std::chrono::seconds(1);
+inline constexpr dds::Duration kDefaultLease = std::chrono::seconds(1);
 // Default: no deadline (lockstep steps have no fixed real-time period).
-inline constexpr Duration kNoDeadline = kInfinite;
+inline constexpr dds::Duration kNoDeadline = dds::kInfinite;
 // How long a reliable write may block on a full writer history. KEEP_LAST
 // writers do not block on history, so this only bounds resource-limit stalls.
-inline constexpr Duration kMaxBlocking = std::chrono::milliseconds(100);
+inline constexpr dds::Duration kMaxBlocking = std::chrono::milliseconds(100);
 
 // "formation/world_tick" (WorldTick, no key).
 //   RELIABLE: a lost tick would stall the lockstep.
@@ -78,7 +76,7 @@ inline constexpr Duration kMaxBlocking = std::chrono::milliseconds(100);
 //   Deadline `deadline` (default none): a real-time run may set it to a few
 //     step periods to be told (REQUESTED_DEADLINE_MISSED) that the world is
 //     stalled but alive; a lockstep run should not, it has no fixed period.
-Qos WorldTick(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
+dds::Qos WorldTick(dds::Duration lease = kDefaultLease, dds::Duration deadline = kNoDeadline);
 
 // "formation/robot_output" (RobotOutput, key robot_id: one instance per robot).
 //   RELIABLE: the world waits for every robot's output of the step.
@@ -89,7 +87,7 @@ Qos WorldTick(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
 //     about one lease (its instance becomes NOT_ALIVE_DISPOSED, its writer
 //     not alive; see Reader).
 //   Deadline as for WorldTick (per instance, i.e. per robot).
-Qos RobotOutput(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
+dds::Qos RobotOutput(dds::Duration lease = kDefaultLease, dds::Duration deadline = kNoDeadline);
 
 // "formation/obstacles" (ObstacleSet, no key).
 //   RELIABLE + TRANSIENT_LOCAL: static scene data that a robot starting after
@@ -100,14 +98,14 @@ Qos RobotOutput(Duration lease = kDefaultLease, Duration deadline = kNoDeadline)
 //     go not alive within about a lease of a crashed world, with no per-step
 //     traffic (robots and tools request infinite: compatible, offered <=
 //     requested).
-Qos ObstacleSet(Duration lease = kInfinite);
+dds::Qos ObstacleSet(dds::Duration lease = dds::kInfinite);
 
 // "formation/mission" (Mission, no key).
 //   RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1: the planner publishes the current
 //     mission; late joiners get the latest one. A mission replaced before a
 //     late joiner started is not replayed: a late joiner must not need
 //     missions whose valid_from_step it has missed.
-Qos Mission();
+dds::Qos Mission();
 
 // "formation/ready" (Ready, key node: one instance per node).
 //   RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1 per node: the start-up barrier.
@@ -116,13 +114,13 @@ Qos Mission();
 //     A coordinator that starts (or matches) after a node announced itself
 //     still receives the announcement; a node that exits is disposed
 //     (auto-dispose on writer deletion) and drops out of the barrier.
-Qos Ready();
+dds::Qos Ready();
 
 // "formation/robot_failure" (RobotFailure, key robot_id).
 //   RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1 per robot: written once, before
 //     the robot exits; not disposed when its writer goes, so the world
 //     still reads it after the robot's liveliness is lost.
-Qos RobotFailure();
+dds::Qos RobotFailure();
 
 // Reader profiles (README.md, "Hostile input"): the writer's profile plus a deeper history and
 // resource limits. History depth and resource limits are not request/offer
@@ -146,16 +144,17 @@ inline constexpr int32_t kMaxOutputInstances = 1024;
 inline constexpr int32_t kMaxReadyInstances = 4096;
 
 // WorldTick: KEEP_LAST kHostileDepth, one instance.
-Qos WorldTickReader(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
+dds::Qos WorldTickReader(dds::Duration lease = kDefaultLease, dds::Duration deadline = kNoDeadline);
 // RobotOutput: KEEP_LAST kHostileDepth per instance, at most
 // kMaxOutputInstances instances (kHostileDepth * kMaxOutputInstances samples).
 // Ignores the writers of its own participant (DDS_IGNORELOCAL_PARTICIPANT):
 // a robot does not read its own outputs, and a write is never delivered
 // synchronously into the writing robot's own listener (DataListener).
-Qos RobotOutputReader(Duration lease = kDefaultLease, Duration deadline = kNoDeadline);
+dds::Qos RobotOutputReader(dds::Duration lease = kDefaultLease,
+                           dds::Duration deadline = kNoDeadline);
 // ObstacleSet and Mission: KEEP_LAST kHostileDepth, one instance.
-Qos ObstacleSetReader(Duration lease = kInfinite);
-Qos MissionReader();
+dds::Qos ObstacleSetReader(dds::Duration lease = dds::kInfinite);
+dds::Qos MissionReader();
 
 }  // namespace qos
 }  // namespace formation::transport

@@ -4,7 +4,7 @@
 
 #include <dds/dds.h>
 
-namespace formation::transport {
+namespace formation::dds {
 
 // Owning, copyable, movable wrapper over dds_qos_t (dds_create_qos /
 // dds_copy_qos / dds_delete_qos).
@@ -26,4 +26,4 @@ class Qos {
   dds_qos_t* qos_;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::dds

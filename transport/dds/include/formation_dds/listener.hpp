@@ -12,7 +12,7 @@
 #include <mutex>
 #include <vector>
 
-namespace formation::transport {
+namespace formation::dds {
 
 // Calls `on_data` each time samples (or state changes) arrive on `reader`:
 // on Cyclone's receive thread for samples from another process, inside
@@ -115,4 +115,4 @@ class ReentryGuard {
   bool entered_;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::dds

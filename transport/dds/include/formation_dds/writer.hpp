@@ -6,15 +6,15 @@
 #include <cstdint>
 #include <string>
 
-#include "formation_transport/duration.hpp"
-#include "formation_transport/endpoint.hpp"
-#include "formation_transport/entity.hpp"
-#include "formation_transport/error.hpp"
-#include "formation_transport/participant.hpp"
-#include "formation_transport/qos_object.hpp"
-#include "formation_transport/topic.hpp"
+#include "formation_dds/duration.hpp"
+#include "formation_dds/endpoint.hpp"
+#include "formation_dds/entity.hpp"
+#include "formation_dds/error.hpp"
+#include "formation_dds/participant.hpp"
+#include "formation_dds/qos_object.hpp"
+#include "formation_dds/topic.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 // A data writer of T on a Topic<T> (dds_create_writer on the participant).
 template <class T>
@@ -85,4 +85,4 @@ class Writer {
   Entity entity_;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::dds

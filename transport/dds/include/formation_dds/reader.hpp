@@ -12,16 +12,16 @@
 #include <utility>
 #include <vector>
 
-#include "formation_transport/duration.hpp"
-#include "formation_transport/endpoint.hpp"
-#include "formation_transport/entity.hpp"
-#include "formation_transport/error.hpp"
-#include "formation_transport/participant.hpp"
-#include "formation_transport/qos_object.hpp"
-#include "formation_transport/topic.hpp"
-#include "formation_transport/waitset.hpp"
+#include "formation_dds/duration.hpp"
+#include "formation_dds/endpoint.hpp"
+#include "formation_dds/entity.hpp"
+#include "formation_dds/error.hpp"
+#include "formation_dds/participant.hpp"
+#include "formation_dds/qos_object.hpp"
+#include "formation_dds/topic.hpp"
+#include "formation_dds/waitset.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 // Sample-info helpers.
 inline bool IsAlive(const dds_sample_info_t& info) noexcept {
@@ -230,4 +230,4 @@ class Reader {
   Entity entity_;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::dds

@@ -17,10 +17,10 @@
 #include <string>
 #include <thread>
 
-#include "formation_transport/duration.hpp"
-#include "formation_transport/waitset.hpp"
+#include "formation_dds/duration.hpp"
+#include "formation_dds/waitset.hpp"
 
-namespace formation::transport {
+namespace formation::runtime {
 
 /// The protocol's timing constants, in one place (docs/dds.md#timing).
 namespace timing {
@@ -78,7 +78,7 @@ int RunWithExitCodes(const std::function<int()>& body) {
 /// mutex(); a listener's exception ends the run and is rethrown by Run().
 class ListenerLoop {
  public:
-  explicit ListenerLoop(const Participant& participant) : wake_(participant) {}
+  explicit ListenerLoop(const dds::Participant& participant) : wake_(participant) {}
   ListenerLoop(const ListenerLoop&) = delete;
   ListenerLoop& operator=(const ListenerLoop&) = delete;
 
@@ -91,7 +91,7 @@ class ListenerLoop {
   /// what arrived, check for silence, throw on a signal), then waits on
   /// `waitset` for at most timing::kWatchPeriod. Rethrows what a listener
   /// threw; what `watch` throws ends the run and propagates.
-  void Run(WaitSet& waitset, const std::function<void()>& watch);
+  void Run(dds::WaitSet& waitset, const std::function<void()>& watch);
 
   /// Ends the run (from `pump` or `watch`, under the lock).
   void End() { done_ = true; }
@@ -99,10 +99,10 @@ class ListenerLoop {
   std::mutex& mutex() { return mutex_; }
   /// Set when a listener ends the run or fails: attach it to the waitset
   /// given to Run().
-  GuardCondition& wake() { return wake_; }
+  dds::GuardCondition& wake() { return wake_; }
 
  private:
-  GuardCondition wake_;
+  dds::GuardCondition wake_;
   std::mutex mutex_;
   std::exception_ptr error_;  ///< what a listener's pump threw
   bool done_ = false;
@@ -116,8 +116,8 @@ struct NodeOptions {
   int max_participants = 0;         ///< loopback config: processes on this host (0: robots + 8)
   std::string log_level = "info";   ///< trace, debug, info, warn, error
 
-  Duration lease() const;
-  Duration startup_timeout() const;
+  dds::Duration lease() const;
+  dds::Duration startup_timeout() const;
 };
 
 /// Adds the NodeOptions flags to a CLI11 app.
@@ -143,7 +143,7 @@ class ShutdownSignals {
   ShutdownSignals& operator=(const ShutdownSignals&) = delete;
 
   /// The guard condition to trigger (attached to the node's waitset).
-  void Watch(GuardCondition& guard);
+  void Watch(dds::GuardCondition& guard);
   /// Forgets the guard condition (call before it is destroyed).
   void Unwatch();
   /// A SIGINT/SIGTERM has arrived: taken by the watcher thread, or still
@@ -159,14 +159,14 @@ class ShutdownSignals {
   int signal_fd_ = -1;  ///< signalfd of SIGINT and SIGTERM
   int stop_fd_ = -1;    ///< eventfd: the destructor wakes the watcher
   std::mutex mutex_;    ///< guards guard_
-  GuardCondition* guard_ = nullptr;
+  dds::GuardCondition* guard_ = nullptr;
   std::thread thread_;
 };
 
 /// Watches a guard condition for the lifetime of the scope.
 class ScopedWatch {
  public:
-  ScopedWatch(ShutdownSignals& signals, GuardCondition& guard) : signals_(signals) {
+  ScopedWatch(ShutdownSignals& signals, dds::GuardCondition& guard) : signals_(signals) {
     signals_.Watch(guard);
   }
   ~ScopedWatch() { signals_.Unwatch(); }
@@ -177,4 +177,4 @@ class ScopedWatch {
   ShutdownSignals& signals_;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::runtime

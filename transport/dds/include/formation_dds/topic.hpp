@@ -8,11 +8,11 @@
 #include <string_view>
 #include <type_traits>
 
-#include "formation_transport/entity.hpp"
-#include "formation_transport/participant.hpp"
-#include "formation_transport/qos_object.hpp"
+#include "formation_dds/entity.hpp"
+#include "formation_dds/participant.hpp"
+#include "formation_dds/qos_object.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 namespace detail {
 // dds_create_topic after checking descriptor.m_size == sample_size (throws
@@ -47,4 +47,4 @@ class Topic {
   Entity entity_;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::dds

@@ -5,7 +5,7 @@
 
 #include <chrono>
 
-namespace formation::transport {
+namespace formation::dds {
 
 using Duration = std::chrono::nanoseconds;
 
@@ -28,4 +28,4 @@ inline dds_time_t DeadlineFromNow(Duration d) noexcept {
   return (rel >= DDS_NEVER - now) ? DDS_NEVER : now + rel;
 }
 
-}  // namespace formation::transport
+}  // namespace formation::dds

@@ -8,11 +8,11 @@
 #include <cstdint>
 #include <span>
 
-#include "formation_transport/duration.hpp"
-#include "formation_transport/entity.hpp"
-#include "formation_transport/participant.hpp"
+#include "formation_dds/duration.hpp"
+#include "formation_dds/entity.hpp"
+#include "formation_dds/participant.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 // A condition that the application triggers itself (dds_create_guardcondition),
 // e.g. from a shutdown path to wake a thread blocked in WaitSet::Wait.
@@ -91,4 +91,4 @@ class WaitSet {
   Entity entity_;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::dds

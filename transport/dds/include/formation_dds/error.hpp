@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-namespace formation::transport {
+namespace formation::dds {
 
 // A failed Cyclone DDS call. what() is "<what was attempted>: <dds_strretcode(rc)>",
 // e.g. "dds_create_topic 'bad name': Bad Parameter".
@@ -35,4 +35,4 @@ inline dds_return_t Check(dds_return_t rc, std::string_view what) {
 // `what`: "<what> '<subject>': <dds_strretcode(rc)>".
 dds_return_t Check(dds_return_t rc, std::string_view what, std::string_view subject);
 
-}  // namespace formation::transport
+}  // namespace formation::dds

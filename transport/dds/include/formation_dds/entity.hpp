@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <utility>
 
-namespace formation::transport {
+namespace formation::dds {
 
 // Owns a dds_entity_t and calls dds_delete on it when destroyed.
 //
@@ -57,4 +57,4 @@ class Entity {
   dds_entity_t handle_ = 0;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::dds

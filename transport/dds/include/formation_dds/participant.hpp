@@ -3,10 +3,10 @@
 
 #include <dds/dds.h>
 
-#include "formation_transport/entity.hpp"
-#include "formation_transport/qos_object.hpp"
+#include "formation_dds/entity.hpp"
+#include "formation_dds/qos_object.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 // A DDS domain participant (dds_create_participant). Cyclone reads its
 // configuration (CYCLONEDDS_URI) when the first participant of a domain is
@@ -33,4 +33,4 @@ class Participant {
   dds_domainid_t domain_id_;
 };
 
-}  // namespace formation::transport
+}  // namespace formation::dds

@@ -1,4 +1,4 @@
-#include "formation_transport/node_runtime.hpp"
+#include "formation_runtime/node_runtime.hpp"
 
 #include <poll.h>
 #include <signal.h>
@@ -14,17 +14,18 @@
 #include <ctime>
 #include <system_error>
 
-#include "formation_transport/config.hpp"
-#include "formation_transport/listener.hpp"
+#include "formation_dds/config.hpp"
+#include "formation_dds/listener.hpp"
 
-namespace formation::transport {
+namespace formation::runtime {
 
-Duration NodeOptions::lease() const {
-  return std::chrono::duration_cast<Duration>(std::chrono::duration<double>(lease_s));
+dds::Duration NodeOptions::lease() const {
+  return std::chrono::duration_cast<dds::Duration>(std::chrono::duration<double>(lease_s));
 }
 
-Duration NodeOptions::startup_timeout() const {
-  return std::chrono::duration_cast<Duration>(std::chrono::duration<double>(startup_timeout_s));
+dds::Duration NodeOptions::startup_timeout() const {
+  return std::chrono::duration_cast<dds::Duration>(
+      std::chrono::duration<double>(startup_timeout_s));
 }
 
 void AddNodeOptions(CLI::App& app, NodeOptions& options) {
@@ -55,9 +56,10 @@ void SetUpLogging(const std::string& node_name, const std::string& level) {
 }
 
 void ConfigureTransport(const NodeOptions& options, int n_robots) {
-  const int n = options.max_participants > 0 ? options.max_participants
-                                             : std::min(n_robots + 8, kMaxLoopbackParticipants);
-  if (ConfigureLoopbackIfUnset(n)) {
+  const int n = options.max_participants > 0
+                    ? options.max_participants
+                    : std::min(n_robots + 8, dds::kMaxLoopbackParticipants);
+  if (dds::ConfigureLoopbackIfUnset(n)) {
     spdlog::debug("CYCLONEDDS_URI unset: loopback-only configuration for {} processes", n);
   } else {
     spdlog::debug("using CYCLONEDDS_URI from the environment");
@@ -125,7 +127,7 @@ ShutdownSignals::~ShutdownSignals() {
   close(signal_fd_);
 }
 
-void ShutdownSignals::Watch(GuardCondition& guard) {
+void ShutdownSignals::Watch(dds::GuardCondition& guard) {
   std::lock_guard<std::mutex> lock(mutex_);
   guard_ = &guard;
   if (requested_.load()) guard.Set(true);
@@ -137,7 +139,7 @@ void ShutdownSignals::Unwatch() {
 }
 
 void ListenerLoop::FromListener(const std::function<void()>& pump) {
-  const ReentryGuard reentry;
+  const dds::ReentryGuard reentry;
   if (!reentry.entered()) return;
   const std::lock_guard<std::mutex> lock(mutex_);
   if (done_ || error_) return;
@@ -149,7 +151,7 @@ void ListenerLoop::FromListener(const std::function<void()>& pump) {
   if (done_ || error_) wake_.Set(true);
 }
 
-void ListenerLoop::Run(WaitSet& waitset, const std::function<void()>& watch) {
+void ListenerLoop::Run(dds::WaitSet& waitset, const std::function<void()>& watch) {
   dds_attach_t triggered[8];
   while (true) {
     {
@@ -171,4 +173,4 @@ void ListenerLoop::Run(WaitSet& waitset, const std::function<void()>& watch) {
   }
 }
 
-}  // namespace formation::transport
+}  // namespace formation::runtime

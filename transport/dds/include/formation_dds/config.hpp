@@ -3,7 +3,7 @@
 
 #include <string>
 
-namespace formation::transport {
+namespace formation::dds {
 
 // The largest max_participants LoopbackConfigXml accepts. Cyclone's default
 // ports are 7400 + 250 * domain + 10 + 2 * participant_index (+1 for data),
@@ -46,4 +46,4 @@ std::string LoopbackConfigXml(int max_participants);
 // std::system_error if setenv fails.
 bool ConfigureLoopbackIfUnset(int max_participants);
 
-}  // namespace formation::transport
+}  // namespace formation::dds

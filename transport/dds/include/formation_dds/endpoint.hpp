@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "formation_transport/duration.hpp"
+#include "formation_dds/duration.hpp"
 
-namespace formation::transport {
+namespace formation::dds {
 
 /// A DDS participant's GUID prefix + entity id, as in the built-in topics.
 using ParticipantGuid = std::array<std::uint8_t, 16>;
@@ -24,9 +24,9 @@ std::vector<ParticipantGuid> MatchedPublicationParticipants(dds_entity_t reader)
 /// The key of `participant` itself, as in those lists.
 ParticipantGuid GuidOf(dds_entity_t participant);
 
-}  // namespace formation::transport
+}  // namespace formation::dds
 
-namespace formation::transport::detail {
+namespace formation::dds::detail {
 
 enum class EndpointKind { kWriter, kReader };
 
@@ -38,4 +38,4 @@ uint32_t MatchedCount(dds_entity_t endpoint, EndpointKind kind);
 // count was reached.
 bool WaitForMatched(dds_entity_t endpoint, EndpointKind kind, uint32_t count, Duration timeout);
 
-}  // namespace formation::transport::detail
+}  // namespace formation::dds::detail
