@@ -4,12 +4,16 @@
 
 #include <thread>
 
-#include "formation_transport/node_runtime.hpp"
+#include "formation_runtime/node_runtime.hpp"
 #include "formation_transport/run_control_topic.hpp"
 
 namespace formation::world {
 
 namespace tp = formation::transport;
+
+namespace runtime = formation::runtime;
+
+namespace dds = formation::dds;
 
 void RunClock::Apply(const formation_msgs_RunControl& c) {
   const bool was_paused = paused_;
@@ -60,7 +64,7 @@ RunClock::Clock::time_point RunClock::Due(long long k, Clock::time_point now) {
                           std::chrono::duration<double>((k - base_step_) * dt_s_ / p));
 }
 
-RunControl::RunControl(const tp::Participant& participant, tp::Barrier& barrier,
+RunControl::RunControl(const dds::Participant& participant, tp::Barrier& barrier,
                        tp::RejectionLog& log, double dt_s, double own_pace, bool enabled)
     : enabled_(enabled),
       barrier_(barrier),
@@ -84,7 +88,9 @@ void RunControl::Take() {
     const nodes::Source from =
         nodes::Classify(directory_.Lookup(reader_.Handle(), info.publication_handle),
                         barrier_.Owner(std::string(tp::kBridgeNode)));
-    if (admission_.Data(from, info.publication_handle, 0, 0, 0, "run control") != nodes::Verdict::kAccept) return;
+    if (admission_.Data(from, info.publication_handle, 0, 0, 0, "run control") !=
+        nodes::Verdict::kAccept)
+      return;
     const bool was_paused = clock_.paused();
     const double was_pace = clock_.pace();
     clock_.Apply(c);
@@ -111,7 +117,7 @@ std::optional<long long> RunControl::Released() {
 
 bool RunControl::RepeatDue() {
   const Clock::time_point now = Clock::now();
-  if (now - last_repeat_ < tp::timing::kRepeatAfter) return false;
+  if (now - last_repeat_ < runtime::timing::kRepeatAfter) return false;
   last_repeat_ = now;
   return true;
 }

@@ -13,13 +13,13 @@
 #include <optional>
 
 #include "formation.h"
+#include "formation_dds/participant.hpp"
+#include "formation_dds/reader.hpp"
+#include "formation_dds/topic.hpp"
 #include "formation_nodes/admission.hpp"
 #include "formation_transport/barrier.hpp"
 #include "formation_transport/hostile.hpp"
-#include "formation_transport/participant.hpp"
-#include "formation_transport/reader.hpp"
 #include "formation_transport/rejection_log.hpp"
-#include "formation_transport/topic.hpp"
 
 namespace formation::world {
 
@@ -74,7 +74,7 @@ class RunControl {
 
   /// enabled: false in a real-time run (nothing is held, the pace stays
   /// the world's own).
-  RunControl(const transport::Participant& participant, transport::Barrier& barrier,
+  RunControl(const dds::Participant& participant, transport::Barrier& barrier,
              transport::RejectionLog& log, double dt_s, double own_pace, bool enabled);
 
   /// Before tick k (lockstep, under the loop's lock): whether the run holds.
@@ -93,8 +93,8 @@ class RunControl {
 
   bool enabled_;
   transport::Barrier& barrier_;
-  transport::Topic<formation_msgs_RunControl> topic_;
-  transport::Reader<formation_msgs_RunControl> reader_;
+  dds::Topic<formation_msgs_RunControl> topic_;
+  dds::Reader<formation_msgs_RunControl> reader_;
   transport::WriterDirectory directory_;
   nodes::Admission admission_;
   RunClock clock_;

@@ -10,13 +10,15 @@
 #include <thread>
 
 #include "commands.hpp"
-#include "formation_transport/error.hpp"
+#include "formation_dds/error.hpp"
 #include "formation_transport/topics.hpp"
 #include "project_topics.hpp"
 #include "recording.hpp"
 
 namespace formation::spy {
 namespace tp = formation::transport;
+namespace runtime = formation::runtime;
+namespace dds = formation::dds;
 using Clock = std::chrono::steady_clock;
 
 void AddReplayOptions(CLI::App& app, ReplayOptions& o) {
@@ -173,7 +175,7 @@ std::vector<const std::vector<RecordedSample>*> SamplesOf(
 /// stand-in readers, the wait for readers, the publishing, the summary.
 class Replay {
  public:
-  Replay(const ReplayOptions& o, tp::ShutdownSignals& signals)
+  Replay(const ReplayOptions& o, runtime::ShutdownSignals& signals)
       : o_(o), signals_(signals), path_(o.recording), recording_(path_) {}
 
   int Run() {
@@ -349,7 +351,7 @@ class Replay {
     for (const RecordedSample* s : skipped_outputs_) {
       referee_->Expect(s->data.value("robot_id", -1), s->data.value("step", -1LL), &s->data);
     }
-    referee_condition_ = std::make_unique<tp::ReadCondition>(referee_->reader(), DDS_ANY_STATE);
+    referee_condition_ = std::make_unique<dds::ReadCondition>(referee_->reader(), DDS_ANY_STATE);
     session().waitset().Attach(*referee_condition_, 1);
     ready_reader_ = MakeTap(session().participant(), *FindProjectTopic(tp::kReadyTopic), false);
   }
@@ -454,7 +456,7 @@ class Replay {
           p.Dispose(e.sample->data);
           ++disposed_;
         }
-      } catch (const tp::DdsError&) {
+      } catch (const dds::DdsError&) {
         throw;
       } catch (const SpyError&) {
         throw;
@@ -496,7 +498,7 @@ class Replay {
   }
 
   const ReplayOptions& o_;
-  tp::ShutdownSignals& signals_;
+  runtime::ShutdownSignals& signals_;
   const std::filesystem::path path_;
   RecordingReader recording_;
   std::vector<const TopicSpec*> specs_;
@@ -511,7 +513,7 @@ class Replay {
   std::map<long long, long long> first_tick_ns_;  ///< step -> time of its first tick
   std::vector<std::unique_ptr<Tap>> stand_ins_;
   std::unique_ptr<Referee> referee_;
-  std::unique_ptr<tp::ReadCondition> referee_condition_;
+  std::unique_ptr<dds::ReadCondition> referee_condition_;
   std::unique_ptr<Tap> ready_reader_;
   Clock::time_point start_;
   long long written_ = 0, disposed_ = 0, rejected_ = 0;
@@ -521,7 +523,7 @@ class Replay {
 
 }  // namespace
 
-int RunReplay(const ReplayOptions& o, tp::ShutdownSignals& signals) {
+int RunReplay(const ReplayOptions& o, runtime::ShutdownSignals& signals) {
   return Replay(o, signals).Run();
 }
 

@@ -22,6 +22,7 @@
 namespace formation::spy {
 namespace {
 namespace tp = formation::transport;
+namespace runtime = formation::runtime;
 using Clock = std::chrono::steady_clock;
 constexpr const char* kPlaying = "playback.playing";
 constexpr const char* kSpeed = "playback.speed";
@@ -214,7 +215,7 @@ std::string PlaybackParameterValues(const PlaybackState& state, const std::strin
   return out.dump();
 }
 
-int RunServeRecording(const ServeOptions& o, tp::ShutdownSignals& signals) {
+int RunServeRecording(const ServeOptions& o, runtime::ShutdownSignals& signals) {
   scene::RunView fresh;
   if (!o.scenario.empty()) {
     try {

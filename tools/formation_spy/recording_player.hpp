@@ -32,6 +32,6 @@ std::string ApplyPlaybackParameters(const std::string& body, PlaybackState& stat
 /// `state` as a JSON array of {name, value}; `names` selects (empty: all).
 std::string PlaybackParameterValues(const PlaybackState& state, const std::string& names);
 
-int RunServeRecording(const ServeOptions& o, transport::ShutdownSignals& signals);
+int RunServeRecording(const ServeOptions& o, runtime::ShutdownSignals& signals);
 
 }  // namespace formation::spy

@@ -13,6 +13,7 @@
 namespace formation::spy {
 namespace {
 namespace tp = formation::transport;
+namespace dds = formation::dds;
 using Json = nlohmann::ordered_json;
 constexpr const char* kPaused = "run.paused";
 constexpr const char* kStep = "run.step";
@@ -83,7 +84,7 @@ std::string RunParameterValues(const RunControlState& state, const std::string& 
   return out.dump();
 }
 
-RunControlService::RunControlService(const tp::Participant& participant, bool allow_remote)
+RunControlService::RunControlService(const dds::Participant& participant, bool allow_remote)
     : allow_remote_(allow_remote),
       barrier_(participant, std::string(tp::kBridgeNode), "tool"),
       topic_(tp::MakeTopic<formation_msgs_RunControl>(participant)),

@@ -18,10 +18,10 @@
 #include <string>
 
 #include "formation.h"
+#include "formation_dds/participant.hpp"
+#include "formation_dds/topic.hpp"
+#include "formation_dds/writer.hpp"
 #include "formation_transport/barrier.hpp"
-#include "formation_transport/participant.hpp"
-#include "formation_transport/topic.hpp"
-#include "formation_transport/writer.hpp"
 #include "foxglove_server.hpp"
 
 namespace formation::spy {
@@ -48,7 +48,7 @@ std::string RunParameterValues(const RunControlState& state, const std::string& 
 /// The DDS side: announces "bridge" on the barrier and writes the state.
 class RunControlService {
  public:
-  RunControlService(const transport::Participant& participant, bool allow_remote);
+  RunControlService(const dds::Participant& participant, bool allow_remote);
   ~RunControlService();
 
   /// The server's parameter handler (I/O thread).
@@ -62,8 +62,8 @@ class RunControlService {
   void Write();  // under mutex_
   bool allow_remote_;
   transport::Barrier barrier_;
-  transport::Topic<formation_msgs_RunControl> topic_;
-  transport::Writer<formation_msgs_RunControl> writer_;
+  dds::Topic<formation_msgs_RunControl> topic_;
+  dds::Writer<formation_msgs_RunControl> writer_;
   mutable std::mutex mutex_;
   RunControlState state_;
   bool written_ = false;

@@ -11,9 +11,9 @@
 #include <string_view>
 
 #include "formation.h"
-#include "formation_transport/duration.hpp"
+#include "formation_dds/duration.hpp"
+#include "formation_dds/topic.hpp"
 #include "formation_transport/qos.hpp"
-#include "formation_transport/topic.hpp"
 #include "formation_transport/topics.hpp"
 
 namespace formation::transport {
@@ -26,9 +26,9 @@ namespace qos {
 /// RELIABLE + TRANSIENT_LOCAL, KEEP_LAST 1 (writer): a state, the latest
 /// sample is all that counts, and a world that starts after the bridge
 /// still gets it. No lease (the bridge's liveliness is not watched).
-inline Qos RunControl() {
-  Qos q;
-  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, ToDdsDuration(kMaxBlocking));
+inline dds::Qos RunControl() {
+  dds::Qos q;
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, dds::ToDdsDuration(kMaxBlocking));
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED,
@@ -37,8 +37,8 @@ inline Qos RunControl() {
 }
 /// The world's reader: KEEP_LAST kHostileDepth, so that a burst of an
 /// outsider's samples does not push the bridge's out before it is taken.
-inline Qos RunControlReader() {
-  Qos q = RunControl();
+inline dds::Qos RunControlReader() {
+  dds::Qos q = RunControl();
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kHostileDepth);
   return q;
 }
@@ -48,7 +48,7 @@ template <>
 struct TopicTraits<formation_msgs_RunControl> {
   static constexpr std::string_view kName = kRunControlTopic;
   static const dds_topic_descriptor_t& Descriptor() { return formation_msgs_RunControl_desc; }
-  static Qos DefaultQos() { return qos::RunControl(); }
+  static dds::Qos DefaultQos() { return qos::RunControl(); }
 };
 
 /// The content check of a RunControl sample ("" if valid): a finite pace,
