@@ -381,7 +381,7 @@ TEST(NetworkSection, ExchangeIsDirectByDefaultParsedAndValidatedLoudly) {
   EXPECT_EQ(ErrorOf(base + "network: {exchange: [relay]}\n"),
             "net.yaml:6:21: network.exchange: expected one of direct, relay");
   EXPECT_EQ(ErrorOf(base + "network: {exchang: relay}\n"),
-            "net.yaml:6:11: network.exchang: unknown key");
+            "net.yaml:6:11: network.exchang: unknown key exchang (did you mean exchange?)");
   EXPECT_NE(ErrorOf(base + "network: relay\n").find("network: expected a mapping"),
             std::string::npos);
 }

@@ -33,6 +33,13 @@ function open(u) {
   const client = new FoxgloveClient({ ws: new WebSocket(u, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) });
   const c = { client, time: null, timeChanges: [], info: null, statuses: [], replies: new Map() };
   client.on('serverInfo', (i) => { c.info = i; });
+  // The server sends time frames only to a client that has subscribed to a
+  // channel: subscribe to one (the page's state, else the first advertised).
+  client.on('advertise', (channels) => {
+    if (c.subscription !== undefined || channels.length === 0) return;
+    const ch = channels.find((x) => x.topic === 'view/state') || channels[0];
+    c.subscription = client.subscribe(ch.id);
+  });
   client.on('time', (t) => {
     const s = Number(t.timestamp) / 1e9;
     if (c.time !== s) c.timeChanges.push({ wall: Date.now(), s });

@@ -74,6 +74,8 @@ class SampleFilterBase {
       : topic_name_(std::move(topic_name)), log_(log) {}
   SampleFilterBase(const SampleFilterBase&) = delete;
   SampleFilterBase& operator=(const SampleFilterBase&) = delete;
+  /// Virtual: an owner may hold either filter through this base (Inbound).
+  virtual ~SampleFilterBase() = default;
 
   /// Drops every later sample of this writer (an identified impostor).
   /// Bounded to kMaxDenied writers; beyond that they are still rejected by
