@@ -25,6 +25,7 @@ add_library(formation_spy_lib STATIC
   cmd_replay.cpp
   cmd_convert.cpp
   cmd_serve.cpp
+  bridge_channels.cpp
   run_control_service.cpp
   recording_player.cpp
   foxglove_server.cpp

@@ -16,6 +16,7 @@
 #include <optional>
 #include <set>
 
+#include "bridge_channels.hpp"
 #include "codec.hpp"
 #include "commands.hpp"
 #include "formation_dds/listener.hpp"
@@ -137,45 +138,6 @@ struct Source {
   dds::ReadCondition condition;
 };
 
-enum Channel : int {
-  kChWorldTick = 0,
-  kChRobotOutput,
-  kChObstacles,
-  kChMission,
-  kChViewState,
-  kChCentrePath,
-  kChSceneRobots,
-  kChSceneAgents,
-  kChSceneFormation,
-  kChSceneObstacles,
-  kChTf,
-  kChHistory,
-};
-
-std::vector<foxglove::ChannelSpec> Channels() {
-  auto raw = [](std::string_view topic, const char* type) {
-    return foxglove::ChannelSpec{std::string(topic), type, TopicJsonSchema(topic).dump()};
-  };
-  return {
-      raw(tp::kWorldTickTopic, formation_msgs_WorldTick_desc.m_typename),
-      raw(tp::kRobotOutputTopic, formation_msgs_RobotOutput_desc.m_typename),
-      raw(tp::kObstaclesTopic, formation_msgs_ObstacleSet_desc.m_typename),
-      raw(tp::kMissionTopic, formation_msgs_Mission_desc.m_typename),
-      {"view/state", "formation_view.State", scene::ViewStateSchema()},
-      {"view/centre_path", "formation_view.CentrePath", scene::CentrePathSchema()},
-      {"scene/robots", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
-      {"scene/agents", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
-      {"scene/formation", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
-      {"scene/obstacles", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
-      {"tf", "foxglove.FrameTransforms", scene::FrameTransformsSchema()},
-      {"view/history", "formation_view.History", scene::HistorySchema()},
-  };
-}
-
-std::uint64_t SimNs(double t_s) {
-  return (std::isfinite(t_s) && t_s > 0) ? static_cast<std::uint64_t>(std::llround(t_s * 1e9)) : 0;
-}
-
 }  // namespace
 
 int RunServe(const ServeOptions& o, runtime::ShutdownSignals& signals) {
@@ -227,7 +189,7 @@ int RunServe(const ServeOptions& o, runtime::ShutdownSignals& signals) {
   params.client_queue_bytes = static_cast<std::size_t>(o.client_queue_kib) * 1024;
   params.stall_timeout_s = o.stall_timeout_s;
   params.name = "formation_spy serve (domain " + std::to_string(o.dds.domain) + ")";
-  foxglove::Server server(params, Channels(), foxglove::ViewerFiles());
+  foxglove::Server server(params, BridgeChannels(), foxglove::ViewerFiles());
   // Run control (run_control_service.hpp). Without it (e.g. a secure
   // domain whose permissions do not let this participant write
   // formation/run_control) the bridge still shows the run.

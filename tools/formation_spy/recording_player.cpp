@@ -10,6 +10,7 @@
 #include <optional>
 #include <thread>
 
+#include "bridge_channels.hpp"
 #include "codec.hpp"
 #include "formation_io/scenario_file.hpp"
 #include "formation_transport/topics.hpp"
@@ -30,44 +31,6 @@ constexpr const char* kTime = "playback.time_s";
 constexpr const char* kStart = "playback.start_s";
 constexpr const char* kEnd = "playback.end_s";
 constexpr double kMinSpeed = 0.01, kMaxSpeed = 1000.0;
-
-// The channels of a live bridge (cmd_serve.cpp), in the same order.
-enum Channel : int {
-  kChWorldTick = 0,
-  kChRobotOutput,
-  kChObstacles,
-  kChMission,
-  kChViewState,
-  kChCentrePath,
-  kChSceneRobots,
-  kChSceneAgents,
-  kChSceneFormation,
-  kChSceneObstacles,
-  kChTf,
-};
-
-std::vector<foxglove::ChannelSpec> Channels() {
-  auto raw = [](std::string_view topic, const char* type) {
-    return foxglove::ChannelSpec{std::string(topic), type, TopicJsonSchema(topic).dump()};
-  };
-  return {
-      raw(tp::kWorldTickTopic, formation_msgs_WorldTick_desc.m_typename),
-      raw(tp::kRobotOutputTopic, formation_msgs_RobotOutput_desc.m_typename),
-      raw(tp::kObstaclesTopic, formation_msgs_ObstacleSet_desc.m_typename),
-      raw(tp::kMissionTopic, formation_msgs_Mission_desc.m_typename),
-      {"view/state", "formation_view.State", scene::ViewStateSchema()},
-      {"view/centre_path", "formation_view.CentrePath", scene::CentrePathSchema()},
-      {"scene/robots", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
-      {"scene/agents", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
-      {"scene/formation", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
-      {"scene/obstacles", "foxglove.SceneUpdate", scene::SceneUpdateSchema()},
-      {"tf", "foxglove.FrameTransforms", scene::FrameTransformsSchema()},
-  };
-}
-
-std::uint64_t SimNs(double t_s) {
-  return (std::isfinite(t_s) && t_s > 0) ? static_cast<std::uint64_t>(std::llround(t_s * 1e9)) : 0;
-}
 
 // One event of the recording on the sim-time axis.
 struct Event {
@@ -237,7 +200,7 @@ int RunServeRecording(const ServeOptions& o, runtime::ShutdownSignals& signals) 
   params.client_queue_bytes = static_cast<std::size_t>(o.client_queue_kib) * 1024;
   params.stall_timeout_s = o.stall_timeout_s;
   params.name = "formation_spy serve (recording " + o.recording + ")";
-  foxglove::Server server(params, Channels(), foxglove::ViewerFiles());
+  foxglove::Server server(params, PlaybackChannels(), foxglove::ViewerFiles());
 
   std::mutex mutex;  // guards requested (the I/O thread sets it)
   PlaybackState requested;
