@@ -158,14 +158,7 @@ std::string ApplyPlaybackParameters(const std::string& body, PlaybackState& stat
 }
 
 std::string PlaybackParameterValues(const PlaybackState& state, const std::string& names) {
-  const Json wanted = Json::parse(names.empty() ? "[]" : names, nullptr, false);
-  auto want = [&](const char* n) {
-    if (!wanted.is_array() || wanted.empty()) return true;
-    for (const Json& w : wanted) {
-      if (w.is_string() && w.get<std::string>() == n) return true;
-    }
-    return false;
-  };
+  auto want = [&](const char* n) { return ParameterWanted(names, n); };
   Json out = Json::array();
   auto number = [&](const char* n, double v) {
     if (want(n)) out.push_back({{"name", n}, {"value", v}, {"type", "float64"}});

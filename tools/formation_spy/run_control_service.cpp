@@ -68,15 +68,17 @@ std::string ApplyRunParameters(const std::string& body, RunControlState& state) 
   return "";
 }
 
-std::string RunParameterValues(const RunControlState& state, const std::string& names) {
+bool ParameterWanted(const std::string& names, const std::string& name) {
   const Json wanted = Json::parse(names.empty() ? "[]" : names, nullptr, false);
-  auto want = [&](const char* n) {
-    if (!wanted.is_array() || wanted.empty()) return true;
-    for (const Json& w : wanted) {
-      if (w.is_string() && w.get<std::string>() == n) return true;
-    }
-    return false;
-  };
+  if (!wanted.is_array() || wanted.empty()) return true;
+  for (const Json& w : wanted) {
+    if (w.is_string() && w.get<std::string>() == name) return true;
+  }
+  return false;
+}
+
+std::string RunParameterValues(const RunControlState& state, const std::string& names) {
+  auto want = [&](const char* n) { return ParameterWanted(names, n); };
   Json out = Json::array();
   if (want(kPaused)) out.push_back({{"name", kPaused}, {"value", state.paused}});
   if (want(kStep)) out.push_back({{"name", kStep}, {"value", state.steps}});

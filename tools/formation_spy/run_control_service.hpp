@@ -44,6 +44,9 @@ std::string ApplyRunParameters(const std::string& body, RunControlState& state);
 /// The parameters of `state` as a JSON array of {name, value}; `names`
 /// (JSON array of strings, empty: all) selects.
 std::string RunParameterValues(const RunControlState& state, const std::string& names);
+/// Whether a getParameters selection `names` (JSON array of strings; empty
+/// or not an array: all) asks for `name`.
+bool ParameterWanted(const std::string& names, const std::string& name);
 
 /// The DDS side: announces "bridge" on the barrier and writes the state.
 class RunControlService {
